@@ -1,0 +1,28 @@
+from setuptools import find_packages, setup
+
+package_name = 'soccer_msgs_py'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test', 'tests']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+    ],
+    package_data={'soccer_msgs_py': ['data/*']},
+    install_requires=['setuptools'],
+    zip_safe=False,
+    maintainer='Soccer stack maintainers',
+    maintainer_email='maintainers@soccer-stack.org',
+    description='Shared layer of the soccer stack: geometry, constants, domain types, message conversions, QoS, the RF protocol, recording tools.',
+    license='Apache-2.0',
+    python_requires='>=3.10',
+    entry_points={
+        'console_scripts': [
+            'soccer-record = soccer_msgs_py.recording.record:main',
+            'soccer-replay = soccer_msgs_py.recording.replay:main',
+            'soccer-render = soccer_msgs_py.recording.render:main',
+        ],
+    },
+)

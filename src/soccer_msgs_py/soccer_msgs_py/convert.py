@@ -1,0 +1,185 @@
+"""Conversions between the domain types and the ROS messages of INTERFACES.md."""
+from __future__ import annotations
+
+import math
+from typing import Iterable, Sequence
+
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Point, PointStamped, Pose, PoseArray, PoseStamped, Quaternion
+from nav_msgs.msg import Path
+from sensor_msgs.msg import CameraInfo
+from std_msgs.msg import Header, UInt8MultiArray
+
+from .camera import CameraModel
+from .geometry import NUM_HOME_ROBOTS, quaternion_to_yaw, yaw_to_quaternion
+from .topics import CAMERA_FRAME, FIELD_FRAME
+from .types import NAN, Ball, Command, RobotPose, WorldSnapshot
+
+
+# --- time ------------------------------------------------------------------------------
+def stamp_to_sec(stamp: Time) -> float:
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def stamp_to_ns(stamp: Time) -> int:
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def ns_to_stamp(ns: int) -> Time:
+    return Time(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000))
+
+
+def sec_to_stamp(t: float) -> Time:
+    return ns_to_stamp(int(round(t * 1e9)))
+
+
+def header(stamp: Time, frame_id: str = FIELD_FRAME) -> Header:
+    return Header(stamp=stamp, frame_id=frame_id)
+
+
+# --- poses -----------------------------------------------------------------------------
+def pose_from_xy_yaw(x: float, y: float, yaw: float = 0.0, z: float = 0.0) -> Pose:
+    qx, qy, qz, qw = yaw_to_quaternion(yaw)
+    return Pose(position=Point(x=float(x), y=float(y), z=float(z)),
+                orientation=Quaternion(x=qx, y=qy, z=qz, w=qw))
+
+
+def robot_to_pose(r: RobotPose) -> Pose:
+    if not r.active:
+        return pose_from_xy_yaw(NAN, NAN, 0.0)
+    return pose_from_xy_yaw(r.x, r.y, r.theta)
+
+
+def pose_to_robot(p: Pose) -> RobotPose:
+    if not (math.isfinite(p.position.x) and math.isfinite(p.position.y)):
+        return RobotPose.lost()
+    o = p.orientation
+    return RobotPose(p.position.x, p.position.y, quaternion_to_yaw(o.x, o.y, o.z, o.w))
+
+
+def home_to_msg(robots: Sequence[RobotPose], stamp: Time) -> PoseArray:
+    """One pose per home robot, index = robot id; lost robots have NaN x/y."""
+    return PoseArray(header=header(stamp), poses=[robot_to_pose(r) for r in robots])
+
+
+def msg_to_home(msg: PoseArray, count: int = NUM_HOME_ROBOTS) -> tuple[RobotPose, ...]:
+    robots = [pose_to_robot(p) for p in msg.poses[:count]]
+    robots += [RobotPose.lost()] * (count - len(robots))
+    return tuple(robots)
+
+
+def opponents_to_msg(opponents: Iterable[tuple[float, float]], stamp: Time) -> PoseArray:
+    return PoseArray(header=header(stamp),
+                     poses=[pose_from_xy_yaw(x, y, 0.0) for x, y in opponents])
+
+
+def msg_to_opponents(msg: PoseArray) -> tuple[tuple[float, float], ...]:
+    return tuple((p.position.x, p.position.y) for p in msg.poses
+                 if math.isfinite(p.position.x) and math.isfinite(p.position.y))
+
+
+def ball_to_msg(ball: Ball, stamp: Time, z: float = 0.0) -> PointStamped:
+    zz = z if ball.active else NAN
+    return PointStamped(header=header(stamp), point=Point(x=float(ball.x), y=float(ball.y), z=zz))
+
+
+def msg_to_ball(msg: PointStamped) -> Ball:
+    if not (math.isfinite(msg.point.x) and math.isfinite(msg.point.y)):
+        return Ball()
+    return Ball(msg.point.x, msg.point.y)
+
+
+def point_to_msg(xy: tuple[float, float] | None, stamp: Time) -> PointStamped:
+    """A goal point; None becomes the NaN 'no goal'."""
+    x, y = (NAN, NAN) if xy is None else xy
+    return PointStamped(header=header(stamp), point=Point(x=float(x), y=float(y), z=0.0))
+
+
+def msg_to_point(msg: PointStamped) -> tuple[float, float] | None:
+    if not (math.isfinite(msg.point.x) and math.isfinite(msg.point.y)):
+        return None
+    return (msg.point.x, msg.point.y)
+
+
+# --- world -----------------------------------------------------------------------------
+def world_to_msgs(w: WorldSnapshot) -> tuple[PoseArray, PoseArray, PointStamped]:
+    stamp = sec_to_stamp(w.stamp)
+    return home_to_msg(w.home, stamp), opponents_to_msg(w.opponents, stamp), ball_to_msg(w.ball, stamp)
+
+
+def msgs_to_world(home: PoseArray, opponents: PoseArray, ball: PointStamped) -> WorldSnapshot:
+    return WorldSnapshot(stamp=stamp_to_sec(home.header.stamp), home=msg_to_home(home),
+                         opponents=msg_to_opponents(opponents), ball=msg_to_ball(ball))
+
+
+# --- commands and paths ----------------------------------------------------------------------
+def command_to_msg(c: Command) -> UInt8MultiArray:
+    return UInt8MultiArray(data=bytes([c.way, c.power]))
+
+
+def msg_to_command(msg: UInt8MultiArray) -> Command:
+    """Raises ValueError for anything but [way 1..9, power 0..10]."""
+    data = bytes(msg.data)
+    if len(data) != 2:
+        raise ValueError(f'command must have 2 bytes [way, power], got {len(data)}')
+    return Command(data[0], data[1])
+
+
+def path_to_msg(points: Sequence[tuple[float, float]], stamp: Time) -> Path:
+    h = header(stamp)
+    return Path(header=h, poses=[PoseStamped(header=h, pose=pose_from_xy_yaw(x, y)) for x, y in points])
+
+
+def msg_to_path(msg: Path) -> list[tuple[float, float]]:
+    return [(p.pose.position.x, p.pose.position.y) for p in msg.poses]
+
+
+# --- camera ----------------------------------------------------------------------------
+def camera_to_info(cam: CameraModel, stamp: Time) -> CameraInfo:
+    info = CameraInfo(header=header(stamp, CAMERA_FRAME), height=cam.height, width=cam.width,
+                      distortion_model='plumb_bob')
+    info.d = [float(v) for v in cam.distortion]
+    info.k = [cam.fx, 0.0, cam.cx, 0.0, cam.fy, cam.cy, 0.0, 0.0, 1.0]
+    info.r = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
+    info.p = [cam.fx, 0.0, cam.cx, 0.0, 0.0, cam.fy, cam.cy, 0.0, 0.0, 0.0, 1.0, 0.0]
+    return info
+
+
+def info_to_camera(info: CameraInfo, pose: PoseStamped | None = None) -> CameraModel:
+    """A camera model from CameraInfo (and the camera's pose, default pose when None)."""
+    d = list(info.d) + [0.0] * 5
+    if info.distortion_model not in ('plumb_bob', 'rational_polynomial', ''):
+        raise ValueError(f'unsupported distortion model {info.distortion_model!r}')
+    k = info.k
+    cam = CameraModel(int(info.width), int(info.height), k[0], k[4], k[2], k[5],
+                      tuple(float(v) for v in d[:5]))
+    if pose is not None:
+        p, o = pose.pose.position, pose.pose.orientation
+        cam = cam.with_pose((p.x, p.y, p.z), (o.x, o.y, o.z, o.w))
+    return cam
+
+
+def camera_pose_msg(cam: CameraModel, stamp: Time) -> PoseStamped:
+    x, y, z = cam.position
+    qx, qy, qz, qw = cam.orientation
+    return PoseStamped(header=header(stamp),
+                       pose=Pose(position=Point(x=x, y=y, z=z),
+                                 orientation=Quaternion(x=qx, y=qy, z=qz, w=qw)))
+
+
+def image_to_msg(rgb, stamp: Time):
+    """An HxWx3 uint8 array as an rgb8 Image (tobytes: assigning the array is ~1000x slower)."""
+    from sensor_msgs.msg import Image
+    h, w = rgb.shape[:2]
+    return Image(header=header(stamp, CAMERA_FRAME), height=h, width=w, encoding='rgb8',
+                 is_bigendian=0, step=w * 3, data=rgb.tobytes())
+
+
+def msg_to_image(msg):
+    """An rgb8/bgr8 Image as an HxWx3 uint8 RGB array (a view when already rgb8)."""
+    import numpy as np
+    if msg.encoding not in ('rgb8', 'bgr8'):
+        raise ValueError(f'unsupported image encoding {msg.encoding!r} (need rgb8 or bgr8)')
+    buf = np.frombuffer(msg.data, dtype=np.uint8)
+    img = buf.reshape(msg.height, msg.step)[:, :msg.width * 3].reshape(msg.height, msg.width, 3)
+    return img[:, :, ::-1] if msg.encoding == 'bgr8' else img

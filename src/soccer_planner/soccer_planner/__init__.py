@@ -1,0 +1,1 @@
+"""Cellular-automaton path planner of chapter 4."""

@@ -1,0 +1,1 @@
+"""pymunk simulator replacing the camera and the radio; the one-command match."""

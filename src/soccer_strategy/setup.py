@@ -1,0 +1,25 @@
+from setuptools import find_packages, setup
+
+package_name = 'soccer_strategy'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test', 'tests']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=False,
+    maintainer='Soccer stack maintainers',
+    maintainer_email='maintainers@soccer-stack.org',
+    description='Behaviours, roles and the director of chapter 5.',
+    license='Apache-2.0',
+    python_requires='>=3.10',
+    entry_points={
+        'console_scripts': [
+            'soccer-strategy = soccer_strategy.node:main',
+        ],
+    },
+)

@@ -1,0 +1,1 @@
+"""Behaviours, roles and the director of chapter 5."""

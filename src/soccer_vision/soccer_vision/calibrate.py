@@ -1,0 +1,8 @@
+"""Placeholder until issue 8 builds it."""
+import sys
+
+from soccer_msgs_py.node_runner import not_built
+
+
+def main() -> None:
+    sys.exit(not_built('soccer-vision-calibrate', 8))
