@@ -1,8 +1,333 @@
-"""Placeholder until issue 9 builds it."""
+"""`soccer-match`: the whole stack in one command.
+
+Starts the recorder, simulator, vision, planner, strategy and RF bridge as separate processes
+on simulated time, in one DDS domain, the bridge wired to the simulator's `socket://` receiver
+as it would be to a serial port. Shows time and score while it runs; at the end (or Ctrl-C)
+stops every child cleanly, the recorder last, and prints the summary (also written as JSON).
+A child that dies stops the match: it says which and why, and exits non-zero.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
 import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+from typing import Any
 
-from soccer_msgs_py.node_runner import not_built
+from .match_config import (Disturbances, MatchConfig, child_specs, choose_rf_port,
+                           default_domain, match_env, parse_resolution)
+from .match_stats import latency_figures, progress_line, result_of
+from .match_supervisor import Supervisor
+
+PROG = 'soccer-match'
+# A stack that produces no sim time for this long (wall seconds) has hung.
+STALL_TIMEOUT_S = 60.0
 
 
-def main() -> None:
-    sys.exit(not_built('soccer-match', 9))
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog=PROG, description=__doc__.split('\n\n')[0])
+    p.add_argument('--duration', type=float, default=60.0,
+                   help='match length in simulated seconds (wall seconds with --hardware)')
+    p.add_argument('--seed', type=int, default=1)
+    p.add_argument('--opponent', choices=('idle', 'chasers'), default='chasers')
+    p.add_argument('--resolution', default='320x240', help='camera WxH (default 320x240)')
+    p.add_argument('--real-time-factor', type=float, default=1.0,
+                   help='simulated seconds per wall second the simulator aims for')
+    p.add_argument('--record', metavar='DIR', help='record every topic to this rosbag2 (MCAP) dir')
+    p.add_argument('--summary', metavar='FILE', help='write the summary as JSON here')
+    p.add_argument('--domain', type=int, help='ROS domain id (default: ROS_DOMAIN_ID or a free one)')
+    p.add_argument('--rf-port', type=int, help='TCP port of the simulated radio (default 7424 or a free one)')
+    g = p.add_argument_group('camera disturbances (simulator)')
+    g.add_argument('--noise', type=float, help='pixel noise standard deviation (grey levels)')
+    g.add_argument('--gain', type=float, help='lighting gain (1.0 = none, 0.7 = 30%% darker)')
+    g.add_argument('--cast', help='colour cast as R,G,B gains, e.g. 1.1,1.0,0.9')
+    g.add_argument('--blur', type=float, help='blur sigma in pixels')
+    g.add_argument('--distortion', type=float, help='radial distortion k1 of the lens')
+    h = p.add_argument_group('real hardware')
+    h.add_argument('--hardware', action='store_true',
+                   help='no simulator: camera from OpenCV capture, bridge on a serial port')
+    h.add_argument('--camera-device', default='0', help='OpenCV capture device index or URL')
+    h.add_argument('--serial-port', default='/dev/ttyUSB0', help="the radio's serial port")
+    p.add_argument('--params', action='append', default=[], metavar='NODE=FILE',
+                   help='a --params-file for one node (sim, vision, planner, strategy, rf_bridge, capture)')
+    p.add_argument('--log-dir', help="where the children's output goes (default: a temp dir)")
+    p.add_argument('--no-progress', action='store_true', help='no progress line')
+    return p
+
+
+def config_from_args(a: argparse.Namespace) -> MatchConfig:
+    w, h = parse_resolution(a.resolution)
+    cast = None
+    if a.cast:
+        cast = tuple(float(v) for v in a.cast.split(','))
+        if len(cast) != 3:
+            raise ValueError('--cast needs three numbers R,G,B')
+    params = {}
+    for item in a.params:
+        name, _, path = item.partition('=')
+        if not path:
+            raise ValueError(f'--params wants NODE=FILE, got {item!r}')
+        params[name] = path
+    if a.duration <= 0:
+        raise ValueError('--duration must be positive')
+    if a.real_time_factor <= 0:
+        raise ValueError('--real-time-factor must be positive')
+    return MatchConfig(duration=a.duration, seed=a.seed, opponent=a.opponent, width=w, height=h,
+                       real_time_factor=a.real_time_factor, record=a.record, summary=a.summary,
+                       domain=a.domain, rf_port=a.rf_port,
+                       disturbances=Disturbances(a.noise, a.gain, cast, a.blur, a.distortion),
+                       hardware=a.hardware, camera_device=a.camera_device,
+                       serial_port=a.serial_port, params_files=params, log_dir=a.log_dir,
+                       progress=not a.no_progress)
+
+
+def recorded_messages(record: str | None) -> int | None:
+    """Messages in the finished recording (from its metadata.yaml), None if unreadable."""
+    if not record:
+        return None
+    try:
+        import yaml
+        meta = yaml.safe_load((Path(record) / 'metadata.yaml').read_text())
+        return int(meta['rosbag2_bagfile_information']['message_count'])
+    except Exception:
+        return None
+
+
+def air_latency(rf_history: list[dict]) -> dict:
+    """The bridge's own figures of command age (arrival to first byte on the wire).
+
+    Read from /rf/status: any value whose key mentions 'age' and a percentile or median.
+    """
+    out: dict[str, Any] = {}
+    if not rf_history:
+        return out
+    last = rf_history[-1]
+    for name, values in last.items():
+        for k, v in values.items():
+            kl = k.lower()
+            if 'age' in kl or 'latency' in kl or 'use' in kl or 'bytes' in kl:
+                try:
+                    out[f'{name}: {k}'] = float(v)
+                except ValueError:
+                    out[f'{name}: {k}'] = v
+    return out
+
+
+class Match:
+    """One multi-process match; `run()` returns the process exit status."""
+
+    def __init__(self, cfg: MatchConfig, out=sys.stderr) -> None:
+        self.cfg = cfg
+        self.out = out
+        self.stop_requested = threading.Event()
+        self.end_reason = ''
+        self.failed_child: str | None = None
+        self.summary: dict[str, Any] = {}
+
+    def say(self, text: str) -> None:
+        print(f'{PROG}: {text}', file=self.out, flush=True)
+
+    def run(self) -> int:
+        import rclpy
+        from rclpy.context import Context
+        from rclpy.executors import SingleThreadedExecutor
+
+        from .match_monitor import MatchMonitor
+
+        cfg = self.cfg
+        domain = cfg.domain if cfg.domain is not None else default_domain()
+        rf_port = choose_rf_port(cfg.rf_port)
+        if cfg.record and Path(cfg.record).exists():
+            self.say(f'cannot start: recording directory {cfg.record} exists already')
+            return 2
+        if cfg.record:
+            Path(cfg.record).parent.mkdir(parents=True, exist_ok=True)
+        log_dir = Path(cfg.log_dir or tempfile.mkdtemp(prefix='soccer-match-'))
+        env = match_env(domain)
+        os.environ.update({k: env[k] for k in ('FASTRTPS_DEFAULT_PROFILES_FILE',
+                                               'RMW_IMPLEMENTATION') if k in env})
+        os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+        sup = Supervisor(log_dir, env)
+        ctx = Context()
+        rclpy.init(context=ctx, domain_id=domain)
+        monitor = MatchMonitor(context=ctx)
+        executor = SingleThreadedExecutor(context=ctx)
+        executor.add_node(monitor)
+        self.say(f'domain {domain}, logs in {log_dir}' + (f', recording to {cfg.record}' if cfg.record else ''))
+        wall0 = time.monotonic()
+        cpu0 = os.times()
+        rc = 0
+        try:
+            for spec in child_specs(cfg, rf_port):
+                sup.start(spec)
+            rc = self._watch(sup, monitor, executor, wall0)
+            wall = time.monotonic() - wall0
+        finally:
+            self.say('stopping' + (f' ({self.end_reason})' if self.end_reason else ''))
+            cpu_final = {c.name: c.cpu_seconds() for c in sup.children}
+            sup.stop_all(last=('recorder',))
+            # Last messages in flight.
+            for _ in range(5):
+                executor.spin_once(timeout_sec=0.01)
+        codes = {c.name: c.popen.returncode for c in sup.children}
+        unclean = [c for c in sup.children if c.popen.returncode not in (0, None)
+                   and c.name != self.failed_child]
+        if unclean and rc == 0:
+            self.say('children that did not stop cleanly: '
+                     + ', '.join(f'{c.name} ({c.why()})' for c in unclean))
+            rc = 1
+        cpu = {n: round(v, 3) for n, v in cpu_final.items() if v is not None}
+        stack_cpu = sum(v for n, v in cpu.items() if n != 'recorder')
+        self.summary = self._summary(monitor, wall, cpu, stack_cpu, codes, domain, log_dir,
+                                     rf_port, os.times().user - cpu0.user)
+        executor.shutdown()
+        monitor.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+        self._report()
+        return rc
+
+    def _watch(self, sup: Supervisor, monitor, executor, wall0: float) -> int:
+        cfg = self.cfg
+        last_progress = 0.0
+        last_sim, last_advance = -1.0, time.monotonic()
+        tty = self.out.isatty() if hasattr(self.out, 'isatty') else False
+        while True:
+            executor.spin_once(timeout_sec=0.05)
+            now = time.monotonic()
+            dead = sup.dead()
+            if dead is not None:
+                self.failed_child = dead.name
+                self.end_reason = f'{dead.name} died ({dead.why()})'
+                if cfg.progress and tty:
+                    print(file=self.out)
+                self.say(f'{dead.name} died ({dead.why()}); its last output:')
+                tail = dead.tail()
+                for line in (tail.splitlines() or ['(none)']):
+                    print(f'  {dead.name}| {line}', file=self.out)
+                return 1
+            if self.stop_requested.is_set():
+                self.end_reason = 'interrupted'
+                return 0
+            t = monitor.sim_time if not cfg.hardware else now - wall0
+            if t >= cfg.duration:
+                self.end_reason = 'duration reached'
+                return 0
+            if t > last_sim:
+                last_sim, last_advance = t, now
+            elif now - last_advance > STALL_TIMEOUT_S:
+                self.end_reason = f'no simulated time for {STALL_TIMEOUT_S:.0f} s'
+                self.say(f'stack stalled: {self.end_reason}')
+                return 1
+            if cfg.progress and now - last_progress >= (0.5 if tty else 10.0):
+                last_progress = now
+                rtf = t / (now - wall0) if now > wall0 else None
+                line = progress_line(t, cfg.duration, monitor.goals.score, monitor.frames(), rtf)
+                print(('\r' + line + '   ') if tty else line, end='' if tty else '\n',
+                      file=self.out, flush=True)
+        # not reached
+
+    def _summary(self, monitor, wall: float, cpu: dict, stack_cpu: float, codes: dict,
+                 domain: int, log_dir: Path, rf_port: int, own_cpu: float) -> dict:
+        cfg = self.cfg
+        sim_time = monitor.sim_time if not cfg.hardware else wall
+        frames = monitor.frames()
+        rec_msgs = recorded_messages(cfg.record)
+        if rec_msgs is not None:
+            frames['recorder'] = rec_msgs
+        score = list(monitor.goals.score)
+        return {
+            'score': score,
+            'goals': monitor.goals.goals,
+            'result': result_of(score),
+            'duration': round(sim_time, 3),
+            'requested_duration': cfg.duration,
+            'seed': cfg.seed,
+            'opponent': cfg.opponent,
+            'resolution': f'{cfg.width}x{cfg.height}',
+            'mode': 'hardware' if cfg.hardware else 'multi-process',
+            'frames': frames,
+            'dropped': monitor.dropped(),
+            'compute_latency': latency_figures(monitor.compute_lat.latencies),
+            'vision_latency': latency_figures(monitor.vision_lat.latencies),
+            'air_latency': air_latency(monitor.rf_history),
+            'cpu_seconds': cpu,
+            'cpu_cores': round(stack_cpu / wall, 3) if wall > 0 else None,
+            'monitor_cpu_seconds': round(own_cpu, 3),
+            'wall_time': round(wall, 3),
+            'real_time_factor': round(sim_time / wall, 3) if wall > 0 else None,
+            'record': str(Path(cfg.record).resolve()) if cfg.record else None,
+            'end': self.end_reason,
+            'failed': self.failed_child,
+            'exit_codes': codes,
+            'domain': domain,
+            'rf_port': rf_port,
+            'logs': str(log_dir),
+        }
+
+    def _report(self) -> None:
+        s = self.summary
+        if self.cfg.summary:
+            Path(self.cfg.summary).parent.mkdir(parents=True, exist_ok=True)
+            Path(self.cfg.summary).write_text(json.dumps(s, indent=2) + '\n')
+        print(file=self.out)
+        print(format_summary(s), file=self.out, flush=True)
+
+
+def format_summary(s: dict) -> str:
+    goals = ', '.join(f"{g['team']} {g['time']:.1f}s" for g in s.get('goals', [])) or 'none'
+    cl, vl = s.get('compute_latency', {}), s.get('vision_latency', {})
+
+    def lat(d: dict) -> str:
+        if not d or d.get('p50_ms') is None:
+            return 'n/a'
+        return f"p50 {d['p50_ms']:.1f} ms, p95 {d['p95_ms']:.1f} ms ({d['samples']} frames)"
+    lines = [
+        f"score      {s['score'][0]}:{s['score'][1]}  ({s.get('result', '')}, "
+        f"{s.get('opponent', '')} opponents, seed {s.get('seed')})",
+        f"goals      {goals}",
+        f"duration   {s['duration']:.1f} s simulated in {s.get('wall_time', 0):.1f} s wall"
+        f" (x{s.get('real_time_factor') or 0:.2f})",
+        'frames     ' + ', '.join(f'{k} {v}' for k, v in s.get('frames', {}).items()),
+        'dropped    ' + ', '.join(f'{k} {v}' for k, v in s.get('dropped', {}).items()),
+        f"compute    image -> strategy output: {lat(cl)}",
+        f"vision     image -> vision output:   {lat(vl)}",
+    ]
+    air = s.get('air_latency') or {}
+    if air:
+        lines.append('air        ' + ', '.join(f'{k} {v}' for k, v in air.items()))
+    if s.get('cpu_cores') is not None:
+        lines.append(f"cpu        {s['cpu_cores']:.2f} cores for the stack: "
+                     + ', '.join(f'{k} {v:.1f}s' for k, v in s.get('cpu_seconds', {}).items()))
+    lines.append(f"record     {s.get('record') or '(not recorded)'}")
+    lines.append(f"end        {s.get('end', '')}")
+    return '\n'.join(lines)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        cfg = config_from_args(args)
+    except ValueError as e:
+        parser.error(str(e))
+    match = Match(cfg)
+
+    def on_signal(signum: int, _frame: Any) -> None:
+        match.stop_requested.set()
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    try:
+        rc = match.run()
+    except KeyboardInterrupt:
+        rc = 130
+    sys.exit(rc)
+
+
+if __name__ == '__main__':
+    main()

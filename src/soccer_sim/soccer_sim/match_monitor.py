@@ -1,0 +1,141 @@
+"""The match's own observer node: counts frames per node and measures latencies.
+
+It listens the way any user's tool would, through the topics of INTERFACES.md: /clock, the
+camera image (raw CDR, only its stamp is read), ground truth, vision, paths, commands, the
+strategy's status (its header stamp is the stamp of the image it was made from) and the RF
+bridge's status (the bridge's own measure of command age to the first byte on the wire).
+"""
+from __future__ import annotations
+
+import struct
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseArray
+from nav_msgs.msg import Path
+from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Image
+from std_msgs.msg import UInt8MultiArray
+
+from soccer_msgs_py import topics
+from soccer_msgs_py.convert import stamp_to_ns, stamp_to_sec
+from soccer_msgs_py.qos import SENSOR_SUB
+
+from .match_stats import GoalLog, StampMatcher, dropped
+
+# Best effort matches every publisher (reliable or not); deep enough for bursts.
+ANY_SUB = QoSProfile(depth=50, history=HistoryPolicy.KEEP_LAST,
+                     reliability=ReliabilityPolicy.BEST_EFFORT)
+
+
+def cdr_header_stamp_ns(data: bytes) -> int:
+    """The header stamp of a serialized message that starts with std_msgs/Header.
+
+    CDR: 4 bytes of encapsulation (byte 1 is 1 for little endian), then int32 sec and
+    uint32 nanosec. Reading 12 bytes beats deserialising a 230 kB image.
+    """
+    fmt = '<iI' if data[1] == 1 else '>iI'
+    sec, nsec = struct.unpack_from(fmt, data, 4)
+    return sec * 1_000_000_000 + nsec
+
+
+def parse_diagnostics(msg: DiagnosticArray) -> dict[str, dict[str, str]]:
+    """{status name: {key: value}} of one DiagnosticArray."""
+    return {s.name: {kv.key: kv.value for kv in s.values} for s in msg.status}
+
+
+class MatchMonitor(Node):
+    def __init__(self, robot_ids=(0, 1, 2), keep_stamps: int = 100_000, **kwargs) -> None:
+        super().__init__('soccer_match_monitor', **kwargs)
+        self.wall = time.monotonic
+        self.sim_time = 0.0
+        self.clock_seen = False
+        self.goals = GoalLog()
+        self.image_stamps: list[int] = []
+        self.truth_stamps: list[int] = []
+        self.vision_stamps: list[int] = []
+        self.strategy_stamps: list[int] = []
+        self.counts = {'sim': 0, 'vision': 0, 'planner': 0, 'strategy': 0, 'commands': 0,
+                       'rf_status': 0}
+        self.vision_lat = StampMatcher()
+        self.compute_lat = StampMatcher()
+        self.rf_status: dict[str, dict[str, str]] = {}
+        self.rf_history: list[dict[str, dict[str, str]]] = []
+        self.strategy_status: dict[str, dict[str, str]] = {}
+        self._keep = keep_stamps
+        self.create_subscription(Clock, topics.CLOCK, self._on_clock, ANY_SUB)
+        self.create_subscription(UInt8MultiArray, topics.GAME_SCORE, self._on_score, ANY_SUB)
+        self.create_subscription(Image, topics.CAMERA_IMAGE, self._on_image, SENSOR_SUB, raw=True)
+        self.create_subscription(PoseArray, topics.SIM_GROUND_TRUTH, self._on_truth, ANY_SUB)
+        self.create_subscription(PoseArray, topics.VISION_HOME, self._on_vision, ANY_SUB)
+        self.create_subscription(DiagnosticArray, topics.STRATEGY_STATUS, self._on_strategy,
+                                 ANY_SUB)
+        self.create_subscription(DiagnosticArray, topics.RF_STATUS, self._on_rf, ANY_SUB)
+        for n in robot_ids:
+            self.create_subscription(Path, topics.robot_path(n), self._on_path, ANY_SUB)
+            self.create_subscription(UInt8MultiArray, topics.robot_command(n), self._on_command,
+                                     ANY_SUB)
+
+    # --- callbacks -----------------------------------------------------------------------
+    def _on_clock(self, msg: Clock) -> None:
+        self.sim_time = stamp_to_sec(msg.clock)
+        self.clock_seen = True
+
+    def _on_score(self, msg: UInt8MultiArray) -> None:
+        data = bytes(msg.data)
+        if len(data) >= 2:
+            self.goals.update(data[0], data[1], self.sim_time)
+
+    def _on_image(self, data: bytes) -> None:
+        stamp = cdr_header_stamp_ns(data)
+        self._append(self.image_stamps, stamp)
+        self.counts['sim'] += 1
+        now = self.wall()
+        self.vision_lat.source(stamp, now)
+        self.compute_lat.source(stamp, now)
+
+    def _on_truth(self, msg: PoseArray) -> None:
+        self._append(self.truth_stamps, stamp_to_ns(msg.header.stamp))
+
+    def _on_vision(self, msg: PoseArray) -> None:
+        stamp = stamp_to_ns(msg.header.stamp)
+        self._append(self.vision_stamps, stamp)
+        self.counts['vision'] += 1
+        self.vision_lat.answer(stamp, self.wall())
+
+    def _on_strategy(self, msg: DiagnosticArray) -> None:
+        stamp = stamp_to_ns(msg.header.stamp)
+        self._append(self.strategy_stamps, stamp)
+        self.counts['strategy'] += 1
+        self.compute_lat.answer(stamp, self.wall())
+        self.strategy_status = parse_diagnostics(msg)
+
+    def _on_rf(self, msg: DiagnosticArray) -> None:
+        self.counts['rf_status'] += 1
+        self.rf_status = parse_diagnostics(msg)
+        self.rf_history.append(self.rf_status)
+        del self.rf_history[:-400]
+
+    def _on_path(self, _msg: Path) -> None:
+        self.counts['planner'] += 1
+
+    def _on_command(self, _msg: UInt8MultiArray) -> None:
+        self.counts['commands'] += 1
+
+    def _append(self, lst: list[int], stamp: int) -> None:
+        lst.append(stamp)
+        if len(lst) > self._keep:
+            del lst[: len(lst) - self._keep]
+
+    # --- figures ----------------------------------------------------------------------
+    def frames(self) -> dict[str, int]:
+        return {'sim': self.counts['sim'], 'vision': self.counts['vision'],
+                'planner': self.counts['planner'], 'strategy': self.counts['strategy'],
+                'rf_bridge': self.counts['commands']}
+
+    def dropped(self) -> dict[str, int]:
+        produced = set(self.image_stamps) | set(self.truth_stamps)
+        return {'vision': dropped(produced, self.vision_stamps),
+                'strategy': dropped(self.vision_stamps, self.strategy_stamps)}
