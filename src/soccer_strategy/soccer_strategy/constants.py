@@ -1,0 +1,111 @@
+"""Every timing and threshold of the strategy, with the thesis section it comes from.
+
+Where the thesis gives a number it is quoted; where it gives none (or only a figure that is
+missing from the text) the value is ours, marked "ours", and tuned in self-play
+(tools/selfplay.py). Distances the thesis gives in pixels are converted with its own scale:
+320 px span the 40 grid columns (thesis 4.2: 8 px cells), so 1 px = FIELD.length / 320.
+"""
+from __future__ import annotations
+
+import math
+
+from soccer_msgs_py.geometry import FIELD
+
+# Thesis 4.2: the 320 px image width holds the 40 cells of 8 px across the field's length.
+METRES_PER_PIXEL = FIELD.length / 320.0
+
+
+def px(pixels: float) -> float:
+    """A thesis distance in pixels, in metres."""
+    return pixels * METRES_PER_PIXEL
+
+
+# --- behaviour locks (thesis 5.2.1): a behaviour cannot be switched off before these ---------
+SHOOT_TIME = 0.500            # 5.2.1.2 Shoot, 500 ms
+GOTO_TIME = 0.100             # 5.2.1.3 Go to Destination, 100 ms
+DO_ANGLE_TIME = 0.700         # 5.2.1.4 Do Angle, 700 ms
+TURN_TIME = 0.500             # 5.2.1.5 Turn, 500 ms
+FORWARD_TURN_TIME = 0.700     # 5.2.1.6 Forward Turn, 700 ms
+OPPONENT_TURN_TIME = 0.500    # 5.2.1.7 Opponent Turn, 500 ms
+FORWARD_OPP_TURN_TIME = 0.500  # 5.2.1.8 Forward Opponent Turn, 500 ms
+STOP_TIME = 0.0               # 5.2.1.9 Stop: no lock given; it is re-chosen every image
+KEEPER_PATH_TIME = 0.0        # 5.2.1.10 Keeper Path: no lock given
+
+# --- behaviour parameters -------------------------------------------------------------------
+SHOOT_WAY, SHOOT_POWER = 8, 10      # 5.2.1.2: forward at maximum power
+TURN_POWER = 10                     # 5.2.1.5: "with full speed"
+FORWARD_TURN_POWER = 1              # 5.2.1.6: 7/9 at power 1, a circle about a robot wide
+KEEPER_NEAR = px(16)                # 5.2.1.10: h under 16 px -> power 3, else 6
+KEEPER_SLOW_POWER = 3               # 5.2.1.10
+KEEPER_FAST_POWER = 6               # 5.2.1.10
+KEEPER_DEADBAND = 0.012             # ours: closer than this the keeper Stops (5.2.2.4)
+DO_ANGLE_TOLERANCE = math.radians(12)   # ours: Do Angle is done when within this
+
+# The behaviour manager ends a behaviour that makes no progress (5.2.1.1): a moving command
+# held this long with the robot moving less than these is "stalled".
+STALL_TIME = 1.0              # ours
+STALL_DISTANCE = 0.015        # ours, metres
+STALL_ANGLE = math.radians(8)  # ours
+
+# --- movement (thesis 4.3.2, Figures 4.11 to 4.14) ------------------------------------------
+FORWARD_ANGLE = math.radians(15)    # 4.3.2 part two: c under 15 deg -> 8 at full power
+BACKWARD_ANGLE = math.radians(165)  # 4.3.2 part two: c in 165..180 deg -> 2 at full power
+FULL_POWER = 10
+# Figure 4.14 (missing from the text): power by angle c for 4/6. The text gives "30 deg ->
+# about 30 %" and "90..120 deg -> 4"; the steps between are ours. Upper bounds in degrees.
+POWER_BY_ANGLE: tuple[tuple[float, int], ...] = (
+    (30.0, 3), (60.0, 3), (90.0, 4), (120.0, 4), (150.0, 5), (180.0, 6))
+# Part one, run-fast switch: fast (7/9) only when nothing is this near (ours).
+RUN_FAST_CLEAR_BALL = 0.25
+RUN_FAST_CLEAR_ROBOT = 0.22
+RUN_FAST_CLEAR_WALL = 0.14
+# 7/9 turn only while the path cell is within this of the heading; beyond it the robot turns
+# on the spot even when running fast (ours: a 7/9 curve cannot reach a cell behind it).
+RUN_FAST_MAX_ANGLE = math.radians(75)
+# How far along the path the steering point is taken (ours: the next cell is ~5 cm away,
+# shorter than the robot, so aiming at it makes the heading jitter).
+PATH_LOOKAHEAD = 0.09
+# A path is used only when its end is this near the goal we asked for (ours).
+PATH_GOAL_MATCH = 0.10
+# Go to Destination is done within this of its target (ours: about one grid cell).
+ARRIVE_DISTANCE = 0.045
+
+# --- world model (thesis 5.4) ---------------------------------------------------------------
+BALL_PREDICT_TIME = 1.0       # 5.4.1: "future position of the ball (1 second later)"
+BALL_STUCK_TIME = 2.0         # 5.2.2.5, 5.4.1: stuck when it has not moved for 2 s
+BALL_STUCK_DISTANCE = 0.02    # ours: "not moved" means less than this in the 2 s
+BALL_VELOCITY_WINDOW = 0.20   # ours: the old centre is the one this long ago
+BALL_MOVING_SPEED = 0.05      # ours: slower than this, the ball has no direction line
+
+# --- roles (thesis 5.2.2) -------------------------------------------------------------------
+FORWARD_ROLE_TIME = 0.500     # 5.2.2.2: "This Role takes 500ms"
+WAIT_ROLE_TIME = 0.200        # 5.2.2.10: all stop 200 ms after a goal
+ROLE_TIME = 0.300             # ours: the other roles give no time; a short hold
+BEHIND_BALL = 0.085           # ours: the Take Score point is this far behind the ball
+BEHIND_TOLERANCE = 0.045      # ours: "at" the point behind the ball
+SHOOT_ALIGN = math.radians(20)    # ours: the ball is "in front" for a shot within this
+SHOOT_RANGE = 0.16            # ours: and nearer than this (centre to centre)
+PANIC_RANGE = 0.20            # ours: panic shoot when the ball is this near and in line
+PANIC_ALIGN = math.radians(25)    # ours
+GOAL_AIM_OFFSET = 0.13        # ours: G1, G2, G3 of Figure 5.11 at y = -0.13, 0, +0.13
+DRAG_AHEAD = 0.30             # ours: Defend drags the ball toward a point this far past it
+KEEP_AREA_DEPTH = 0.22        # ours: the keep area reaches this far out of the goal line
+KEEP_AREA_HALF_WIDTH = 0.32   # ours: and this far either side of the goal's centre
+KEEPER_LINE = 0.07            # ours: the keeper moves on x = home goal line + this
+KEEPER_PARALLEL = math.radians(20)  # ours: "parallel to the goal line" within this
+CORNER_WALL_MARGIN = 0.07     # ours: targets stay this far inside the walls (5.2.2.5)
+TAKE_ENEMY_BEHIND = 0.10      # ours: Take Ball target distance from the ball (5.2.2.7)
+OPPONENT_NEAR = 0.12          # ours: an opponent this near the ball (centres) takes it (5.3)
+WAIT_H1 = 0.30                # ours: Wait Ball target h1 ahead of the ball (5.2.2.8)
+WAIT_H2 = 0.30                # ours: Wait Ball target h2 behind the ball (5.2.2.8)
+WAIT_SAFE_AREA = 0.15         # ours: the waiting point holds while the ball stays this near
+WAIT_MIN_BALL_DISTANCE = 0.20  # ours: a waiting point keeps this far from the ball
+HIT_TOLERANCE = 0.500         # 5.2.2.9: "time tolerance of 500 ms for interception"
+HIT_HORIZON = 2.0             # ours: interceptions further ahead than this are not waited for
+ROBOT_SHOOT_SPEED = 0.6       # ours: robot speed at way 8 power 10 (m/s), for 5.2.2.9
+FORMATION_MID_X = -0.18       # ours: "the middle side of the field" (5.2.2.6)
+FORMATION_MID_Y = 0.35        # ours
+GOAL_JUMP = 0.40              # ours: a ball that jumps this far to the centre spot was reset
+
+# --- safety (thesis 3.3.3 and INTERFACES.md) ------------------------------------------------
+MAX_AGE = 0.5                 # ours: nothing older than this is acted on (node parameter)

@@ -1,0 +1,80 @@
+"""Level 3: the director of thesis 5.3 (Figure 5.27): labels NK, N1, N2 and roles by region.
+
+Regions are those of regions.py (Figure 5.26 as defined there).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from . import constants as C
+from . import regions as R
+from . import roles as Ro
+from .world_model import WorldModel, dist
+
+NK, N1, N2 = 'NK', 'N1', 'N2'
+
+
+@dataclass(frozen=True)
+class Decision:
+    labels: dict[int, str]        # robot id -> label (active robots only)
+    roles: dict[int, str]         # robot id -> role asked for
+    region: int | None            # the ball's region
+    goal: str | None = None       # 'home' or 'opponent' when the ball is in a goal
+
+
+def label_robots(world: WorldModel, keeper_id: int = 0) -> dict[int, str]:
+    """First part of Figure 5.27. NK is always the keeper robot. In regions 8 and 9 (and in
+    7, and when one player is not seen) the player nearest the ball is N1 (Robot Near Ball);
+    otherwise by side: in 3 or 5 the higher-numbered player is N1, in 4 or 6 the lower."""
+    labels: dict[int, str] = {}
+    players = sorted(r.id for r in world.robots if r.id != keeper_id)
+    active = {r.id: r for r in world.robots if r.active}
+    if keeper_id in active:
+        labels[keeper_id] = NK
+    act_players = [i for i in players if i in active]
+    if not act_players:
+        return labels
+    region = world.ball.region
+    if len(act_players) == 1 or len(players) != 2:
+        ordered = sorted(act_players, key=lambda i: dist(active[i].centre, world.ball.centre))
+    elif region in (R.HOME_UP, R.OPP_UP):
+        ordered = [players[1], players[0]]      # "Robot 2 is labeled as Robot N1"
+    elif region in (R.HOME_DOWN, R.OPP_DOWN):
+        ordered = [players[0], players[1]]      # "Robot 1 is labeled as Robot N1"
+    else:
+        ordered = sorted(act_players, key=lambda i: dist(active[i].centre, world.ball.centre))
+    labels[ordered[0]] = N1
+    if len(ordered) > 1:
+        labels[ordered[1]] = N2
+    return labels
+
+
+def decide(world: WorldModel, keeper_id: int = 0) -> Decision:
+    """Both parts of Figure 5.27; the ball must be active."""
+    labels = label_robots(world, keeper_id)
+    region = world.ball.region
+    by_label = {lab: i for i, lab in labels.items()}
+    roles: dict[int, str] = {}
+    goal = None
+    if region in (R.GOAL_HOME, R.GOAL_OPPONENT):
+        goal = 'opponent' if region == R.GOAL_HOME else 'home'
+        return Decision(labels, {i: Ro.FORMATION for i in labels}, region, goal)
+    if NK in by_label:
+        roles[by_label[NK]] = Ro.KEEPER
+    n1, n2 = by_label.get(N1), by_label.get(N2)
+    _, opp_d = world.nearest_opponent_to_ball()
+    if opp_d < C.OPPONENT_NEAR:
+        r1, r2 = Ro.TAKE_ENEMY, Ro.WAIT_BALL
+    elif region in (R.HOME_UP, R.HOME_DOWN, R.KEEP_AREA):
+        r1, r2 = Ro.DEFEND, Ro.WAIT_BALL
+    elif region in (R.WALL_HOME, R.WALL_OPPONENT):
+        r1, r2 = Ro.TAKE_CORNER, Ro.WAIT_BALL
+    else:  # 5 or 6
+        r1, r2 = Ro.FORWARD, Ro.WAIT_BALL
+        if n2 is not None and Ro.ball_approaching(world.robots[n2], world):
+            r1, r2 = Ro.WAIT_BALL, Ro.WAIT_SHOOT
+    if n1 is not None:
+        roles[n1] = r1
+    if n2 is not None:
+        roles[n2] = r2
+    return Decision(labels, roles, region, goal)

@@ -1,0 +1,89 @@
+"""Moving a robot on a field (thesis 4.3.2, Figures 4.11 to 4.14): (way, power) from angles.
+
+Part one is the run-fast switch, part two the way from the angle c between the heading a and
+the direction b to the next path cell, part three the power from c. Ways are those of the RF
+table (INTERFACES.md): 4 turn left, 6 turn right, 7 forward left (left wheel at power, right
+full), 9 forward right; so for 7 and 9 a smaller power turns sharper ("the other way round").
+"""
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+from soccer_msgs_py.geometry import FIELD, normalize_angle
+from soccer_msgs_py.types import STOP, Command
+
+from . import constants as C
+from .world_model import Point, RobotState, WorldModel, angle_to, dist
+
+
+def power_for_angle(c: float) -> int:
+    """Figure 4.14: the turning power for 4/6 from |c| (radians)."""
+    deg = math.degrees(abs(c))
+    for upper, power in C.POWER_BY_ANGLE:
+        if deg <= upper:
+            return power
+    return C.POWER_BY_ANGLE[-1][1]
+
+
+def fast_power(c: float) -> int:
+    """The power byte for 7/9: the wheel it drives is the inner one, so it is reversed."""
+    return max(1, C.FULL_POWER - power_for_angle(c))
+
+
+def wall_distance(p: Point) -> float:
+    return min(FIELD.half_length - abs(p[0]), FIELD.half_width - abs(p[1]))
+
+
+def run_fast(robot: RobotState, world: WorldModel) -> bool:
+    """Part one (Figure 4.11): fast only when no ball, wall, corner or robot is near."""
+    c = robot.centre
+    if world.ball.active and dist(c, world.ball.centre) < C.RUN_FAST_CLEAR_BALL:
+        return False
+    if wall_distance(c) < C.RUN_FAST_CLEAR_WALL:  # a corner is two walls: covered too
+        return False
+    others = [o for o in world.opponents]
+    others += [r.centre for r in world.robots if r.active and r.id != robot.id]
+    return all(dist(c, o) >= C.RUN_FAST_CLEAR_ROBOT for o in others)
+
+
+def way_for(heading: float, bearing: float, fast: bool) -> Command:
+    """Parts two and three (Figures 4.12 to 4.14) for a target direction `bearing`."""
+    d = normalize_angle(bearing - heading)  # > 0: the target is to the left
+    c = abs(d)
+    if c < C.FORWARD_ANGLE:
+        return Command(8, C.FULL_POWER)
+    if c >= C.BACKWARD_ANGLE:
+        return Command(2, C.FULL_POWER)
+    if fast and c <= C.RUN_FAST_MAX_ANGLE:
+        return Command(7 if d > 0 else 9, fast_power(c))
+    return Command(4 if d > 0 else 6, power_for_angle(c))
+
+
+def turn_on_spot(heading: float, bearing: float, tolerance: float = C.DO_ANGLE_TOLERANCE) -> Command:
+    """Do Angle (Figure 5.5): 4 or 6 with the power of Figure 4.14; Stop once within tolerance."""
+    d = normalize_angle(bearing - heading)
+    if abs(d) < tolerance:
+        return STOP
+    return Command(4 if d > 0 else 6, power_for_angle(d))
+
+
+def steer_point(robot: RobotState, path: Sequence[Point] | None, goal: Point) -> Point:
+    """Where to head: a point PATH_LOOKAHEAD along the planner's path, or the goal itself.
+
+    The path is used only when it ends near the goal asked for (an old path is for an old goal).
+    """
+    if not path or dist(path[-1], goal) > C.PATH_GOAL_MATCH:
+        return goal
+    for p in path[1:]:
+        if dist(robot.centre, p) >= C.PATH_LOOKAHEAD:
+            return p
+    return path[-1] if len(path) > 1 else goal
+
+
+def go_to(robot: RobotState, world: WorldModel, path: Sequence[Point] | None, goal: Point) -> Command:
+    """Go to Destination's command for this image."""
+    if dist(robot.centre, goal) < C.ARRIVE_DISTANCE:
+        return STOP
+    p = steer_point(robot, path, goal)
+    return way_for(robot.heading, angle_to(robot.centre, p), run_fast(robot, world))

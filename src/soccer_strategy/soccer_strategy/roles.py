@@ -1,0 +1,340 @@
+"""Level 2: the nine roles of thesis 5.2.2 and the role manager (Figure 5.10).
+
+Each role is a function of (robot, world, memory) giving the behaviour Request for this image;
+`memory` is the role's own scratch dict, cleared when the role changes (waiting points, stages).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable
+
+from soccer_msgs_py.geometry import FIELD, normalize_angle
+
+from . import behaviours as B
+from . import constants as C
+from .regions import WALL_HOME
+from .world_model import (ENEMY_GOAL, HOME_GOAL, Line, Point, RobotState, WorldModel, angle_to,
+                          dist, intersection)
+
+FORWARD = 'Forward'
+DEFEND = 'Defend'
+KEEPER = 'Keeper'
+TAKE_CORNER = 'TakeCorner'
+FORMATION = 'Formation'
+TAKE_ENEMY = 'TakeEnemy'
+WAIT_BALL = 'WaitBall'
+WAIT_SHOOT = 'WaitShoot'
+WAIT = 'Wait'
+
+ROLE_LOCK: dict[str, float] = {
+    FORWARD: C.FORWARD_ROLE_TIME, WAIT: C.WAIT_ROLE_TIME, DEFEND: C.ROLE_TIME,
+    KEEPER: C.ROLE_TIME, TAKE_CORNER: C.ROLE_TIME, FORMATION: C.ROLE_TIME,
+    TAKE_ENEMY: C.ROLE_TIME, WAIT_BALL: C.ROLE_TIME, WAIT_SHOOT: C.ROLE_TIME,
+}
+
+Memory = dict
+
+
+# --- small geometry helpers ------------------------------------------------------------------
+def _unit(v: Point) -> Point:
+    n = math.hypot(*v)
+    return (1.0, 0.0) if n < 1e-9 else (v[0] / n, v[1] / n)
+
+
+def clamp_inside(p: Point, margin: float = C.CORNER_WALL_MARGIN) -> Point:
+    hl, hw = FIELD.half_length - margin, FIELD.half_width - margin
+    return (min(max(p[0], -hl), hl), min(max(p[1], -hw), hw))
+
+
+def faces(robot: RobotState, p: Point, tol: float) -> bool:
+    return abs(robot.relative(p)) < tol
+
+
+# --- subroutines -----------------------------------------------------------------------------
+def take_score_aim(world: WorldModel) -> Point:
+    """Take Score (5.2.2.2): of G1, G2, G3 in the enemy goal, the one farthest from their keeper."""
+    gx = FIELD.opponent_goal_x
+    aims = [(gx, -C.GOAL_AIM_OFFSET), (gx, 0.0), (gx, C.GOAL_AIM_OFFSET)]
+    keeper = world.opponent_keeper
+    if keeper is None or dist(keeper, ENEMY_GOAL) > 0.35:
+        return aims[1]
+    return max(aims, key=lambda a: abs(a[1] - keeper[1]))
+
+
+def behind_ball(ball: Point, toward: Point, d: float = C.BEHIND_BALL) -> Point:
+    """The point d behind the ball on the line from `toward` through it."""
+    u = _unit((toward[0] - ball[0], toward[1] - ball[1]))
+    return clamp_inside((ball[0] - d * u[0], ball[1] - d * u[1]))
+
+
+def approach_point(robot: RobotState, ball: Point, behind: Point, toward: Point) -> Point:
+    """Where to go first so as not to push the ball the wrong way on the way behind it:
+    a point beside the ball when the robot is on the ball's far side (ours)."""
+    u = _unit((toward[0] - ball[0], toward[1] - ball[1]))
+    rel = (robot.centre[0] - ball[0], robot.centre[1] - ball[1])
+    if rel[0] * u[0] + rel[1] * u[1] < -0.03:
+        return behind  # already behind the ball
+    seg = Line.through(robot.centre, behind) if dist(robot.centre, behind) > 1e-6 else None
+    if seg is None or seg.distance(ball) > 0.09:
+        return behind
+    side = 1.0 if (-u[1]) * rel[0] + u[0] * rel[1] >= 0 else -1.0
+    p = (ball[0] + side * 0.14 * -u[1] - 0.04 * u[0], ball[1] + side * 0.14 * u[0] - 0.04 * u[1])
+    q = clamp_inside(p)
+    if dist(q, p) > 0.02:  # the side is blocked by a wall: pass on the other side
+        p = (ball[0] - side * 0.14 * -u[1] - 0.04 * u[0], ball[1] - side * 0.14 * u[0] - 0.04 * u[1])
+        q = clamp_inside(p)
+    return q
+
+
+def is_behind(robot: RobotState, ball: Point, toward: Point) -> bool:
+    """The robot is in the cone behind the ball (toward `toward`), near enough to act."""
+    u = _unit((toward[0] - ball[0], toward[1] - ball[1]))
+    to_ball = (ball[0] - robot.centre[0], ball[1] - robot.centre[1])
+    d = math.hypot(*to_ball)
+    if d < 1e-6 or d > C.BEHIND_BALL + C.BEHIND_TOLERANCE * 1.5:
+        return False
+    cosang = (to_ball[0] * u[0] + to_ball[1] * u[1]) / d
+    return cosang > math.cos(math.radians(30))
+
+
+def hit_running_ball(robot: RobotState, world: WorldModel) -> tuple[bool, Point | None, float, float]:
+    """Hit Running Ball (5.2.2.9): the crossing of the ball's line and the robot's line, and
+    whether ball and robot (shooting now) get there within HIT_TOLERANCE of each other.
+    Returns (confirmed, crossing, ball time, robot time)."""
+    ball = world.ball
+    if not ball.active or ball.line is None or ball.speed < C.BALL_MOVING_SPEED:
+        return False, None, math.inf, math.inf
+    p = intersection(ball.line, Line.from_heading(robot.centre, robot.heading))
+    if p is None or not FIELD.inside(p[0], p[1]):
+        return False, p, math.inf, math.inf
+    h1 = (p[0] - ball.centre[0]) * math.cos(ball.angle) + (p[1] - ball.centre[1]) * math.sin(ball.angle)
+    h2 = (p[0] - robot.centre[0]) * math.cos(robot.heading) + (p[1] - robot.centre[1]) * math.sin(robot.heading)
+    if h1 <= 0 or h2 <= 0:
+        return False, p, math.inf, math.inf
+    tb, tr = h1 / ball.speed, h2 / C.ROBOT_SHOOT_SPEED
+    return abs(tb - tr) <= C.HIT_TOLERANCE and tb <= C.HIT_HORIZON, p, tb, tr
+
+
+def ball_approaching(robot: RobotState, world: WorldModel) -> bool:
+    """Director's test for Wait Shoot (5.3): the ball, coming back (from their keeper), will
+    cross the robot's front line near the robot within HIT_HORIZON."""
+    ball = world.ball
+    if not robot.active or ball.line is None or ball.velocity[0] >= 0:
+        return False
+    ok, p, tb, _ = hit_running_ball(robot, world)
+    return p is not None and tb <= C.HIT_HORIZON and dist(p, robot.centre) < 0.35
+
+
+def wait_ball_target(robot: RobotState, ball: Point) -> Point:
+    """Robot Wait Ball (5.2.2.8): h1 ahead of the ball in our half, h2 behind it in theirs,
+    at the robot's own y; kept off the walls, the keep area and the ball."""
+    if ball[0] < 0:
+        tx = ball[0] + C.WAIT_H1
+    else:
+        tx = ball[0] - C.WAIT_H2
+    tx = max(tx, FIELD.home_goal_x + C.KEEP_AREA_DEPTH + 0.05)
+    ty = robot.centre[1]
+    t = clamp_inside((tx, ty), 0.09)
+    if dist(t, ball) < C.WAIT_MIN_BALL_DISTANCE:
+        side = 1.0 if t[1] >= ball[1] else -1.0
+        ty2 = ball[1] + side * C.WAIT_MIN_BALL_DISTANCE
+        if abs(ty2) > FIELD.half_width - 0.09:
+            ty2 = ball[1] - side * C.WAIT_MIN_BALL_DISTANCE
+        t = clamp_inside((t[0], ty2), 0.09)
+    return t
+
+
+def keeper_place(world: WorldModel) -> Point:
+    """Keeper Place (5.2.2.4): on the keeper's line, between the goal centre and the ball (or
+    where the ball's line crosses it when the ball comes toward our goal)."""
+    kx = FIELD.home_goal_x + C.KEEPER_LINE
+    lim = FIELD.goal_width / 2.0
+    ball = world.ball
+    y = 0.0
+    if ball.active:
+        bx, by = ball.centre
+        keeper_line = Line.through((kx, -1.0), (kx, 1.0))
+        p = None
+        if ball.line is not None and ball.velocity[0] < 0 and bx > kx:
+            p = intersection(ball.line, keeper_line)
+        if p is None:
+            p = intersection(Line.through(HOME_GOAL, ball.centre), keeper_line) if bx > kx + 0.01 else (kx, by)
+        y = p[1] if p is not None else by
+    return (kx, min(max(y, -lim), lim))
+
+
+# --- the roles -------------------------------------------------------------------------------
+def role_forward(robot: RobotState, world: WorldModel, mem: Memory) -> B.Request:
+    """5.2.2.2, Figure 5.12: behind the ball toward the emptiest part of the goal, face, shoot."""
+    ball = world.ball.centre
+    aim = take_score_aim(world)
+    d = dist(robot.centre, ball)
+    # Panic shoot: the ball is between the robot and the goal, just in front of it.
+    if d < C.PANIC_RANGE and faces(robot, ball, C.PANIC_ALIGN) and robot.centre[0] < ball[0] and \
+            abs(normalize_angle(angle_to(robot.centre, ball) - angle_to(robot.centre, aim))) < C.PANIC_ALIGN:
+        return B.Request(B.SHOOT)
+    behind = behind_ball(ball, aim)
+    if is_behind(robot, ball, aim) or dist(robot.centre, behind) < C.BEHIND_TOLERANCE:
+        if d < C.SHOOT_RANGE and faces(robot, ball, C.SHOOT_ALIGN):
+            return B.Request(B.SHOOT)
+        return B.Request(B.DO_ANGLE, face=B.FACE_BALL)
+    return B.Request(B.GO_TO, target=approach_point(robot, ball, behind, aim))
+
+
+def role_defend(robot: RobotState, world: WorldModel, mem: Memory) -> B.Request:
+    """5.2.2.3, Figure 5.13: behind the ball, face it, then drag it toward the enemy goal."""
+    ball = world.ball.centre
+    aim = take_score_aim(world)
+    behind = behind_ball(ball, aim)
+    if is_behind(robot, ball, aim) or dist(robot.centre, behind) < C.BEHIND_TOLERANCE:
+        if faces(robot, ball, C.SHOOT_ALIGN * 1.5):
+            u = _unit((aim[0] - ball[0], aim[1] - ball[1]))
+            drag = clamp_inside((ball[0] + C.DRAG_AHEAD * u[0], ball[1] + C.DRAG_AHEAD * u[1]))
+            return B.Request(B.GO_TO, target=drag)
+        return B.Request(B.DO_ANGLE, face=B.FACE_BALL)
+    return B.Request(B.GO_TO, target=approach_point(robot, ball, behind, aim))
+
+
+def role_keeper(robot: RobotState, world: WorldModel, mem: Memory) -> B.Request:
+    """5.2.2.4, Figures 5.14, 5.15: back to the keep area, parallel to the goal line, then to
+    the Keeper Place point: Stop when there, Keeper Path when not."""
+    target = keeper_place(world)
+    kx = target[0]
+    x, y = robot.centre
+    in_area = abs(x - kx) < 0.05 and abs(y) < FIELD.goal_width / 2.0 + 0.06
+    if not in_area:
+        return B.Request(B.GO_TO, target=(kx, min(max(y, -FIELD.goal_width / 2), FIELD.goal_width / 2)))
+    up = math.pi / 2 if abs(normalize_angle(robot.heading - math.pi / 2)) <= math.pi / 2 else -math.pi / 2
+    if abs(normalize_angle(robot.heading - up)) > C.KEEPER_PARALLEL:
+        return B.Request(B.DO_ANGLE, face=up)
+    if abs(target[1] - y) < C.KEEPER_DEADBAND:
+        return B.Request(B.STOP_B)
+    return B.Request(B.KEEPER_PATH, target=target)
+
+
+def _stuck_sequence(robot: RobotState, world: WorldModel, mem: Memory, final: str) -> B.Request:
+    """Ball stuck for 2 s (5.2.2.5, 5.2.2.7): Do Angle to face the ball, then `final`."""
+    ball = world.ball.centre
+    if not mem.get('faced') and not faces(robot, ball, C.DO_ANGLE_TOLERANCE * 1.5):
+        return B.Request(B.DO_ANGLE, face=B.FACE_BALL)
+    mem['faced'] = True
+    side = B.LEFT if robot.relative(ball) >= 0 else B.RIGHT
+    return B.Request(final, side=side)
+
+
+def corner_push(world: WorldModel) -> Point:
+    """Ball in Corner (5.2.2.5): which way to send the ball: away from our goal in our half
+    (safe recovery), toward their goal in theirs (scoring)."""
+    ball = world.ball.centre
+    if world.ball.region == WALL_HOME:
+        return _unit((ball[0] - HOME_GOAL[0], ball[1] - HOME_GOAL[1]))
+    return _unit((ENEMY_GOAL[0] - ball[0], ENEMY_GOAL[1] - ball[1]))
+
+
+def role_take_corner(robot: RobotState, world: WorldModel, mem: Memory) -> B.Request:
+    """5.2.2.5, Figures 5.16, 5.17."""
+    ball = world.ball.centre
+    if world.ball.stuck and mem.get('turned'):
+        return _stuck_sequence(robot, world, mem, B.FORWARD_TURN)
+    mem.pop('faced', None)
+    push = corner_push(world)
+    toward = (ball[0] + push[0], ball[1] + push[1])
+    behind = behind_ball(ball, toward)
+    if dist(robot.centre, behind) < C.BEHIND_TOLERANCE * 1.5 or dist(robot.centre, ball) < 0.12:
+        mem['turned'] = True
+        # Spin so that the robot's side sweeps the ball along `push`.
+        rel = (ball[0] - robot.centre[0], ball[1] - robot.centre[1])
+        tangential_left = (-rel[1], rel[0])
+        side = B.LEFT if tangential_left[0] * push[0] + tangential_left[1] * push[1] >= 0 else B.RIGHT
+        return B.Request(B.TURN, side=side)
+    return B.Request(B.GO_TO, target=approach_point(robot, ball, behind, toward))
+
+
+def role_take_enemy(robot: RobotState, world: WorldModel, mem: Memory) -> B.Request:
+    """5.2.2.7, Figures 5.19, 5.20: to the Take Ball point (behind the ball as seen from the
+    opponent, clear of it), Opponent Turn; stuck: Do Angle then Forward Opponent Turn."""
+    ball = world.ball.centre
+    opp, _ = world.nearest_opponent_to_ball()
+    if world.ball.stuck and mem.get('turned'):
+        return _stuck_sequence(robot, world, mem, B.FORWARD_OPPONENT_TURN)
+    mem.pop('faced', None)
+    if opp is None:
+        opp = ENEMY_GOAL
+    u = _unit((ball[0] - opp[0], ball[1] - opp[1]))
+    target = clamp_inside((ball[0] + C.TAKE_ENEMY_BEHIND * u[0], ball[1] + C.TAKE_ENEMY_BEHIND * u[1]))
+    if dist(robot.centre, ball) < 0.13 or dist(robot.centre, target) < C.BEHIND_TOLERANCE:
+        mem['turned'] = True
+        return B.Request(B.OPPONENT_TURN)
+    return B.Request(B.GO_TO, target=target)
+
+
+def role_wait_ball(robot: RobotState, world: WorldModel, mem: Memory) -> B.Request:
+    """5.2.2.8, Figures 5.21, 5.22: to the waiting point, face the enemy goal, stop. The point
+    is kept while the ball stays in its safe area."""
+    ball = world.ball.centre
+    t, at = mem.get('target'), mem.get('ball_at')
+    if t is None or at is None or dist(ball, at) > C.WAIT_SAFE_AREA:
+        t = wait_ball_target(robot, ball)
+        mem['target'], mem['ball_at'] = t, ball
+    if dist(robot.centre, t) > C.ARRIVE_DISTANCE * 1.5:
+        return B.Request(B.GO_TO, target=t)
+    if not faces(robot, ENEMY_GOAL, C.DO_ANGLE_TOLERANCE * 1.5):
+        return B.Request(B.DO_ANGLE, face=B.FACE_GOAL)
+    return B.Request(B.STOP_B)
+
+
+def role_wait_shoot(robot: RobotState, world: WorldModel, mem: Memory) -> B.Request:
+    """5.2.2.9, Figure 5.24: wait (Stop) until Hit Running Ball confirms, then shoot."""
+    ok, _, _, _ = hit_running_ball(robot, world)
+    return B.Request(B.SHOOT) if ok else B.Request(B.STOP_B)
+
+
+def formation_point(robot_id: int, keeper_id: int, world: WorldModel) -> Point:
+    """Formation Points (5.2.2.6): the keeper to our goal line's centre, the other two to the
+    middle of the field, robot 2 on the upper (+y) side as in the director's labels (5.3)."""
+    if robot_id == keeper_id:
+        return (FIELD.home_goal_x + C.KEEPER_LINE, 0.0)
+    others = sorted(r.id for r in world.robots if r.id != keeper_id)
+    upper = others[-1] if others else robot_id
+    return (C.FORMATION_MID_X, C.FORMATION_MID_Y if robot_id == upper else -C.FORMATION_MID_Y)
+
+
+def make_formation(keeper_id: int) -> Callable[[RobotState, WorldModel, Memory], B.Request]:
+    def role_formation(robot: RobotState, world: WorldModel, mem: Memory) -> B.Request:
+        """5.2.2.6, Figure 5.18: to the formation point, face the enemy goal, stop."""
+        t = formation_point(robot.id, keeper_id, world)
+        if dist(robot.centre, t) > C.ARRIVE_DISTANCE * 1.5:
+            return B.Request(B.GO_TO, target=t)
+        if not faces(robot, ENEMY_GOAL, C.DO_ANGLE_TOLERANCE * 1.5):
+            return B.Request(B.DO_ANGLE, face=B.FACE_GOAL)
+        return B.Request(B.STOP_B)
+    return role_formation
+
+
+def role_wait(robot: RobotState, world: WorldModel, mem: Memory) -> B.Request:
+    """5.2.2.10: stop (for the role's 200 ms; the director then gives Formation)."""
+    return B.Request(B.STOP_B)
+
+
+# --- the role manager ------------------------------------------------------------------------
+@dataclass
+class RoleManager:
+    """One robot's role manager: a role is held for its time (ROLE_LOCK) before another."""
+    role: str | None = None
+    start: float = 0.0
+    memory: Memory = field(default_factory=dict)
+
+    def locked(self, now: float) -> bool:
+        return self.role is not None and now - self.start < ROLE_LOCK[self.role]
+
+    def assign(self, role: str, now: float, force: bool = False) -> str:
+        if self.role == role:
+            return role
+        if self.locked(now) and not force:
+            return self.role  # type: ignore[return-value]
+        self.role, self.start, self.memory = role, now, {}
+        return role
+
+    def release(self) -> None:
+        self.start = -math.inf

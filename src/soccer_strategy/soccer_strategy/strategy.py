@@ -1,0 +1,149 @@
+"""The strategy core (no rclpy): one world snapshot in, a command per seen home robot out.
+
+    s = Strategy()
+    out = s.update(world, paths, now)   # out.commands, out.goals, out.status
+    s.on_stop(True)
+
+Safety first (3.3.3, INTERFACES.md): /soccer/stop, a snapshot older than max_age, or a ball
+lost or seen twice (NaN) make every seen robot Stop; a robot not seen gets no command.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Mapping, Sequence
+
+from soccer_msgs_py.geometry import FIELD, NUM_HOME_ROBOTS
+from soccer_msgs_py.types import STOP, Command, WorldSnapshot
+
+from . import behaviours as B
+from . import constants as C
+from . import roles as Ro
+from .director import decide
+from .world_model import Point, WorldModel, WorldTracker, dist
+
+PLAY, STOPPED, STALE, BALL_LOST = 'play', 'stopped', 'stale', 'ball_lost'
+
+
+@dataclass
+class RobotStatus:
+    label: str = ''
+    role: str = ''
+    behaviour: str = ''
+    region: int | None = None
+    active: bool = False
+    stalls: int = 0
+
+
+@dataclass
+class Status:
+    state: str = PLAY
+    ball_region: int | None = None
+    score: tuple[int, int] = (0, 0)
+    robots: dict[int, RobotStatus] = field(default_factory=dict)
+
+
+@dataclass
+class StrategyOutput:
+    commands: dict[int, Command]
+    goals: dict[int, tuple[float, float] | None]
+    status: Status
+
+
+class Strategy:
+    def __init__(self, keeper_id: int = 0, max_age: float = C.MAX_AGE,
+                 robots: int = NUM_HOME_ROBOTS) -> None:
+        self.keeper_id = keeper_id
+        self.max_age = max_age
+        self.n = robots
+        self.stopped = False
+        self.tracker = WorldTracker()
+        self.behaviours = [B.BehaviourManager() for _ in range(robots)]
+        self.roles = [Ro.RoleManager() for _ in range(robots)]
+        self.score = [0, 0]            # match score subroutine (5.3): [home, opponent]
+        self.goal_times: list[tuple[str, float]] = []
+        self._in_goal = False
+        self._last_ball: Point | None = None
+        self._role_fns = {
+            Ro.FORWARD: Ro.role_forward, Ro.DEFEND: Ro.role_defend, Ro.KEEPER: Ro.role_keeper,
+            Ro.TAKE_CORNER: Ro.role_take_corner, Ro.FORMATION: Ro.make_formation(keeper_id),
+            Ro.TAKE_ENEMY: Ro.role_take_enemy, Ro.WAIT_BALL: Ro.role_wait_ball,
+            Ro.WAIT_SHOOT: Ro.role_wait_shoot, Ro.WAIT: Ro.role_wait,
+        }
+
+    def on_stop(self, flag: bool) -> None:
+        self.stopped = bool(flag)
+
+    # -------------------------------------------------------------------------------------
+    def update(self, world: WorldSnapshot, paths: Mapping[int, Sequence[tuple[float, float]]],
+               now: float) -> StrategyOutput:
+        status = Status(score=(self.score[0], self.score[1]))
+        active = [i for i, r in enumerate(world.home[:self.n]) if r.active]
+        if self.stopped or now - world.stamp > self.max_age:
+            status.state = STOPPED if self.stopped else STALE
+            return self._all_stop(active, status)
+        model = self.tracker.update(world)
+        status.ball_region = model.ball.region
+        if not model.ball.active:
+            status.state = BALL_LOST
+            self._last_ball = None
+            return self._all_stop(active, status)
+        self._watch_goals(model, now)
+        decision = decide(model, self.keeper_id)
+        commands: dict[int, Command] = {}
+        goals: dict[int, tuple[float, float] | None] = {i: None for i in range(self.n)}
+        for i in range(self.n):
+            robot = model.robots[i] if i < len(model.robots) else None
+            rs = RobotStatus()
+            status.robots[i] = rs
+            if robot is None or not robot.active:
+                self.behaviours[i].current = None  # it starts afresh when seen again
+                continue
+            rs.active, rs.region = True, robot.region
+            rs.label = decision.labels.get(i, '')
+            wanted = decision.roles.get(i, Ro.WAIT)
+            role = self.roles[i].assign(wanted, now, force=wanted == Ro.FORMATION and
+                                        self.roles[i].role != Ro.WAIT)
+            if self.behaviours[i].stalled:
+                self.roles[i].release()  # no progress: let the director choose afresh
+            req = self._role_fns[role](robot, model, self.roles[i].memory)
+            bm = self.behaviours[i]
+            run = bm.select(req, robot, model, now)
+            commands[i] = bm.command(robot, model, paths.get(i), now)
+            run = bm.current or run
+            rs.role, rs.behaviour, rs.stalls = role, run.kind, bm.stalls
+            if run.kind == B.GO_TO and run.request.target is not None:
+                goals[i] = run.request.target
+        status.score = (self.score[0], self.score[1])
+        return StrategyOutput(commands, goals, status)
+
+    # -------------------------------------------------------------------------------------
+    def _all_stop(self, active: list[int], status: Status) -> StrategyOutput:
+        for i in range(self.n):
+            status.robots[i] = RobotStatus(behaviour=B.STOP_B if i in active else '',
+                                           active=i in active)
+            self.behaviours[i].current = None
+        return StrategyOutput({i: STOP for i in active}, {i: None for i in range(self.n)}, status)
+
+    def _watch_goals(self, model: WorldModel, now: float) -> None:
+        """Match score (5.3) and Wait (5.2.2.10): a ball entering a goal, or one that jumps
+        from a goal mouth to the centre spot (a simulator or referee putting it back), is a
+        goal; every robot then waits 200 ms."""
+        ball = model.ball.centre
+        team = None
+        in_goal = abs(ball[0]) > FIELD.half_length
+        if in_goal and not self._in_goal:
+            team = 'home' if ball[0] > 0 else 'opponent'
+        elif not in_goal and self._last_ball is not None and not self._in_goal:
+            lb = self._last_ball
+            if dist(lb, ball) > C.GOAL_JUMP and math.hypot(*ball) < 0.05 and \
+                    abs(lb[0]) > FIELD.half_length - 0.10 and abs(lb[1]) < FIELD.goal_width / 2 + 0.03:
+                team = 'home' if lb[0] > 0 else 'opponent'
+        self._in_goal = in_goal
+        self._last_ball = ball
+        if team is None:
+            return
+        self.score[0 if team == 'home' else 1] += 1
+        self.goal_times.append((team, now))
+        for rm in self.roles:
+            rm.assign(Ro.WAIT, now, force=True)

@@ -1,0 +1,204 @@
+"""The strategy's world model (thesis 5.4): robot and ball structures, lines and intersections.
+
+Figure 5.28 (robot): centre, grid cell, field region, heading, ball angle, angle to the ball's
+predicted position, goal angle, active. Figure 5.30 (ball): centre, cell, region, old centre,
+velocity, direction line, angle, predicted position 1 s ahead, stuck, active.
+"""
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+from soccer_msgs_py.geometry import FIELD, GRID, normalize_angle
+from soccer_msgs_py.types import WorldSnapshot
+
+from . import constants as C
+from .regions import region_of
+
+Point = tuple[float, float]
+
+HOME_GOAL: Point = (FIELD.home_goal_x, 0.0)
+ENEMY_GOAL: Point = (FIELD.opponent_goal_x, 0.0)
+
+
+# --- 5.4.2 line equations ----------------------------------------------------------------
+@dataclass(frozen=True)
+class Line:
+    """a*x + b*y = c through two points, with the direction from the first to the second."""
+    a: float
+    b: float
+    c: float
+    origin: Point
+    direction: Point  # unit vector
+
+    @classmethod
+    def through(cls, p: Point, q: Point) -> 'Line':
+        dx, dy = q[0] - p[0], q[1] - p[1]
+        n = math.hypot(dx, dy)
+        if n == 0.0:
+            raise ValueError('a line needs two different points')
+        a, b = -dy / n, dx / n
+        return cls(a, b, a * p[0] + b * p[1], p, (dx / n, dy / n))
+
+    @classmethod
+    def from_heading(cls, p: Point, heading: float) -> 'Line':
+        return cls.through(p, (p[0] + math.cos(heading), p[1] + math.sin(heading)))
+
+    def distance(self, p: Point) -> float:
+        return abs(self.a * p[0] + self.b * p[1] - self.c)
+
+    def along(self, p: Point) -> float:
+        """Signed distance of p's projection from the origin, along the direction."""
+        return (p[0] - self.origin[0]) * self.direction[0] + (p[1] - self.origin[1]) * self.direction[1]
+
+
+def intersection(l1: Line, l2: Line) -> Point | None:
+    """The crossing of two lines, None when they are parallel."""
+    det = l1.a * l2.b - l2.a * l1.b
+    if abs(det) < 1e-12:
+        return None
+    return ((l1.c * l2.b - l2.c * l1.b) / det, (l1.a * l2.c - l2.a * l1.c) / det)
+
+
+def dist(p: Point, q: Point) -> float:
+    return math.hypot(q[0] - p[0], q[1] - p[1])
+
+
+def angle_to(p: Point, q: Point) -> float:
+    return math.atan2(q[1] - p[1], q[0] - p[0])
+
+
+# --- structures ----------------------------------------------------------------------------
+@dataclass(frozen=True)
+class RobotState:
+    """Figure 5.28 for one home robot."""
+    id: int
+    active: bool
+    centre: Point
+    heading: float
+    cell: tuple[int, int] | None
+    region: int | None
+    ball_angle: float      # heading minus the angle to the ball, (-pi, pi]
+    new_ball_angle: float  # same for the ball's predicted position
+    goal_angle: float      # same for the enemy goal's centre
+
+    def relative(self, p: Point) -> float:
+        """Angle of p seen from the robot, relative to its heading (left positive)."""
+        return normalize_angle(angle_to(self.centre, p) - self.heading)
+
+
+@dataclass(frozen=True)
+class BallState:
+    """Figure 5.30."""
+    active: bool
+    centre: Point
+    cell: tuple[int, int] | None
+    region: int | None
+    old_centre: Point
+    velocity: Point
+    speed: float
+    angle: float           # direction of motion
+    line: Line | None      # through old centre and centre; None when not moving
+    predicted: Point       # 1 s ahead, kept inside the field
+    stuck: bool
+
+
+@dataclass(frozen=True)
+class WorldModel:
+    stamp: float
+    robots: tuple[RobotState, ...]
+    opponents: tuple[Point, ...]
+    ball: BallState
+
+    @property
+    def opponent_keeper(self) -> Point | None:
+        """3.3.3: the opponent nearest to its own goal."""
+        if not self.opponents:
+            return None
+        return min(self.opponents, key=lambda o: dist(o, ENEMY_GOAL))
+
+    def nearest_opponent_to_ball(self) -> tuple[Point | None, float]:
+        if not self.opponents or not self.ball.active:
+            return None, math.inf
+        o = min(self.opponents, key=lambda o: dist(o, self.ball.centre))
+        return o, dist(o, self.ball.centre)
+
+
+def _clamp_field(p: Point) -> Point:
+    hl, hw = FIELD.half_length, FIELD.half_width
+    return (min(max(p[0], -hl), hl), min(max(p[1], -hw), hw))
+
+
+class BallTracker:
+    """Keeps the ball's recent centres: velocity, direction line, prediction, stuck (5.4.1)."""
+
+    def __init__(self) -> None:
+        self._history: deque[tuple[float, Point]] = deque()
+        self._still_since: float | None = None
+        self._still_at: Point | None = None
+
+    def reset(self) -> None:
+        self._history.clear()
+        self._still_since = None
+        self._still_at = None
+
+    def update(self, t: float, centre: Point | None) -> BallState:
+        nan = (math.nan, math.nan)
+        if centre is None:
+            # The ball is lost: its history no longer describes its motion.
+            self.reset()
+            return BallState(False, nan, None, None, nan, (0.0, 0.0), 0.0, 0.0, None, nan, False)
+        if self._history and t < self._history[-1][0]:
+            self.reset()  # time went backwards (a replayed bag restarted)
+        self._history.append((t, centre))
+        while len(self._history) > 2 and t - self._history[1][0] >= C.BALL_VELOCITY_WINDOW:
+            self._history.popleft()
+        t0, old = self._history[0]
+        dt = t - t0
+        if dt > 1e-6:
+            vel = ((centre[0] - old[0]) / dt, (centre[1] - old[1]) / dt)
+        else:
+            vel = (0.0, 0.0)
+        speed = math.hypot(*vel)
+        moving = speed >= C.BALL_MOVING_SPEED and dist(old, centre) > 1e-6
+        line = Line.through(old, centre) if moving else None
+        angle = math.atan2(vel[1], vel[0]) if moving else 0.0
+        predicted = _clamp_field((centre[0] + vel[0] * C.BALL_PREDICT_TIME,
+                                  centre[1] + vel[1] * C.BALL_PREDICT_TIME)) if moving else centre
+        # Stuck: it has stayed within BALL_STUCK_DISTANCE of one point for BALL_STUCK_TIME.
+        if self._still_at is None or dist(self._still_at, centre) > C.BALL_STUCK_DISTANCE:
+            self._still_at, self._still_since = centre, t
+        stuck = self._still_since is not None and t - self._still_since >= C.BALL_STUCK_TIME
+        return BallState(True, centre, GRID.cell_of(*centre), region_of(*centre), old, vel, speed,
+                         angle, line, predicted, stuck)
+
+
+def robot_state(i: int, x: float, y: float, theta: float, active: bool, ball: BallState) -> RobotState:
+    if not active:
+        nan = (math.nan, math.nan)
+        return RobotState(i, False, nan, 0.0, None, None, 0.0, 0.0, 0.0)
+    c = (x, y)
+    if ball.active:
+        ba = normalize_angle(theta - angle_to(c, ball.centre))
+        nba = normalize_angle(theta - angle_to(c, ball.predicted))
+    else:
+        ba = nba = 0.0
+    ga = normalize_angle(theta - angle_to(c, ENEMY_GOAL))
+    return RobotState(i, True, c, theta, GRID.cell_of(x, y), region_of(x, y), ba, nba, ga)
+
+
+class WorldTracker:
+    """Turns snapshots into WorldModels, remembering what the ball did."""
+
+    def __init__(self) -> None:
+        self.ball_tracker = BallTracker()
+
+    def update(self, world: WorldSnapshot) -> WorldModel:
+        b = world.ball
+        ball = self.ball_tracker.update(world.stamp, (b.x, b.y) if b.active else None)
+        robots = tuple(robot_state(i, r.x, r.y, r.theta, r.active, ball)
+                       for i, r in enumerate(world.home))
+        opps = tuple((float(x), float(y)) for x, y in world.opponents
+                     if math.isfinite(x) and math.isfinite(y))
+        return WorldModel(world.stamp, robots, opps, ball)
