@@ -1,8 +1,237 @@
-"""Placeholder until issue 6 builds it."""
-import sys
+"""soccer-record: every topic (or the named ones) to a rosbag2 MCAP directory.
 
-from soccer_msgs_py.node_runner import not_built
+    soccer-record -o DIR [TOPIC ...] [--no-images | --image-every N] [--compression zstd|lz4|none]
+    soccer-record --recover DIR            (after a hard kill: rebuild DIR-recovered)
+
+`Recorder(node, out_dir, ...)` does the work inside any node, so the match runner can record
+in its own process; `close()` ends the file.
+"""
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+import time
+from pathlib import Path
+from typing import Callable, Sequence
+
+from rclpy.node import Node
+
+from ..node_runner import StartupError, run_node
+from .bagfile import COMPRESSIONS, IMAGE_TYPES, BagWriter, DiskFull, RecordingError, recover
+
+# ROS's own chatter: every node publishes here when it starts; replaying it means nothing.
+DEFAULT_EXCLUDE = ('/parameter_events',)
+
+
+def _norm(topic: str) -> str:
+    return topic if topic.startswith('/') else '/' + topic
+
+
+class Recorder:
+    """Subscribes (raw CDR) to topics as they appear and writes them to a BagWriter.
+
+    node: any rclpy node (its clock stamps the messages at reception, so use_sim_time gives
+    simulated reception times). topics None = every topic on the graph, checked every
+    `discovery_period` s. `on_error(message)` is called once when writing fails (disk full);
+    the recording is then already closed and readable.
+    """
+
+    def __init__(self, node, out_dir: str | Path, topics: Sequence[str] | None = None,
+                 exclude: Sequence[str] = DEFAULT_EXCLUDE, images: bool = True,
+                 image_every: int = 1, compression: str = 'zstd', chunk_seconds: float = 1.0,
+                 discovery_period: float = 0.5, depth: int = 100, min_free_mb: float = 50.0,
+                 on_error: Callable[[str], None] | None = None) -> None:
+        from rclpy.clock import Clock, ClockType
+        if image_every < 1:
+            raise RecordingError(f'image_every must be >= 1, got {image_every}')
+        self.node = node
+        self.topics = None if not topics else {_norm(t) for t in topics}
+        self.exclude = {_norm(t) for t in exclude}
+        self.images = images
+        self.image_every = image_every
+        self.depth = depth
+        self.on_error = on_error
+        self.writer = BagWriter(out_dir, compression=compression, chunk_seconds=chunk_seconds,
+                                min_free_bytes=int(min_free_mb * 2**20))
+        self.path = self.writer.path
+        self.error: str | None = None
+        self.received: dict[str, int] = {}
+        self._subs: dict[str, object] = {}
+        self._skipped: set[str] = set()
+        # Discovery and chunk flushing are about the graph and the disk, not the match: they
+        # run on the steady clock so they go on while simulated time stands still.
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._timers = [node.create_timer(discovery_period, self.discover, clock=steady),
+                        node.create_timer(chunk_seconds, self._flush, clock=steady)]
+        self.discover()
+
+    # --- graph ---------------------------------------------------------------------------
+    def discover(self) -> None:
+        """Subscribes to every wanted topic that now has a publisher."""
+        if self.writer.closed:
+            return
+        for topic, types in self.node.get_topic_names_and_types():
+            if topic in self._subs or topic in self._skipped or topic in self.exclude:
+                continue
+            if self.topics is not None and topic not in self.topics:
+                continue
+            msgtype = types[0]
+            if msgtype in IMAGE_TYPES and not self.images:
+                self._skipped.add(topic)
+                continue
+            pubs = self.node.get_publishers_info_by_topic(topic)
+            if not pubs:
+                continue  # only subscribers so far: no QoS to match yet
+            self._subscribe(topic, msgtype, pubs)
+
+    def _subscribe(self, topic: str, msgtype: str, pubs) -> None:
+        from .rosqos import message_class, subscription_qos, to_bag_qos
+        try:
+            cls = message_class(msgtype)
+        except (ImportError, AttributeError, ValueError):
+            self.node.get_logger().warning(f'{topic}: type {msgtype} not installed, not recorded')
+            self._skipped.add(topic)
+            return
+        offered = [p.qos_profile for p in pubs]
+        h = str(pubs[0].topic_type_hash)
+        self.writer.add_topic(topic, msgtype, [to_bag_qos(p) for p in offered], cls=cls,
+                              rihs01=h if h.startswith('RIHS01_') else None)
+        self.received[topic] = 0
+        every = self.image_every if msgtype in IMAGE_TYPES else 1
+        self._subs[topic] = self.node.create_subscription(
+            cls, topic, lambda data, t=topic, n=every: self._on_message(t, data, n),
+            subscription_qos(offered, self.depth), raw=True)
+
+    # --- messages ------------------------------------------------------------------------
+    def _on_message(self, topic: str, data: bytes, every: int) -> None:
+        if self.writer.closed:
+            return
+        n = self.received[topic]
+        self.received[topic] = n + 1
+        if n % every:
+            return
+        try:
+            self.writer.write(topic, self.node.get_clock().now().nanoseconds, data)
+        except DiskFull as e:
+            self._stop_on_error(str(e))
+
+    def _flush(self) -> None:
+        try:
+            self.writer.flush()
+        except DiskFull as e:
+            self._stop_on_error(str(e))
+
+    def _stop_on_error(self, message: str) -> None:
+        self.error = message
+        self._drop_ros_entities()
+        if self.on_error is not None:
+            self.on_error(message)
+        else:
+            self.node.get_logger().error(message)
+
+    def _drop_ros_entities(self) -> None:
+        for s in self._subs.values():
+            self.node.destroy_subscription(s)
+        for t in self._timers:
+            self.node.destroy_timer(t)
+        self._subs, self._timers = {}, []
+
+    @property
+    def recorded(self) -> dict[str, int]:
+        return dict(self.writer.stats.per_topic)
+
+    def close(self) -> None:
+        """Stops recording and writes the index and metadata.yaml (idempotent)."""
+        self._drop_ros_entities()
+        if not self.writer.closed:
+            try:
+                self.writer.close()
+            except OSError as e:
+                self.error = (f'cannot finish {self.path} ({e.strerror or e}): '
+                              f'run soccer-record --recover {self.path}')
+                raise RecordingError(self.error) from None
+
+
+# --- the console script --------------------------------------------------------------------
+def parse_args(argv: Sequence[str]) -> argparse.Namespace:
+    ap = argparse.ArgumentParser(prog='soccer-record',
+                                 description='Record topics to a rosbag2 MCAP directory.')
+    ap.add_argument('topics', nargs='*', metavar='TOPIC',
+                    help='topics to record (default: every topic, new ones as they appear)')
+    ap.add_argument('-o', '--output', metavar='DIR',
+                    help='new directory for the recording (default: recording_<date>_<time>)')
+    ap.add_argument('--no-images', action='store_true',
+                    help='leave out sensor_msgs Image and CompressedImage topics')
+    ap.add_argument('--image-every', type=int, default=1, metavar='N',
+                    help='keep one image in N on each image topic (default 1: all)')
+    ap.add_argument('--exclude', nargs='+', default=[], metavar='TOPIC',
+                    help='topics not to record (besides /parameter_events)')
+    ap.add_argument('--compression', choices=COMPRESSIONS, default='zstd',
+                    help='MCAP chunk compression (default zstd)')
+    ap.add_argument('--chunk-seconds', type=float, default=1.0, metavar='S',
+                    help='close and flush a chunk at least this often (default 1.0): a hard '
+                         'kill loses at most this much')
+    ap.add_argument('--min-free-mb', type=float, default=50.0, metavar='MB',
+                    help='stop cleanly when the disk has less free space (default 50)')
+    ap.add_argument('--recover', metavar='DIR',
+                    help='rebuild DIR-recovered from a recording whose recorder was killed')
+    return ap.parse_args(list(argv))
+
+
+_exit_status = 0
+
+
+class RecordNode(Node):
+    """The console script's node: a Recorder on the command line's options."""
+
+    def __init__(self, args: argparse.Namespace | None = None, **kwargs) -> None:
+        super().__init__('soccer_record', **kwargs)
+        args = args or parse_args([])
+        out = args.output or time.strftime('recording_%Y%m%d_%H%M%S')
+        try:
+            self.recorder = Recorder(
+                self, out, topics=args.topics, exclude=list(DEFAULT_EXCLUDE) + list(args.exclude),
+                images=not args.no_images, image_every=args.image_every,
+                compression=args.compression, chunk_seconds=args.chunk_seconds,
+                min_free_mb=args.min_free_mb, on_error=self._on_error)
+        except RecordingError as e:
+            raise StartupError(str(e)) from None
+        what = ', '.join(sorted(self.recorder.topics)) if self.recorder.topics else 'all topics'
+        self.get_logger().info(f'recording {what} to {self.recorder.path}')
+
+    def _on_error(self, message: str) -> None:
+        global _exit_status
+        _exit_status = 1
+        print(f'soccer-record: {message}', file=sys.stderr, flush=True)
+        signal.raise_signal(signal.SIGTERM)  # run_node's loop then ends as on a signal
+
+    def destroy_node(self) -> None:
+        global _exit_status
+        rec = getattr(self, 'recorder', None)
+        if rec is not None:
+            try:
+                rec.close()
+            except RecordingError as e:
+                _exit_status = 1
+                print(f'soccer-record: {e}', file=sys.stderr, flush=True)
+            st = rec.writer.stats
+            print(f'soccer-record: {st.messages} messages on {len(st.per_topic)} topics, '
+                  f'{st.bytes / 2**20:.1f} MB of messages, in {rec.path}',
+                  file=sys.stderr, flush=True)
+        super().destroy_node()
 
 
 def main() -> None:
-    sys.exit(not_built('soccer-record', 6))
+    from rclpy.utilities import remove_ros_args
+    args = parse_args(remove_ros_args(sys.argv)[1:])
+    if args.recover:
+        try:
+            dst, n = recover(args.recover)
+        except RecordingError as e:
+            print(f'soccer-record: {e}', file=sys.stderr)
+            sys.exit(1)
+        print(f'soccer-record: recovered {n} messages into {dst}', file=sys.stderr)
+        sys.exit(0)
+    rc = run_node(lambda: RecordNode(args), prog='soccer-record')
+    sys.exit(rc or _exit_status)
