@@ -1,0 +1,85 @@
+"""A light observer for the in-process runner: which frames the stack has answered.
+
+Unlike the multi-process monitor it does not take the camera image (the runner knows when it
+stepped); it reads the image stamp from /sim/ground_truth, published with every image.
+"""
+from __future__ import annotations
+
+from typing import Any
+
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseArray
+from nav_msgs.msg import Path
+from rclpy.node import Node
+from std_msgs.msg import UInt8MultiArray
+
+from soccer_msgs_py import topics
+from soccer_msgs_py.convert import msg_to_command, stamp_to_ns
+
+from .match_monitor import ANY_SUB, parse_diagnostics
+from .match_stats import dropped
+
+
+class StackObserver(Node):
+    def __init__(self, robot_ids=(0, 1, 2), **kwargs: Any) -> None:
+        super().__init__('soccer_runner_observer', **kwargs)
+        self.counts = {'vision': 0, 'planner': 0, 'strategy': 0, 'commands': 0, 'rf_status': 0}
+        self.truth_stamps: list[int] = []
+        self.vision_stamps: list[int] = []
+        self.strategy_stamps: list[int] = []
+        self._strategy_set: set[int] = set()
+        self.last_commands: dict[int, tuple[int, int]] = {}
+        self.rf_status: dict[str, dict[str, str]] = {}
+        self.strategy_status: dict[str, dict[str, str]] = {}
+        self.create_subscription(PoseArray, topics.SIM_GROUND_TRUTH, self._on_truth, ANY_SUB)
+        self.create_subscription(PoseArray, topics.VISION_HOME, self._on_vision, ANY_SUB)
+        self.create_subscription(DiagnosticArray, topics.STRATEGY_STATUS, self._on_strategy,
+                                 ANY_SUB)
+        self.create_subscription(DiagnosticArray, topics.RF_STATUS, self._on_rf, ANY_SUB)
+        for n in robot_ids:
+            self.create_subscription(Path, topics.robot_path(n), self._on_path, ANY_SUB)
+            self.create_subscription(UInt8MultiArray, topics.robot_command(n),
+                                     lambda m, n=n: self._on_command(n, m), ANY_SUB)
+
+    def _on_truth(self, msg: PoseArray) -> None:
+        self.truth_stamps.append(stamp_to_ns(msg.header.stamp))
+
+    def _on_vision(self, msg: PoseArray) -> None:
+        self.counts['vision'] += 1
+        self.vision_stamps.append(stamp_to_ns(msg.header.stamp))
+
+    def _on_strategy(self, msg: DiagnosticArray) -> None:
+        self.counts['strategy'] += 1
+        s = stamp_to_ns(msg.header.stamp)
+        self.strategy_stamps.append(s)
+        self._strategy_set.add(s)
+        self.strategy_status = parse_diagnostics(msg)
+
+    def _on_rf(self, msg: DiagnosticArray) -> None:
+        self.counts['rf_status'] += 1
+        self.rf_status = parse_diagnostics(msg)
+
+    def _on_path(self, _msg: Path) -> None:
+        self.counts['planner'] += 1
+
+    def _on_command(self, robot: int, msg: UInt8MultiArray) -> None:
+        self.counts['commands'] += 1
+        try:
+            c = msg_to_command(msg)
+            self.last_commands[robot] = (c.way, c.power)
+        except ValueError:
+            pass
+
+    def last_image_stamp_ns(self) -> int | None:
+        return self.truth_stamps[-1] if self.truth_stamps else None
+
+    def strategy_answered(self, stamp_ns: int) -> bool:
+        return stamp_ns in self._strategy_set
+
+    def dropped(self) -> dict[str, int]:
+        return {'vision': dropped(self.truth_stamps, self.vision_stamps),
+                'strategy': dropped(self.vision_stamps, self.strategy_stamps)}
+
+    def air_latency(self) -> dict:
+        from .match import air_latency
+        return air_latency([self.rf_status] if self.rf_status else [])

@@ -1,0 +1,332 @@
+"""The in-process lockstep runner: the real nodes in one process, on one executor.
+
+    from soccer_sim.runner import RunConfig, run_match
+    summary = run_match(RunConfig(duration=60, seed=1, opponent='idle'))
+
+The simulator node runs with `lockstep:=true`: it only moves when `step_frame()` is called
+(40 ms of play: /clock, image, camera_info, ground truth, score). After each step the runner
+spins the executor until the stack has answered that image: the strategy's /strategy/status
+with the image's stamp (the stamp of what it acted on) has arrived, and the RF bridge has had
+its timer run on the new time; only then is the next frame simulated. So a slow machine plays
+the same match as a fast one, just slower, and a seeded run repeats.
+
+The summary dict has the keys of `soccer-match`'s summary (score, goals, duration, frames,
+dropped, compute_latency, record, ...) plus `profile`: wall time per node's callbacks.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+from .match_config import (ROBOT_IDS, Disturbances, MatchConfig, free_domain, free_tcp_port,
+                           node_parameters)
+from .match_stats import latency_figures, result_of
+
+FRAME_S = 0.04  # thesis 1.3: 25 Hz camera
+
+
+@dataclass
+class RunConfig:
+    duration: float = 60.0           # simulated seconds
+    seed: int = 1
+    opponent: str = 'chasers'
+    width: int = 320
+    height: int = 240
+    disturbances: Disturbances = field(default_factory=Disturbances)
+    record: str | None = None        # rosbag2 directory, recorded in-process
+    domain: int | None = None        # None: a free one
+    frame_timeout: float = 10.0      # wall seconds the stack may take to answer one frame
+    executor: str = 'single'         # 'single' (SingleThreadedExecutor) or 'events'
+    extra_parameters: dict[str, dict[str, Any]] = field(default_factory=dict)
+    profile: bool = True             # time every node's callbacks
+
+
+class CallbackTimer:
+    """Wall time spent in each node's callbacks (wraps them; cheap: two perf_counter calls)."""
+
+    def __init__(self) -> None:
+        self.seconds: dict[str, float] = {}
+        self.calls: dict[str, int] = {}
+
+    def wrap_node(self, label: str, node: Any) -> None:
+        self.seconds.setdefault(label, 0.0)
+        self.calls.setdefault(label, 0)
+        for ent in list(node.subscriptions) + list(node.timers):
+            ent.callback = self._wrap(label, ent.callback)
+
+    def _wrap(self, label: str, fn: Callable) -> Callable:
+        clock = time.perf_counter
+
+        def timed(*args: Any) -> Any:
+            t0 = clock()
+            try:
+                return fn(*args)
+            finally:
+                self.seconds[label] += clock() - t0
+                self.calls[label] += 1
+        return timed
+
+
+def _parameters(values: dict[str, Any]) -> list:
+    from rclpy.parameter import Parameter
+    return [Parameter(k, value=v) for k, v in values.items()]
+
+
+class LockstepMatch:
+    """Builds the stack in one process. `step()` plays one frame; `close()` ends it."""
+
+    def __init__(self, cfg: RunConfig, context: Any = None) -> None:
+        import rclpy
+        from rclpy.context import Context
+        from soccer_msgs_py.dds import use_project_profile
+        use_project_profile()
+        self.cfg = cfg
+        self._own_context = context is None
+        if context is None:
+            context = Context()
+            self.domain = cfg.domain if cfg.domain is not None else free_domain()
+            rclpy.init(context=context, domain_id=self.domain)
+        else:
+            self.domain = context.get_domain_id()
+        self.context = context
+        self.rf_port = free_tcp_port()
+        mcfg = MatchConfig(duration=cfg.duration, seed=cfg.seed, opponent=cfg.opponent,
+                           width=cfg.width, height=cfg.height, disturbances=cfg.disturbances)
+        self.params = node_parameters(mcfg, self.rf_port)
+        self.params['sim']['lockstep'] = True
+        self.params['sim'].pop('real_time_factor', None)
+        for name, extra in cfg.extra_parameters.items():
+            self.params.setdefault(name, {}).update(extra)
+        self.nodes: dict[str, Any] = {}
+        self.timer = CallbackTimer()
+        self.step_seconds = 0.0
+        self.frames_stepped = 0
+        self.unanswered = 0
+        self.compute: list[float] = []
+        self.recorder = None
+        try:
+            self._build()
+        except BaseException:
+            self.close()
+            raise
+
+    # --- construction -------------------------------------------------------------------
+    def _make(self, name: str) -> Any:
+        ctor = _node_class(name)
+        node = ctor(context=self.context, parameter_overrides=_parameters(self.params[name]))
+        self.nodes[name] = node
+        self.executor.add_node(node)
+        if self.cfg.profile:
+            self.timer.wrap_node(name, node)
+        return node
+
+    def _build(self) -> None:
+        from .match_observer import StackObserver
+        self.executor = _executor(self.cfg.executor, self.context)
+        self.observer = StackObserver(context=self.context, robot_ids=ROBOT_IDS)
+        self.executor.add_node(self.observer)
+        # The sim first: its RF receiver must listen before the bridge connects.
+        self.sim = self._make('sim')
+        for name in ('vision', 'planner', 'strategy', 'rf_bridge'):
+            self._make(name)
+        if self.cfg.record:
+            from soccer_msgs_py.recording.record import Recorder
+            self.recorder = Recorder(self.observer, self.cfg.record)
+        # Let discovery settle (one context: immediate, but the bridge must connect).
+        end = time.monotonic() + 5.0
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.01)
+            if self._bridge_connected():
+                break
+
+    def _bridge_connected(self) -> bool:
+        bridge = self.nodes.get('rf_bridge')
+        for attr in ('connected', 'is_connected'):
+            v = getattr(bridge, attr, None)
+            if v is not None:
+                return bool(v() if callable(v) else v)
+        return True
+
+    # --- play ------------------------------------------------------------------------------
+    @property
+    def sim_time(self) -> float:
+        return float(self.sim_world().time)
+
+    def sim_world(self) -> Any:
+        return getattr(self.sim, 'world')
+
+    def step(self) -> bool:
+        """Simulates one frame and spins until the stack has answered it; False on timeout."""
+        n_truth = len(self.observer.truth_stamps)
+        t0 = time.perf_counter()
+        self.sim.step_frame()
+        t1 = time.perf_counter()
+        self.step_seconds += t1 - t0
+        self.frames_stepped += 1
+        # The image's stamp, from the ground truth published with it.
+        obs = self.observer
+        answered = self._spin_until(lambda: len(obs.truth_stamps) > n_truth)
+        if answered:
+            stamp_ns = obs.truth_stamps[-1]
+            answered = self._spin_until(lambda: obs.strategy_answered(stamp_ns))
+        if answered:
+            self.compute.append(time.perf_counter() - t1)
+        else:
+            self.unanswered += 1
+        # Anything else already queued (paths, the bridge's timer on the new clock).
+        for _ in range(3):
+            self.executor.spin_once(timeout_sec=0.0)
+        return answered
+
+    def _spin_until(self, cond: Callable[[], bool]) -> bool:
+        end = time.perf_counter() + self.cfg.frame_timeout
+        while not cond():
+            if time.perf_counter() > end:
+                return False
+            self.executor.spin_once(timeout_sec=0.05)
+        return True
+
+    def spin_for(self, wall_s: float) -> None:
+        end = time.perf_counter() + wall_s
+        while time.perf_counter() < end:
+            self.executor.spin_once(timeout_sec=0.01)
+
+    def remove_node(self, name: str) -> None:
+        """Takes a node out of the stack (as if its process died): destroyed, no goodbye."""
+        node = self.nodes.pop(name)
+        self.executor.remove_node(node)
+        node.destroy_node()
+
+    def add_node(self, name: str) -> Any:
+        """(Re)starts a node of the stack, with the match's parameters."""
+        return self._make(name)
+
+    def run(self, progress: Callable[[dict], None] | None = None,
+            every_s: float = 1.0) -> dict:
+        wall0 = time.perf_counter()
+        last = wall0
+        n_frames = int(math.ceil(self.cfg.duration / FRAME_S - 1e-9))
+        for _ in range(n_frames):
+            self.step()
+            now = time.perf_counter()
+            if progress is not None and now - last >= every_s:
+                last = now
+                progress(self.brief(now - wall0))
+        return self.summary(time.perf_counter() - wall0)
+
+    def brief(self, wall: float) -> dict:
+        w = self.sim_world()
+        return {'time': self.sim_time, 'duration': self.cfg.duration, 'score': list(w.score),
+                'wall': wall, 'frames': self.frames_stepped}
+
+    def summary(self, wall: float) -> dict:
+        w = self.sim_world()
+        score = [int(v) for v in w.score]
+        obs = self.observer
+        frames = {'sim': self.frames_stepped, 'vision': obs.counts['vision'],
+                  'planner': obs.counts['planner'], 'strategy': obs.counts['strategy'],
+                  'rf_bridge': obs.counts['commands']}
+        busy = dict(self.timer.seconds)
+        busy['sim_step'] = self.step_seconds
+        accounted = sum(busy.values())
+        profile = {k: round(v, 4) for k, v in busy.items()}
+        profile['executor_and_other'] = round(max(0.0, wall - accounted), 4)
+        per_frame_ms = {k: round(1000.0 * v / max(1, self.frames_stepped), 3)
+                        for k, v in profile.items()}
+        return {
+            'score': score,
+            'goals': [{'team': g['team'], 'time': round(float(g['time']), 3)} for g in w.goals],
+            'result': result_of(score),
+            'duration': round(self.sim_time, 3),
+            'requested_duration': self.cfg.duration,
+            'seed': self.cfg.seed,
+            'opponent': self.cfg.opponent,
+            'resolution': f'{self.cfg.width}x{self.cfg.height}',
+            'mode': 'in-process',
+            'frames': frames,
+            'dropped': {'unanswered': self.unanswered, 'vision': obs.dropped()['vision'],
+                        'strategy': obs.dropped()['strategy']},
+            'compute_latency': latency_figures(self.compute),
+            'air_latency': obs.air_latency(),
+            'wall_time': round(wall, 3),
+            'real_time_factor': round(self.sim_time / wall, 3) if wall > 0 else None,
+            'profile_seconds': profile,
+            'profile_ms_per_frame': per_frame_ms,
+            'record': self.cfg.record,
+            'domain': self.domain,
+        }
+
+    def close(self) -> None:
+        import rclpy
+        if self.recorder is not None:
+            try:
+                self.recorder.close()
+            except Exception:
+                pass
+            self.recorder = None
+        ex = getattr(self, 'executor', None)
+        for node in list(self.nodes.values()):
+            try:
+                if ex is not None:
+                    ex.remove_node(node)
+                node.destroy_node()
+            except Exception:
+                pass
+        self.nodes.clear()
+        if getattr(self, 'observer', None) is not None:
+            try:
+                self.observer.destroy_node()
+            except Exception:
+                pass
+        if ex is not None:
+            try:
+                ex.shutdown()
+            except Exception:
+                pass
+        if self._own_context:
+            rclpy.try_shutdown(context=self.context)
+
+    def __enter__(self) -> 'LockstepMatch':
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+
+def _node_class(name: str) -> Any:
+    if name == 'sim':
+        from soccer_sim.node import SimNode
+        return SimNode
+    if name == 'vision':
+        from soccer_vision.node import VisionNode
+        return VisionNode
+    if name == 'planner':
+        from soccer_planner.node import PlannerNode
+        return PlannerNode
+    if name == 'strategy':
+        from soccer_strategy.node import StrategyNode
+        return StrategyNode
+    if name == 'rf_bridge':
+        from soccer_rf_bridge.node import RfBridgeNode
+        return RfBridgeNode
+    raise KeyError(name)
+
+
+def _executor(kind: str, context: Any) -> Any:
+    if kind == 'events':
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor(context=context)
+    from rclpy.executors import SingleThreadedExecutor
+    return SingleThreadedExecutor(context=context)
+
+
+def run_match(cfg: RunConfig | None = None, progress: Callable[[dict], None] | None = None,
+              **overrides: Any) -> dict:
+    """Plays one lockstep match in this process and returns its summary."""
+    cfg = cfg or RunConfig()
+    for k, v in overrides.items():
+        setattr(cfg, k, v)
+    with LockstepMatch(cfg) as m:
+        return m.run(progress)
