@@ -1,0 +1,427 @@
+"""The simulated field: a pymunk world of walls, goals, six differential-drive robots and the ball.
+
+Pure Python (no rclpy), deterministic: the same config (seed) and the same calls give the same
+run. Time only moves in `step(dt)`, in fixed physics substeps.
+
+    w = SimWorld(SimConfig(seed=1, opponent='chasers'))
+    w.receive_frame(0, 8, 10)     # a good RF frame for robot 0 completed now: runs 100 ms
+    w.step(0.04)
+    snap = w.ground_truth()       # WorldSnapshot(stamp=w.time, ...)
+    w.score, w.goals
+
+Frames follow INTERFACES.md (field frame, home team attacks +x). The home robots obey (way,
+power) through the shared table of soccer_msgs_py.rf_protocol; opponents are driven by a
+built-in policy (`idle` or `chasers`) that reads the simulator's own state.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pymunk
+
+from soccer_msgs_py import rf_protocol
+from soccer_msgs_py.geometry import (BALL, COVER, FIELD, NUM_HOME_ROBOTS, NUM_OPPONENTS,
+                                     BallGeometry, CoverGeometry, FieldGeometry, normalize_angle)
+from soccer_msgs_py.types import Ball, RobotPose, WorldSnapshot
+
+OPPONENT_POLICIES = ('idle', 'chasers')
+HOME, OPPONENT = 'home', 'opponent'
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    seed: int = 0
+    opponent: str = 'chasers'
+    field: FieldGeometry = FIELD
+    cover: CoverGeometry = COVER
+    ball: BallGeometry = BALL
+    # Fixed physics step: 5 ms keeps a 0.6 m/s robot to 3 mm per step (walls are solid).
+    physics_dt: float = 1.0 / 200.0
+    # Top wheel (ground) speed at power 10. Thesis 2.1.1: Tamiya twin-motor gearbox at 58:1,
+    # ~212 rpm no-load at 3 V; on 56 mm tyres that is 0.62 m/s, a little less under load.
+    top_speed: float = 0.6
+    # Distance between the two wheels of a 10 cm robot (thesis 3.2).
+    track: float = 0.08
+    # First-order motor/gearbox response (small DC motors spin up in about a tenth of a second).
+    motor_tau: float = 0.1
+    # A 10 cm robot with a gearbox, PCB, a 9 V and a Li-ion cell (thesis 2.1): ~0.3 kg.
+    robot_mass: float = 0.3
+    # A golf-ball sized ball (46 g), slowed by rolling friction on the carpet.
+    ball_mass: float = 0.046
+    ball_rolling_decel: float = 0.3   # m/s^2, a rolling-resistance coefficient of ~0.03
+    ball_elasticity: float = 0.8      # against the walls (x1.0) and robots (x0.5)
+    # Goals: the ball goes back to the centre spot this long after a goal (thesis's restart).
+    restart_delay: float = 1.0
+    # Opponents' top wheel speed as a fraction of top_speed (a moderate opponent).
+    opponent_speed: float = 0.6
+    # Random offsets of the kickoff placement (metres), drawn from the seed; 0 = exact.
+    kickoff_jitter: float = 0.01
+
+    def __post_init__(self) -> None:
+        if self.opponent not in OPPONENT_POLICIES:
+            raise ValueError(f'opponent must be one of {OPPONENT_POLICIES}, got {self.opponent!r}')
+        for name in ('physics_dt', 'top_speed', 'track', 'motor_tau', 'robot_mass', 'ball_mass'):
+            if not getattr(self, name) > 0:
+                raise ValueError(f'{name} must be positive, got {getattr(self, name)}')
+        if self.restart_delay < 0 or self.ball_rolling_decel < 0:
+            raise ValueError('restart_delay and ball_rolling_decel must be >= 0')
+        if not 0.0 <= self.opponent_speed <= 1.0:
+            raise ValueError(f'opponent_speed must be in 0..1, got {self.opponent_speed}')
+
+
+# Kickoff formation (our choice): a keeper on the goal line and two forwards in the own half,
+# facing the opponent; opponents mirrored. (x, y, heading) for the home team.
+KICKOFF_HOME = ((-0.30, 0.20, 0.0), (-0.30, -0.20, 0.0), (-0.78, 0.0, 0.0))
+
+
+@dataclass
+class _Robot:
+    team: str
+    index: int
+    body: pymunk.Body
+    shape: pymunk.Shape
+    target: tuple[float, float] = (0.0, 0.0)   # wheel ground speeds wanted (left, right), m/s
+    command: tuple[int, int] = (rf_protocol.STOP_WAY, 0)
+    expiry_ns: int = -1                         # sim time (ns) at which the last good frame ends
+    drive_dir: float = 0.0                      # direction the body was last driven along
+
+    def pose(self) -> RobotPose:
+        x, y = self.body.position
+        return RobotPose(float(x), float(y), normalize_angle(float(self.body.angle)))
+
+
+@dataclass
+class _Chaser:
+    until: float = 0.0                        # when to draw a new target offset
+    offset: tuple[float, float] = (0.0, 0.0)
+    pushing: bool = False
+
+
+class SimWorld:
+    def __init__(self, config: SimConfig = SimConfig()) -> None:
+        self.config = c = config
+        self._rng = np.random.default_rng(c.seed)
+        self._steps = 0            # physics substeps done
+        # Sim time asked for through step(), in integer nanoseconds so that stamps do not drift;
+        # physics lags it by less than one substep.
+        self._time_ns = 0
+        self._pdt_ns = int(round(c.physics_dt * 1e9))
+        self._score = [0, 0]
+        self.goals: list[dict] = []
+        self._restart_at: float | None = None   # a goal is pending restart at this time
+        self._space = pymunk.Space()
+        self._space.gravity = (0.0, 0.0)
+        self._space.iterations = 20
+        # pymunk's defaults are for pixels; in metres allow only 0.2 mm of overlap.
+        self._space.collision_slop = 0.0002
+        # Push overlaps apart quickly (20 % per 5 ms step) so a robot driving at a wall stays
+        # within one step's travel of it.
+        self._space.collision_bias = 0.8 ** (1.0 / c.physics_dt)
+        self._add_walls()
+        r = c.cover.body_size / 2.0
+        self._robot_radius = r
+        moment = pymunk.moment_for_circle(c.robot_mass, 0.0, r)
+        self.home: list[_Robot] = []
+        self.opponents: list[_Robot] = []
+        for team, n, out in ((HOME, NUM_HOME_ROBOTS, self.home), (OPPONENT, NUM_OPPONENTS, self.opponents)):
+            for i in range(n):
+                body = pymunk.Body(c.robot_mass, moment)
+                shape = pymunk.Circle(body, r)
+                shape.elasticity, shape.friction = 0.5, 0.3
+                self._space.add(body, shape)
+                out.append(_Robot(team, i, body, shape))
+        br = c.ball.radius
+        self._ball = pymunk.Body(c.ball_mass, pymunk.moment_for_circle(c.ball_mass, 0.0, br))
+        ball_shape = pymunk.Circle(self._ball, br)
+        ball_shape.elasticity, ball_shape.friction = c.ball_elasticity, 0.1
+        self._space.add(self._ball, ball_shape)
+        self._chaser = [_Chaser() for _ in range(NUM_OPPONENTS)]
+        self.kickoff()
+
+    # --- building -------------------------------------------------------------------------
+    def _add_walls(self) -> None:
+        f = self.config.field
+        hl, hw, gw, gd = f.half_length, f.half_width, f.goal_width / 2.0, f.goal_depth
+        t = 0.01  # wall half-thickness: segments sit outside the field so its inner face is on the line
+        segs = []
+        for s in (-1.0, 1.0):
+            yw = s * (hw + t)
+            segs.append(((-hl - t, yw), (hl + t, yw)))                      # long walls
+            xw = s * (hl + t)
+            segs.append(((xw, gw + t), (xw, hw + t)))                       # short walls beside
+            segs.append(((xw, -hw - t), (xw, -gw - t)))                     # ... the goal mouth
+            xb = s * (hl + gd + t)
+            segs.append(((s * hl, gw + t), (xb, gw + t)))                   # goal side walls
+            segs.append(((s * hl, -gw - t), (xb, -gw - t)))
+            segs.append(((xb, -gw - t), (xb, gw + t)))                      # goal back wall
+        for a, b in segs:
+            seg = pymunk.Segment(self._space.static_body, a, b, t)
+            seg.elasticity, seg.friction = 1.0, 0.3
+            self._space.add(seg)
+        self.wall_segments = segs
+
+    # --- placement --------------------------------------------------------------------------
+    def kickoff(self) -> None:
+        """Both teams in kickoff formation, ball at rest on the centre spot."""
+        j = self.config.kickoff_jitter
+        for i, (x, y, th) in enumerate(KICKOFF_HOME):
+            dx, dy = self._rng.uniform(-j, j, 2) if j > 0 else (0.0, 0.0)
+            self.place_robot(HOME, i, x + dx, y + dy, th)
+            dx, dy = self._rng.uniform(-j, j, 2) if j > 0 else (0.0, 0.0)
+            # Opponent i mirrors home robot (i + 2) % 3 so opponent 0 is the keeper.
+            mx, my, _ = KICKOFF_HOME[(i + 2) % 3]
+            self.place_robot(OPPONENT, i, -mx + dx, -my + dy, math.pi)
+        self.place_ball(0.0, 0.0)
+
+    def _team(self, team: str) -> list[_Robot]:
+        if team == HOME:
+            return self.home
+        if team == OPPONENT:
+            return self.opponents
+        raise ValueError(f'team must be {HOME!r} or {OPPONENT!r}, got {team!r}')
+
+    def place_robot(self, team: str, index: int, x: float, y: float, theta: float) -> None:
+        r = self._team(team)[index]
+        r.body.position = (x, y)
+        r.body.angle = theta
+        r.body.velocity = (0.0, 0.0)
+        r.body.angular_velocity = 0.0
+        r.drive_dir = theta
+        self._space.reindex_shapes_for_body(r.body)
+
+    def place_ball(self, x: float, y: float, vx: float = 0.0, vy: float = 0.0) -> None:
+        self._ball.position = (x, y)
+        self._ball.velocity = (vx, vy)
+        self._ball.angular_velocity = 0.0
+        self._space.reindex_shapes_for_body(self._ball)
+
+    # --- inputs ---------------------------------------------------------------------------
+    def receive_frame(self, robot: int, way: int, power: int) -> None:
+        """A good RF frame for home robot `robot` completed now: it runs for 100 ms."""
+        if not 0 <= robot < len(self.home):
+            raise ValueError(f'robot must be 0..{len(self.home) - 1}, got {robot}')
+        rf_protocol.wheels(way, power)  # raises for anything a robot would reject
+        r = self.home[robot]
+        r.command = (way, power)
+        # Thesis 2.2 / INTERFACES.md: a good frame runs for 100 ms, then the robot stops.
+        r.expiry_ns = self._time_ns + int(round(rf_protocol.TIMEOUT_S * 1e9))
+
+    # --- state ----------------------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        return self._time_ns / 1e9
+
+    @property
+    def time_ns(self) -> int:
+        return self._time_ns
+
+    @property
+    def physics_time(self) -> float:
+        return self._steps * self._pdt_ns / 1e9
+
+    @property
+    def score(self) -> tuple[int, int]:
+        return (self._score[0], self._score[1])
+
+    @property
+    def ball_position(self) -> tuple[float, float]:
+        x, y = self._ball.position
+        return (float(x), float(y))
+
+    @property
+    def ball_velocity(self) -> tuple[float, float]:
+        vx, vy = self._ball.velocity
+        return (float(vx), float(vy))
+
+    def home_poses(self) -> list[RobotPose]:
+        return [r.pose() for r in self.home]
+
+    def opponent_poses(self) -> list[RobotPose]:
+        return [r.pose() for r in self.opponents]
+
+    def robot_velocity(self, team: str, index: int) -> tuple[float, float, float]:
+        """(forward speed m/s, sideways speed m/s, yaw rate rad/s) of a robot."""
+        b = self._team(team)[index].body
+        c, s = math.cos(b.angle), math.sin(b.angle)
+        vx, vy = b.velocity
+        return (vx * c + vy * s, -vx * s + vy * c, float(b.angular_velocity))
+
+    def command_active(self, robot: int) -> bool:
+        """Whether home robot `robot` is still running its last good frame."""
+        return self._steps * self._pdt_ns < self.home[robot].expiry_ns
+
+    def ground_truth(self) -> WorldSnapshot:
+        x, y = self.ball_position
+        return WorldSnapshot(stamp=self.time, home=tuple(self.home_poses()),
+                             opponents=tuple((p.x, p.y) for p in self.opponent_poses()),
+                             ball=Ball(x, y))
+
+    # --- time -----------------------------------------------------------------------------
+    def step(self, dt: float) -> None:
+        """Advances sim time by dt seconds, running every fixed physics substep that ends in it."""
+        if dt < 0:
+            raise ValueError(f'dt must be >= 0, got {dt}')
+        self._time_ns += int(round(dt * 1e9))
+        while (self._steps + 1) * self._pdt_ns <= self._time_ns:
+            self._substep()
+
+    def _substep(self) -> None:
+        dt = self._pdt_ns / 1e9
+        start_ns = self._steps * self._pdt_ns  # start of this substep
+        now = start_ns / 1e9
+        for r in self.home:
+            if start_ns < r.expiry_ns:
+                left, right = rf_protocol.wheels(*r.command)
+            else:
+                left, right = 0, 0
+            k = self.config.top_speed / rf_protocol.MAX_POWER
+            r.target = (left * k, right * k)
+        if self.config.opponent == 'chasers':
+            self._chasers(now)
+        else:
+            for r in self.opponents:
+                r.target = (0.0, 0.0)
+        alpha = 1.0 - math.exp(-dt / self.config.motor_tau)
+        for r in self.home + self.opponents:
+            self._drive(r, alpha)
+        self._space.step(dt)
+        self._roll_ball(dt)
+        self._steps += 1
+        self._referee(self.physics_time)
+
+    def _drive(self, r: _Robot, alpha: float) -> None:
+        """Differential drive: wheel speeds approach their targets first-order; no sideways slip."""
+        b = r.body
+        half = self.config.track / 2.0
+        vx, vy = b.velocity
+        # The speed it has now along the way it was driven (collisions may have changed it).
+        v = vx * math.cos(r.drive_dir) + vy * math.sin(r.drive_dir)
+        w = b.angular_velocity
+        vl, vr = v - w * half, v + w * half
+        vl += (r.target[0] - vl) * alpha
+        vr += (r.target[1] - vr) * alpha
+        v, w = (vl + vr) / 2.0, (vr - vl) / (2.0 * half)
+        # No sideways slip: the body moves along its heading; over a step that turns by w*dt
+        # the chord of the arc points half way through the turn.
+        r.drive_dir = b.angle + 0.5 * w * self.config.physics_dt
+        b.velocity = (v * math.cos(r.drive_dir), v * math.sin(r.drive_dir))
+        b.angular_velocity = w
+
+    def _roll_ball(self, dt: float) -> None:
+        b = self._ball
+        vx, vy = b.velocity
+        speed = math.hypot(vx, vy)
+        if speed > 0.0:
+            k = max(0.0, speed - self.config.ball_rolling_decel * dt) / speed
+            b.velocity = (vx * k, vy * k)
+        b.angular_velocity = 0.0  # spin is not modelled (seen from above it does not matter)
+
+    def _referee(self, now: float) -> None:
+        f = self.config.field
+        x, y = self.ball_position
+        if self._restart_at is not None:
+            if now >= self._restart_at - 1e-9:
+                self._restart_at = None
+                self.place_ball(0.0, 0.0)  # thesis restart: ball to the centre, robots stay
+            return
+        r = self.config.ball.radius
+        inside_mouth = abs(y) < f.goal_width / 2.0
+        if inside_mouth and x - r > f.half_length:
+            team = HOME       # wholly inside the opponent's goal (+x): the home team scores
+        elif inside_mouth and x + r < -f.half_length:
+            team = OPPONENT
+        else:
+            return
+        self._score[0 if team == HOME else 1] += 1
+        self.goals.append({'team': team, 'time': now})
+        self._restart_at = now + self.config.restart_delay
+
+    # --- opponents ------------------------------------------------------------------------
+    def _wheel_targets(self, r: _Robot, tx: float, ty: float, vmax: float,
+                       face: float | None = None, tol: float = 0.01) -> tuple[float, float]:
+        """Wheel speeds that take robot r to (tx, ty), forwards or backwards, then turn to face."""
+        b = r.body
+        x, y = b.position
+        th = b.angle
+        dx, dy = tx - x, ty - y
+        dist = math.hypot(dx, dy)
+        if dist > tol:
+            e = normalize_angle(math.atan2(dy, dx) - th)
+            sign = 1.0
+            if abs(e) > math.pi / 2:          # closer to drive backwards
+                e, sign = normalize_angle(e - math.pi), -1.0
+            v = sign * min(vmax, 3.0 * dist) * max(0.0, math.cos(e)) ** 2
+            w = 6.0 * e
+        else:
+            v = 0.0
+            w = 0.0 if face is None else 4.0 * normalize_angle(face - th)
+            if face is not None and math.pi / 2 < abs(normalize_angle(face - th)):
+                w = 4.0 * normalize_angle(face + math.pi - th)   # either end will do
+        half = self.config.track / 2.0
+        vl, vr = v - w * half, v + w * half
+        m = max(abs(vl), abs(vr))
+        if m > vmax:
+            vl, vr = vl * vmax / m, vr * vmax / m
+        return (vl, vr)
+
+    def _chasers(self, now: float) -> None:
+        """Opponent 0 keeps goal (tracks the ball on its goal line); 1 and 2 push the ball home."""
+        c, f = self.config, self.config.field
+        vmax = c.top_speed * c.opponent_speed
+        bx, by = self.ball_position
+        rr, br = self._robot_radius, c.ball.radius
+        keeper = self.opponents[0]
+        gy = max(-f.goal_width / 2.0 + 0.03, min(f.goal_width / 2.0 - 0.03, by))
+        keeper.target = self._wheel_targets(keeper, f.half_length - rr - 0.02, gy, vmax,
+                                            face=math.pi / 2)
+        # Push the ball toward the home goal (at -x); come from behind it, around it if needed.
+        gx = -f.half_length - 0.05
+        d = np.array([gx - bx, -by])
+        d /= max(1e-9, float(np.hypot(*d)))
+        standoff = rr + br + 0.02
+        ball = np.array([bx, by])
+        behind = ball - d * standoff
+        # The one nearer the spot behind the ball attacks; the other follows up beside it (two
+        # robots aiming at one spot only block each other).
+        dist = [float(np.hypot(*(np.array(self.opponents[k].body.position) - behind))) for k in (1, 2)]
+        attacker = 1 if dist[0] <= dist[1] else 2
+        for k in (1, 2):
+            r = self.opponents[k]
+            jit = self._chaser[k]
+            if now >= jit.until:  # a little seeded hesitation so seeds give different games
+                jit.until = now + 0.5
+                jit.offset = tuple(self._rng.normal(0.0, 0.01, 2))
+            px, py = r.body.position
+            rel = np.array([px - bx, py - by])
+            along = float(rel @ d)              # < 0: robot is behind the ball
+            lateral = float(rel[0] * -d[1] + rel[1] * d[0])
+            side = 1.0 if lateral >= 0 else -1.0
+            normal = np.array([-d[1], d[0]])
+            heading = float(r.body.angle)
+            aligned = abs(math.cos(heading - math.atan2(d[1], d[0]))) > 0.95  # either end on
+            face = None
+            # Push once lined up behind the ball; keep pushing while it stays in front.
+            if k == attacker and jit.pushing:
+                jit.pushing = along < -0.3 * rr and abs(lateral) < 0.05
+            elif k == attacker:
+                jit.pushing = along < -0.5 * rr and abs(lateral) < 0.025 and aligned
+            else:
+                jit.pushing = False
+            if k != attacker:
+                t = ball - d * 0.25 + normal * side * 0.15
+            elif jit.pushing:
+                t = ball + d * 0.15                 # lined up: drive through the ball
+            elif along > -rr:
+                t = behind + normal * side * standoff   # ahead of it: go round on our side
+            else:
+                t, face = behind, math.atan2(d[1], d[0])   # get behind it, turn to push
+            if not jit.pushing:
+                t = t + np.array(jit.offset)
+            lim = rr + 0.005
+            ty = max(-f.half_width + lim, min(f.half_width - lim, float(t[1])))
+            # Targets stay on the field, or in a goal when in line with its mouth.
+            xlim = f.half_length - lim + (f.goal_depth if abs(ty) < f.goal_width / 2 - lim else 0.0)
+            tx = max(-xlim, min(xlim, float(t[0])))
+            r.target = self._wheel_targets(r, tx, ty, vmax, face=face, tol=0.01)

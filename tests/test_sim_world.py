@@ -1,0 +1,245 @@
+"""The simulator core against the differential-drive model, the RF table and the rules."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from soccer_msgs_py import rf_protocol
+from soccer_msgs_py.geometry import BALL, FIELD
+from soccer_sim.world import SimConfig, SimWorld
+
+CFG = SimConfig(seed=1, opponent='idle', kickoff_jitter=0.0)
+V = CFG.top_speed
+
+
+def drive(w: SimWorld, robot: int, way: int, power: int, seconds: float, period: float = 0.025):
+    """Sends (way, power) every `period` as the RF bridge does, stepping the world meanwhile."""
+    n = int(round(seconds / period))
+    for _ in range(n):
+        w.receive_frame(robot, way, power)
+        w.step(period)
+
+
+def lone_robot(x=-0.5, y=0.3, th=0.0) -> SimWorld:
+    """Robot 0 alone in a clear spot: the others and the ball are far away."""
+    w = SimWorld(CFG)
+    w.place_robot('home', 0, x, y, th)
+    return w
+
+
+@pytest.mark.parametrize('power', [10, 5])
+def test_way8_drives_straight_at_power_fraction_of_top_speed(power):
+    w = lone_robot(-0.7, 0.45)
+    drive(w, 0, 8, power, 0.6)          # six motor time constants: at speed
+    p0 = w.home_poses()[0]
+    drive(w, 0, 8, power, 0.4)
+    p1 = w.home_poses()[0]
+    speed = math.hypot(p1.x - p0.x, p1.y - p0.y) / 0.4
+    assert speed == pytest.approx(V * power / 10, rel=0.01)
+    assert abs(p1.y - 0.45) < 1e-6 and abs(p1.theta) < 1e-6   # straight along +x
+    assert p1.x > p0.x
+
+
+def test_way2_drives_backward():
+    w = lone_robot(0.0, 0.45)
+    drive(w, 0, 2, 10, 0.5)
+    p = w.home_poses()[0]
+    assert p.x < -0.2 and abs(p.y - 0.45) < 1e-6
+
+
+def test_way4_turns_left_on_the_spot():
+    w = lone_robot()
+    drive(w, 0, 4, 10, 0.5)
+    th0 = w.home_poses()[0].theta
+    # The yaw rate of wheels at -V and +V on a track b is 2V/b; count it over 0.1 s.
+    turned = 0.0
+    prev = th0
+    for _ in range(4):
+        drive(w, 0, 4, 10, 0.025)
+        th = w.home_poses()[0].theta
+        turned += (th - prev + math.pi) % (2 * math.pi) - math.pi
+        prev = th
+    assert turned == pytest.approx(2 * V / CFG.track * 0.1, rel=0.01)
+    p = w.home_poses()[0]
+    assert math.hypot(p.x + 0.5, p.y - 0.3) < 1e-3   # did not leave its spot
+
+
+def test_way7_curves_left_on_the_radius_of_its_wheel_speeds():
+    w = lone_robot(-0.5, 0.0, 0.0)
+    drive(w, 0, 7, 5, 0.6)
+    # Way 7: left wheel at power 5, right full: v = 0.75 V, yaw rate 0.5 V / b, radius v / rate.
+    vl, vr = 0.5 * V, V
+    radius = (vl + vr) / 2 / ((vr - vl) / CFG.track)
+    p = w.home_poses()[0]
+    centre = (p.x - radius * math.sin(p.theta), p.y + radius * math.cos(p.theta))  # on its left
+    fwd, side, rate = w.robot_velocity('home', 0)
+    assert rate == pytest.approx((vr - vl) / CFG.track, rel=0.01)
+    assert fwd == pytest.approx((vl + vr) / 2, rel=0.01)
+    assert abs(side) <= abs(fwd * rate) * CFG.physics_dt  # moving along the arc's chord
+    for _ in range(20):
+        drive(w, 0, 7, 5, 0.025)
+        q = w.home_poses()[0]
+        assert math.hypot(q.x - centre[0], q.y - centre[1]) == pytest.approx(radius, abs=0.002)
+
+
+def test_timeout_stops_the_robot_100ms_after_its_last_good_frame():
+    w = lone_robot(-0.7, 0.45)
+    w.receive_frame(0, 8, 10)
+    w.step(0.05)
+    w.receive_frame(1, 8, 10)          # a frame for another robot does not restart robot 0
+    w.step(0.045)
+    assert w.command_active(0)
+    w.step(0.01)
+    assert not w.command_active(0)
+    w.step(1.0)
+    p = w.home_poses()[0]
+    assert abs(w.robot_velocity('home', 0)[0]) < 1e-3 * V
+    # First-order motor driven for T = 0.1 s then released: it travels exactly V * T.
+    assert p.x + 0.7 == pytest.approx(V * rf_protocol.TIMEOUT_S, rel=0.03)
+
+
+def test_way5_stops_and_bad_frames_are_refused():
+    w = lone_robot()
+    drive(w, 0, 8, 10, 0.3)
+    drive(w, 0, 5, 10, 1.0)             # ten motor time constants
+    assert abs(w.robot_velocity('home', 0)[0]) < 1e-3
+    with pytest.raises(ValueError):
+        w.receive_frame(0, 5, 11)
+    with pytest.raises(ValueError):
+        w.receive_frame(3, 8, 10)
+
+
+def test_robot_stays_inside_the_walls():
+    w = lone_robot(0.0, 0.45, math.pi / 2)
+    drive(w, 0, 8, 10, 1.5)
+    p = w.home_poses()[0]
+    # A discrete step may overlap the wall by at most one step's travel.
+    assert p.y <= FIELD.half_width - CFG.cover.body_size / 2 + V * CFG.physics_dt
+
+
+def test_ball_bounces_off_a_wall_and_slows_by_rolling_friction():
+    w = SimWorld(CFG)
+    w.place_ball(0.5, 0.3, 0.0, 1.0)
+    y_wall = FIELD.half_width - BALL.radius
+    t_hit = (1.0 - math.sqrt(1.0 - 2 * CFG.ball_rolling_decel * (y_wall - 0.3))) / CFG.ball_rolling_decel
+    v_hit = 1.0 - CFG.ball_rolling_decel * t_hit
+    w.step(0.5)
+    vx, vy = w.ball_velocity
+    # Bounced back with the wall's restitution, then rolling friction for the rest of 0.5 s.
+    expected = CFG.ball_elasticity * v_hit - CFG.ball_rolling_decel * (0.5 - t_hit)
+    assert vy < 0 and -vy == pytest.approx(expected, rel=0.05)
+    assert abs(vx) < 1e-6
+    assert w.ball_position[1] < y_wall
+    w.step(5.0)
+    assert w.ball_velocity == (0.0, 0.0)   # rolled to a stop
+
+
+def test_ball_bounces_off_a_robot():
+    w = SimWorld(CFG)
+    w.place_robot('home', 0, 0.3, 0.4, 0.0)
+    w.place_ball(0.0, 0.4, 1.0, 0.0)
+    w.step(0.5)
+    assert w.ball_velocity[0] < -0.1 and w.ball_position[0] < 0.25
+
+
+def run_into_goal(w: SimWorld, x: float, vx: float) -> None:
+    w.place_ball(x, 0.12, vx, 0.0)
+
+
+def test_a_goal_counts_once_and_the_ball_returns_to_the_centre():
+    w = SimWorld(CFG)
+    robots = w.home_poses() + w.opponent_poses()
+    run_into_goal(w, 0.7, 1.0)
+    w.step(0.5)
+    assert w.score == (1, 0)
+    assert len(w.goals) == 1 and w.goals[0]['team'] == 'home'
+    t_goal = w.goals[0]['time']
+    assert 0.0 < t_goal < 0.5
+    w.step(CFG.restart_delay - (0.5 - t_goal) - 0.02)
+    assert math.hypot(*w.ball_position) > 0.3           # not back before the delay
+    w.step(0.05)
+    assert w.ball_position == pytest.approx((0.0, 0.0), abs=1e-9)
+    w.step(2.0)
+    assert w.score == (1, 0) and len(w.goals) == 1
+    # The robots stayed where they were.
+    for a, b in zip(robots, w.home_poses() + w.opponent_poses()):
+        assert (a.x, a.y) == pytest.approx((b.x, b.y), abs=1e-6)
+
+
+def test_a_goal_in_the_home_goal_counts_for_the_opponent():
+    w = SimWorld(CFG)
+    run_into_goal(w, -0.5, -1.0)
+    w.step(1.0)
+    assert w.score == (0, 1) and w.goals[0]['team'] == 'opponent'
+
+
+def test_ball_on_the_goal_line_is_not_a_goal():
+    w = SimWorld(CFG)
+    w.place_ball(FIELD.half_length, 0.12)  # half in the mouth: not wholly inside
+    w.step(1.0)
+    assert w.score == (0, 0)
+
+
+def test_substeps_do_not_depend_on_how_time_is_cut():
+    a, b = SimWorld(SimConfig(seed=3)), SimWorld(SimConfig(seed=3))
+    for i in range(100):
+        a.step(0.04)
+    for i in range(1000):
+        b.step(0.004)
+    assert a.time == b.time == pytest.approx(4.0)
+    assert a.ground_truth() == b.ground_truth()
+
+
+def test_same_seed_same_run_other_seed_other_run():
+    def run(seed):
+        w = SimWorld(SimConfig(seed=seed, opponent='chasers'))
+        for i in range(250):
+            w.receive_frame(i % 3, 8, 6)
+            w.step(0.04)
+        return w.ground_truth()
+    assert run(7) == run(7)
+    assert run(7) != run(8)
+
+
+def test_kickoff_formation():
+    w = SimWorld(SimConfig(seed=2))
+    g = w.ground_truth()
+    assert g.ball.x == 0.0 and g.ball.y == 0.0
+    assert all(p.x < -0.2 for p in g.home) and all(x > 0.2 for x, _ in g.opponents)
+    assert g.stamp == 0.0
+
+
+def test_chaser_keeper_tracks_the_ball_on_its_goal_line():
+    w = SimWorld(SimConfig(seed=1, opponent='chasers', kickoff_jitter=0.0))
+    for by in (0.12, -0.1):
+        for _ in range(300):
+            w.place_ball(0.5, by)      # hold the ball still; the keeper follows its y
+            w.step(0.01)
+        keeper = w.opponent_poses()[0]
+        assert keeper.y == pytest.approx(by, abs=0.01)
+        assert keeper.x > FIELD.half_length - 0.1
+
+
+def test_chasers_push_the_ball_into_the_home_goal():
+    w = SimWorld(SimConfig(seed=1, opponent='chasers'))
+    for i in range(3):                  # the home team stands aside by the wall
+        w.place_robot('home', i, -0.3 + 0.3 * i, 0.62, 0.0)
+    w.step(30.0)
+    assert w.score[1] >= 2 and w.score[0] == 0
+    assert all(g['team'] == 'opponent' for g in w.goals)
+
+
+def test_idle_opponents_do_not_move():
+    w = SimWorld(SimConfig(seed=1, opponent='idle'))
+    before = w.opponent_poses()
+    w.step(5.0)
+    assert w.opponent_poses() == before
+
+
+def test_bad_config_is_refused():
+    with pytest.raises(ValueError):
+        SimConfig(opponent='robots')
+    with pytest.raises(ValueError):
+        SimConfig(top_speed=0.0)
