@@ -1,0 +1,148 @@
+"""Run-length encoding and blob analysis (thesis 3.2.2, 3.2.3, Figures 3.4 to 3.10).
+
+Each row becomes runs (ColorID, StartIndex, EndIndex); a run touching a run of the same
+colour in the previous row is its neighbour (the 'Neighbors' structure of Figure 3.9), and
+the second pass gives every run of a connected tree the root's object id (Figure 3.10).
+All of it is vectorised: the neighbour links come from sorted run keys by binary search,
+and the id propagation is a min-label relaxation over the links with pointer jumping, which
+is the depth-first relabelling of Figure 3.10 done for all trees at once.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass
+class Runs:
+    """Run length elements of an image, in row-major order (Figure 3.4)."""
+    row: np.ndarray    # int
+    start: np.ndarray  # first column
+    end: np.ndarray    # last column (inclusive)
+    color: np.ndarray  # ColorId
+    width: int
+
+    def __len__(self) -> int:
+        return int(self.row.size)
+
+
+@dataclass
+class Blobs:
+    """One entry per blob: colour, area (pixels), centroid (pixels), bounding box."""
+    color: np.ndarray
+    area: np.ndarray
+    cx: np.ndarray
+    cy: np.ndarray
+    x0: np.ndarray
+    y0: np.ndarray
+    x1: np.ndarray
+    y1: np.ndarray
+    run_blob: np.ndarray  # blob index of each run (Figure 3.5's ObjectID, compacted)
+
+    def __len__(self) -> int:
+        return int(self.area.size)
+
+    def take(self, idx) -> 'Blobs':
+        return Blobs(self.color[idx], self.area[idx], self.cx[idx], self.cy[idx], self.x0[idx],
+                     self.y0[idx], self.x1[idx], self.y1[idx], self.run_blob)
+
+
+def run_length_encode(labels: np.ndarray) -> Runs:
+    """HxW colour ids (0 = background) -> the runs of every row."""
+    h, w = labels.shape
+    flat = labels.reshape(-1)
+    nz = np.flatnonzero(flat)
+    if nz.size == 0:
+        e = np.zeros(0, dtype=np.int64)
+        return Runs(e, e, e, np.zeros(0, dtype=np.uint8), w)
+    col = flat[nz]
+    rows = nz // w
+    brk = np.empty(nz.size, dtype=bool)
+    brk[0] = True
+    # a new run where the pixels stop being adjacent, the colour changes, or a row begins
+    np.not_equal(np.diff(nz), 1, out=brk[1:])
+    brk[1:] |= col[1:] != col[:-1]
+    brk[1:] |= rows[1:] != rows[:-1]
+    first = np.flatnonzero(brk)
+    last = np.empty_like(first)
+    last[:-1] = first[1:] - 1
+    last[-1] = nz.size - 1
+    r = rows[first]
+    return Runs(r, nz[first] - r * w, nz[last] - r * w, col[first], w)
+
+
+def neighbour_links(runs: Runs, connectivity: int = 8) -> tuple[np.ndarray, np.ndarray]:
+    """Pairs (a, b): run a in the row above run b, same colour, touching (Figure 3.8)."""
+    n = len(runs)
+    if n == 0:
+        e = np.zeros(0, dtype=np.int64)
+        return e, e
+    stride = runs.width + 2
+    base = runs.row * stride + 1
+    ks = base + runs.start          # sorted: runs are row-major and disjoint within a row
+    ke = base + runs.end
+    reach = 1 if connectivity == 8 else 0
+    prev = (runs.row - 1) * stride + 1
+    lo = np.searchsorted(ke, prev + runs.start - reach, side='left')
+    hi = np.searchsorted(ks, prev + runs.end + reach, side='right')
+    cnt = np.maximum(hi - lo, 0)
+    total = int(cnt.sum())
+    if total == 0:
+        e = np.zeros(0, dtype=np.int64)
+        return e, e
+    b = np.repeat(np.arange(n), cnt)
+    offs = np.repeat(np.cumsum(cnt) - cnt, cnt)
+    a = np.repeat(lo, cnt) + (np.arange(total) - offs)
+    keep = runs.color[a] == runs.color[b]
+    return a[keep], b[keep]
+
+
+def join_runs(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Object id of each run: the smallest run index of its connected tree (Figure 3.10)."""
+    label = np.arange(n)
+    if a.size == 0:
+        return label
+    while True:
+        la, lb = label[a], label[b]
+        differ = la != lb
+        if not differ.any():
+            return label
+        m = np.minimum(la[differ], lb[differ])
+        np.minimum.at(label, la[differ], m)   # relabel the roots: trees merge
+        np.minimum.at(label, lb[differ], m)
+        while True:  # pointer jumping: every run points at its tree's root
+            nxt = label[label]
+            if np.array_equal(nxt, label):
+                break
+            label = nxt
+
+
+def blob_stats(runs: Runs, object_id: np.ndarray) -> Blobs:
+    """Area, centroid (centre of gravity of the runs, 3.2.3) and bounding box per object."""
+    if len(runs) == 0:
+        z = np.zeros(0)
+        zi = np.zeros(0, dtype=np.int64)
+        return Blobs(np.zeros(0, dtype=np.uint8), z, z, z, zi, zi, zi, zi, zi)
+    roots, inv = np.unique(object_id, return_inverse=True)
+    ln = (runs.end - runs.start + 1).astype(np.float64)
+    area = np.bincount(inv, weights=ln)
+    sx = np.bincount(inv, weights=ln * (runs.start + runs.end) * 0.5)
+    sy = np.bincount(inv, weights=ln * runs.row)
+    k = roots.size
+    x0 = np.full(k, np.iinfo(np.int64).max)
+    y0 = np.full(k, np.iinfo(np.int64).max)
+    x1 = np.full(k, -1)
+    y1 = np.full(k, -1)
+    np.minimum.at(x0, inv, runs.start)
+    np.maximum.at(x1, inv, runs.end)
+    np.minimum.at(y0, inv, runs.row)
+    np.maximum.at(y1, inv, runs.row)
+    return Blobs(runs.color[roots], area, sx / area, sy / area, x0, y0, x1, y1, inv)
+
+
+def find_blobs(labels: np.ndarray, connectivity: int = 8) -> tuple[Runs, Blobs]:
+    """The whole of 3.2.2 and 3.2.3: labels -> runs -> blobs."""
+    runs = run_length_encode(labels)
+    a, b = neighbour_links(runs, connectivity)
+    return runs, blob_stats(runs, join_runs(len(runs), a, b))

@@ -1,0 +1,94 @@
+"""Vision parameters: colour references, classification mode, selection tolerances.
+
+Thesis defaults: Table 3.2 (reference colours and radii). Everything is a parameter of the
+node (see docs/vision.md) and can be written by `soccer-vision-calibrate`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+from soccer_msgs_py.colors import PAINT, TABLE_3_2, ColorId
+
+# Names of the classified colours, in ColorId order (1..4).
+COLOR_NAMES: tuple[str, ...] = ('red', 'blue', 'yellow', 'magenta')
+NAME_TO_ID = {n: ColorId(i + 1) for i, n in enumerate(COLOR_NAMES)}
+
+# Classification modes.
+MODE_THESIS = 'thesis'   # Table 3.2 exactly: RGB distance of the raw pixel
+MODE_CHROMA = 'chroma'   # the same rule on the pixel scaled to max channel 255 (light-invariant)
+MODES = (MODE_THESIS, MODE_CHROMA)
+
+
+def _table_refs() -> dict[str, tuple[int, int, int]]:
+    return {COLOR_NAMES[r.color - 1]: r.rgb for r in TABLE_3_2}
+
+
+def _table_radii() -> dict[str, float]:
+    return {COLOR_NAMES[r.color - 1]: r.radius for r in TABLE_3_2}
+
+
+@dataclass(frozen=True)
+class VisionConfig:
+    # 'chroma' (default): every pixel is first scaled so its largest channel is 255, then the
+    # Table 3.2 distance rule is applied. A global light change multiplies all channels and
+    # so changes nothing; anti-aliased patch edges on the black cover keep their colour.
+    # 'thesis': Table 3.2 on the raw RGB values (fails under +-30 % light, thesis 3.3.3).
+    mode: str = MODE_CHROMA
+    # Reference colours and radii (Table 3.2 by default). In chroma mode they are compared
+    # with the max-normalised pixel, so Table 3.2's fully saturated colours fit as they are.
+    references: dict[str, tuple[int, int, int]] = field(default_factory=_table_refs)
+    radii: dict[str, float] = field(default_factory=_table_radii)
+    # Chroma mode gates (ours): a pixel is only classified when it is bright enough to carry
+    # a colour (max channel) and saturated enough ((max - min) / max) not to be floor, wall or
+    # cover. Floor (40, 70, 45) has saturation 0.43, the painted patches about 0.9.
+    min_value: int = 45
+    min_saturation: float = 0.6
+    # Colour of the robot cover (what the patches blend with at their edges) and of the
+    # patches as seen by the camera: used for the sub-pixel weights (unmixing).
+    cover_rgb: tuple[int, int, int] = PAINT['cover']
+    patch_rgb: dict[str, tuple[int, int, int]] = field(default_factory=lambda: {
+        n: PAINT[n] for n in COLOR_NAMES})
+    # Blob acceptance: a blob is "like" an object when its area is within [lo, hi] times the
+    # area the camera model expects for that object at that place (our tolerance; the thesis
+    # picks the blob nearest 300 px / 150 px for its own camera, 3.2.3).
+    area_lo: float = 0.35
+    area_hi: float = 2.8
+    # Smallest blob considered at all (pixels): specks below this are noise.
+    min_blob_area: int = 2
+    # Search window around a blue patch for its front patches (thesis 3.3.2: h = 20 px for
+    # its camera), in metres on the patch plane: front patches sit 0.031 m from the centre.
+    window_m: float = 0.055
+    # A yellow blob this close to a blue patch is not a lonely opponent.
+    lonely_m: float = 0.060
+    # Largest tolerated error of the front patch layout (metres) when matching a robot.
+    layout_tol_m: float = 0.014
+    # A robot's patch lies on its black cover: the median brightness (max channel) of a ring
+    # on the cover around a centre or opponent patch must be at most this fraction of the
+    # patch's own. Rejects fragments of large coloured areas (goals, clothes) of patch size.
+    ring_ratio: float = 0.45
+    # 8-connectivity (as cv2's default) or 4.
+    connectivity: int = 8
+    # Sub-pixel refinement of blob centroids by colour unmixing (False: binary centroids,
+    # as the thesis).
+    subpixel: bool = True
+    # Extra blur margin of the refinement window (pixels).
+    refine_margin_px: float = 1.6
+
+    def __post_init__(self) -> None:
+        if self.mode not in MODES:
+            raise ValueError(f'mode must be one of {MODES}, got {self.mode!r}')
+        if self.connectivity not in (4, 8):
+            raise ValueError(f'connectivity must be 4 or 8, got {self.connectivity}')
+        for n in COLOR_NAMES:
+            if n not in self.references or n not in self.radii:
+                raise ValueError(f'colour {n!r} needs a reference and a radius')
+            if self.radii[n] <= 0:
+                raise ValueError(f'radius of {n} must be positive')
+            if len(self.references[n]) != 3 or not all(0 <= v <= 255 for v in self.references[n]):
+                raise ValueError(f'reference of {n} must be 3 values 0..255')
+
+    def with_(self, **kw) -> 'VisionConfig':
+        return replace(self, **kw)
+
+
+THESIS_CONFIG = VisionConfig(mode=MODE_THESIS)

@@ -1,0 +1,82 @@
+"""Sub-pixel blob centres from anti-aliased patches (ours, beyond the thesis).
+
+A binary blob's centroid of a 3-4 px patch is off by up to a few tenths of a pixel. Edge
+pixels are a blend of the patch colour and what surrounds it (the black cover for robot
+patches, the floor for the ball); blur spreads the patch but keeps its centre of gravity.
+So each pixel near the blob gets the weight of "how much of this colour it holds", by
+linear unmixing, and the centre is the weighted centroid inside a circular aperture.
+All blobs of one kind are handled at once with one gathered window stack.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def gather(img: np.ndarray, centres: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray,
+                                                                    np.ndarray, np.ndarray]:
+    """Windows of (2k+1)^2 pixels around rounded centres: (values, xs, ys, inside)."""
+    h, w = img.shape[:2]
+    off = np.arange(-k, k + 1)
+    cx = np.rint(centres[:, 0]).astype(np.int64)
+    cy = np.rint(centres[:, 1]).astype(np.int64)
+    xs = cx[:, None, None] + off[None, None, :]
+    ys = cy[:, None, None] + off[None, :, None]
+    xs, ys = np.broadcast_arrays(xs, ys)
+    inside = (xs >= 0) & (xs < w) & (ys >= 0) & (ys < h)
+    vals = img[np.clip(ys, 0, h - 1), np.clip(xs, 0, w - 1)]
+    return vals, xs, ys, inside
+
+
+def weighted_centres(weights: np.ndarray, xs: np.ndarray, ys: np.ndarray,
+                     centres: np.ndarray, radius: np.ndarray, floor: float = 0.12,
+                     iterations: int = 2) -> tuple[np.ndarray, np.ndarray]:
+    """Centroids of weights (N, n, n) inside circles of radius (N,) about centres, iterated.
+
+    Weights below `floor` are noise or far blur tails and count zero; the aperture follows
+    the estimate so it ends centred on the patch. Returns (centres, total weight).
+    """
+    w = np.where(weights >= floor, np.minimum(weights, 1.5), 0.0)
+    c = centres.astype(np.float64).copy()
+    tot = np.zeros(len(c))
+    for _ in range(iterations):
+        d2 = (xs - c[:, 0, None, None]) ** 2 + (ys - c[:, 1, None, None]) ** 2
+        ww = np.where(d2 <= (radius ** 2)[:, None, None], w, 0.0)
+        tot = ww.sum(axis=(1, 2))
+        ok = tot > 0
+        c[ok, 0] = (ww * xs).sum(axis=(1, 2))[ok] / tot[ok]
+        c[ok, 1] = (ww * ys).sum(axis=(1, 2))[ok] / tot[ok]
+    return c, tot
+
+
+def estimate_colour(vals: np.ndarray, mask: np.ndarray, fallback: np.ndarray) -> np.ndarray:
+    """The full colour of a class: mean of the brighter half of its classified pixels."""
+    px = vals[mask].reshape(-1, 3).astype(np.float64)
+    if px.shape[0] < 3:
+        return np.asarray(fallback, dtype=np.float64)
+    s = px.sum(axis=1)
+    return px[s >= np.median(s)].mean(axis=0)
+
+
+def unmix_weights(vals: np.ndarray, basis: np.ndarray, dark: np.ndarray) -> np.ndarray:
+    """Fractions (..., 3) of each basis colour (columns of basis, relative to dark)."""
+    m = basis - dark[:, None]
+    inv = np.linalg.pinv(m)
+    return (vals.astype(np.float64) - dark) @ inv.T
+
+
+def blend_weights(vals: np.ndarray, colour: np.ndarray, background: np.ndarray) -> np.ndarray:
+    """Fraction of colour in a blend with a per-window background: (N, n, n)."""
+    d = colour - background                         # (N, 3)
+    den = np.maximum(np.sum(d * d, axis=1), 1.0)
+    return np.einsum('nijc,nc->nij', vals.astype(np.float64) - background[:, None, None, :],
+                     d) / den[:, None, None]
+
+
+def ring_median(vals: np.ndarray) -> np.ndarray:
+    """Per-window median colour of the outermost ring of pixels: the local background."""
+    top = vals[:, 0, :, :]
+    bot = vals[:, -1, :, :]
+    lef = vals[:, 1:-1, 0, :]
+    rig = vals[:, 1:-1, -1, :]
+    ring = np.concatenate([top, bot, lef, rig], axis=1)
+    return np.median(ring.astype(np.float64), axis=1)
