@@ -1,8 +1,119 @@
-"""Placeholder until issue 4 builds it."""
+"""`soccer-strategy`: the strategy node (thesis chapter 5) around soccer_strategy.strategy.
+
+In: /vision/home_robots, /vision/opponents, /vision/ball (assembled by stamp), /robot_N/path,
+/soccer/stop. Out, on every snapshot: /robot_N/goal, /robot_N/command, /strategy/status.
+"""
+from __future__ import annotations
+
 import sys
 
-from soccer_msgs_py.node_runner import not_built
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import PointStamped, PoseArray
+from nav_msgs.msg import Path
+from rclpy.node import Node
+from std_msgs.msg import Bool, UInt8MultiArray
+
+from soccer_msgs_py import convert, topics
+from soccer_msgs_py.assembly import BALL, HOME, OPPONENTS, WorldAssembler
+from soccer_msgs_py.geometry import NUM_HOME_ROBOTS
+from soccer_msgs_py.node_runner import StartupError, declare, run_node
+from soccer_msgs_py.qos import LATCHED, RELIABLE, SENSOR_SUB
+from soccer_msgs_py.types import STOP, WorldSnapshot
+
+from . import constants as C
+from .strategy import Status, Strategy
+
+
+class StrategyNode(Node):
+    def __init__(self, **kwargs) -> None:
+        super().__init__('soccer_strategy', **kwargs)
+        self.keeper_id = int(declare(self, 'keeper_id', 0, 'home robot that keeps goal (NK, thesis 5.3)'))
+        self.max_age = float(declare(self, 'max_age', C.MAX_AGE,
+                                     'seconds: older snapshots and paths are not acted on'))
+        if not 0 <= self.keeper_id < NUM_HOME_ROBOTS:
+            raise StartupError(f'keeper_id must be 0..{NUM_HOME_ROBOTS - 1}, got {self.keeper_id}')
+        if not self.max_age > 0:
+            raise StartupError(f'max_age must be positive, got {self.max_age}')
+        self.strategy = Strategy(keeper_id=self.keeper_id, max_age=self.max_age)
+        self.assembler = WorldAssembler()
+        self.paths: dict[int, tuple[float, list[tuple[float, float]]]] = {}
+        self.snapshots = 0
+        n = NUM_HOME_ROBOTS
+        self.goal_pubs = [self.create_publisher(PointStamped, topics.robot_goal(i), RELIABLE) for i in range(n)]
+        self.cmd_pubs = [self.create_publisher(UInt8MultiArray, topics.robot_command(i), RELIABLE) for i in range(n)]
+        self.status_pub = self.create_publisher(DiagnosticArray, topics.STRATEGY_STATUS, RELIABLE)
+        self.create_subscription(PoseArray, topics.VISION_HOME, self._on_home, SENSOR_SUB)
+        self.create_subscription(PoseArray, topics.VISION_OPPONENTS, self._on_opponents, SENSOR_SUB)
+        self.create_subscription(PointStamped, topics.VISION_BALL, self._on_ball, SENSOR_SUB)
+        for i in range(n):
+            self.create_subscription(Path, topics.robot_path(i), lambda m, i=i: self._on_path(i, m), RELIABLE)
+        self.create_subscription(Bool, topics.STOP, self._on_stop, LATCHED)
+
+    # --- inputs ----------------------------------------------------------------------------
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _on_home(self, msg: PoseArray) -> None:
+        self._add(HOME, convert.stamp_to_ns(msg.header.stamp), convert.msg_to_home(msg))
+
+    def _on_opponents(self, msg: PoseArray) -> None:
+        self._add(OPPONENTS, convert.stamp_to_ns(msg.header.stamp), convert.msg_to_opponents(msg))
+
+    def _on_ball(self, msg: PointStamped) -> None:
+        self._add(BALL, convert.stamp_to_ns(msg.header.stamp), convert.msg_to_ball(msg))
+
+    def _on_path(self, i: int, msg: Path) -> None:
+        self.paths[i] = (self._now(), convert.msg_to_path(msg))
+
+    def _on_stop(self, msg: Bool) -> None:
+        self.strategy.on_stop(bool(msg.data))
+        if msg.data:  # stop at once, not at the next image
+            for pub in self.cmd_pubs:
+                pub.publish(convert.command_to_msg(STOP))
+
+    def _add(self, kind: str, stamp_ns: int, value: object) -> None:
+        world = self.assembler.add(kind, stamp_ns, value)
+        if world is not None:
+            self._on_world(world)
+
+    # --- one snapshot ----------------------------------------------------------------------
+    def _on_world(self, world: WorldSnapshot) -> None:
+        now = self._now()
+        paths = {i: p for i, (t, p) in self.paths.items() if now - t <= self.max_age}
+        out = self.strategy.update(world, paths, now)
+        stamp = convert.sec_to_stamp(world.stamp)
+        for i, pub in enumerate(self.goal_pubs):
+            pub.publish(convert.point_to_msg(out.goals.get(i), stamp))
+        for i, cmd in out.commands.items():
+            if 0 <= i < len(self.cmd_pubs):
+                self.cmd_pubs[i].publish(convert.command_to_msg(cmd))
+        self.status_pub.publish(status_to_msg(out.status, stamp))
+        self.snapshots += 1
+
+
+def status_to_msg(status: Status, stamp) -> DiagnosticArray:
+    """/strategy/status: one entry for the team (state, ball region, score), one per robot."""
+    arr = DiagnosticArray()
+    arr.header.stamp = stamp
+    region = '' if status.ball_region is None else str(status.ball_region)
+    team = DiagnosticStatus(level=DiagnosticStatus.OK if status.state == 'play' else DiagnosticStatus.WARN,
+                            name='strategy', message=status.state, hardware_id='strategy')
+    team.values = [KeyValue(key='state', value=status.state),
+                   KeyValue(key='ball_region', value=region),
+                   KeyValue(key='score', value=f'{status.score[0]}:{status.score[1]}')]
+    arr.status.append(team)
+    for i, rs in sorted(status.robots.items()):
+        st = DiagnosticStatus(level=DiagnosticStatus.OK if rs.active else DiagnosticStatus.WARN,
+                              name=f'strategy/robot_{i}', hardware_id=f'robot_{i}',
+                              message=f'{rs.label} {rs.role} {rs.behaviour}'.strip() if rs.active else 'not seen')
+        st.values = [KeyValue(key='label', value=rs.label), KeyValue(key='role', value=rs.role),
+                     KeyValue(key='behaviour', value=rs.behaviour),
+                     KeyValue(key='region', value='' if rs.region is None else str(rs.region)),
+                     KeyValue(key='ball_region', value=region),
+                     KeyValue(key='stalls', value=str(rs.stalls))]
+        arr.status.append(st)
+    return arr
 
 
 def main() -> None:
-    sys.exit(not_built('soccer-strategy', 4))
+    sys.exit(run_node(StrategyNode))

@@ -228,7 +228,8 @@ def corner_push(world: WorldModel) -> Point:
     (safe recovery), toward their goal in theirs (scoring)."""
     ball = world.ball.centre
     if world.ball.region == WALL_HOME:
-        return _unit((ball[0] - HOME_GOAL[0], ball[1] - HOME_GOAL[1]))
+        # Along the wall up the field and a little off it, never back toward our goal.
+        return _unit((1.0, -0.4 * math.copysign(1.0, ball[1])))
     return _unit((ENEMY_GOAL[0] - ball[0], ENEMY_GOAL[1] - ball[1]))
 
 

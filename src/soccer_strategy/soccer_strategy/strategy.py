@@ -145,5 +145,6 @@ class Strategy:
             return
         self.score[0 if team == 'home' else 1] += 1
         self.goal_times.append((team, now))
-        for rm in self.roles:
+        for rm, bm in zip(self.roles, self.behaviours):
             rm.assign(Ro.WAIT, now, force=True)
+            bm.current = None  # "all robots are stopped": running behaviours end too
