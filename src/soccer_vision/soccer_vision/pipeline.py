@@ -37,6 +37,9 @@ ROBOT_LOST = 'robot {} lost'
 DUPLICATE_ID = 'robot {} seen twice'
 UNKNOWN_PATTERN = 'blue patch without a valid id pattern'
 
+# Patch weights of the pose fit: by patch area (the blue centre is the best measured).
+_FIT_WEIGHTS = (COVER.centre_patch_diameter ** 2, COVER.front_patch_diameter ** 2,
+                COVER.front_patch_diameter ** 2)
 _PATCH_COLOURS = (ColorId.BLUE, ColorId.YELLOW, ColorId.MAGENTA)
 
 
@@ -211,9 +214,12 @@ class VisionPipeline:
                     ang_b = math.degrees(math.atan2(pb[1], pb[0]))
                     li, ri = order_left_right(ang_a, ang_b)
                     left, right = (fa, fb)[li], (fa, fb)[ri]
-                    x, y, th, rms = fit_pose(tuple(c), tuple(ref_xy[left]), tuple(ref_xy[right]))
+                    _, _, th, rms = fit_pose(tuple(c), tuple(ref_xy[left]), tuple(ref_xy[right]),
+                                             weights=_FIT_WEIGHTS)
                     if rms <= cfg.layout_tol_m and (best is None or rms < best[0]):
-                        best = (rms, RobotPose(x, y, th), left, right)
+                        # position: the blue disc's centre (INTERFACES.md), the best measured
+                        # patch; heading: the rigid fit of all three patches
+                        best = (rms, RobotPose(float(c[0]), float(c[1]), th), left, right)
             if best is None:
                 errors.append(UNKNOWN_PATTERN)
                 continue
