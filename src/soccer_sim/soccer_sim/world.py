@@ -76,6 +76,29 @@ class SimConfig:
 KICKOFF_HOME = ((-0.30, 0.20, 0.0), (-0.30, -0.20, 0.0), (-0.78, 0.0, 0.0))
 
 
+# Walls are 2 cm thick (our choice), standing just outside the field lines so their inner faces
+# are on them.
+WALL_HALF_THICKNESS = 0.01
+
+
+def wall_segments(f: FieldGeometry = FIELD, t: float = WALL_HALF_THICKNESS
+                  ) -> list[tuple[tuple[float, float], tuple[float, float]]]:
+    """Centre lines of the walls: the field's, and each goal's sides and back (opening at the mouth)."""
+    hl, hw, gw, gd = f.half_length, f.half_width, f.goal_width / 2.0, f.goal_depth
+    segs = []
+    for s in (-1.0, 1.0):
+        yw = s * (hw + t)
+        segs.append(((-hl - t, yw), (hl + t, yw)))                      # long walls
+        xw = s * (hl + t)
+        segs.append(((xw, gw + t), (xw, hw + t)))                       # short walls beside
+        segs.append(((xw, -hw - t), (xw, -gw - t)))                     # ... the goal mouth
+        xb = s * (hl + gd + t)
+        segs.append(((s * hl, gw + t), (xb, gw + t)))                   # goal side walls
+        segs.append(((s * hl, -gw - t), (xb, -gw - t)))
+        segs.append(((xb, -gw - t), (xb, gw + t)))                      # goal back wall
+    return segs
+
+
 @dataclass
 class _Robot:
     team: str
@@ -142,25 +165,11 @@ class SimWorld:
 
     # --- building -------------------------------------------------------------------------
     def _add_walls(self) -> None:
-        f = self.config.field
-        hl, hw, gw, gd = f.half_length, f.half_width, f.goal_width / 2.0, f.goal_depth
-        t = 0.01  # wall half-thickness: segments sit outside the field so its inner face is on the line
-        segs = []
-        for s in (-1.0, 1.0):
-            yw = s * (hw + t)
-            segs.append(((-hl - t, yw), (hl + t, yw)))                      # long walls
-            xw = s * (hl + t)
-            segs.append(((xw, gw + t), (xw, hw + t)))                       # short walls beside
-            segs.append(((xw, -hw - t), (xw, -gw - t)))                     # ... the goal mouth
-            xb = s * (hl + gd + t)
-            segs.append(((s * hl, gw + t), (xb, gw + t)))                   # goal side walls
-            segs.append(((s * hl, -gw - t), (xb, -gw - t)))
-            segs.append(((xb, -gw - t), (xb, gw + t)))                      # goal back wall
-        for a, b in segs:
+        t = WALL_HALF_THICKNESS
+        for a, b in wall_segments(self.config.field):
             seg = pymunk.Segment(self._space.static_body, a, b, t)
             seg.elasticity, seg.friction = 1.0, 0.3
             self._space.add(seg)
-        self.wall_segments = segs
 
     # --- placement --------------------------------------------------------------------------
     def kickoff(self) -> None:

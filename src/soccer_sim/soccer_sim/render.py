@@ -1,0 +1,255 @@
+"""What the overhead camera sees of a SimWorld: an anti-aliased RGB image, in perspective.
+
+    r = Renderer(CameraModel.default(320, 240), noise=2.0)
+    rgb = r.render(world)            # HxWx3 uint8, RGB
+
+Fast by construction (INTERFACES.md "The camera", issue 10: under 1.5 ms at 320x240):
+- the floor, goals and walls never move: they are drawn once, supersampled, into a background;
+- per frame only the ball and the robots are drawn, as anti-aliased polygons at sub-pixel
+  precision (cv2.fillPoly, LINE_AA, shift), one call per colour layer;
+- lighting gain and colour cast scale the palette and the background once, not every pixel
+  of every frame; noise is a set of pre-computed frames added with saturation;
+- lens distortion (plumb_bob, from the camera model) is one cv2.remap from an ideal pinhole
+  canvas, only when the camera has distortion; blur is a Gaussian, only when asked for.
+
+Every shape is projected with the same pinhole as soccer_msgs_py.camera.CameraModel: robot
+covers and patches at the cover's top height, the ball's outline at its centre's height.
+"""
+from __future__ import annotations
+
+import math
+from typing import Iterable, Sequence
+
+import cv2
+import numpy as np
+
+from soccer_msgs_py.camera import CameraModel
+from soccer_msgs_py.colors import ID_PATTERN, PAINT, ColorId
+from soccer_msgs_py.geometry import BALL, COVER, FIELD, BallGeometry, CoverGeometry, FieldGeometry
+from soccer_msgs_py.types import RobotPose
+
+from .world import WALL_HALF_THICKNESS, wall_segments
+
+SHIFT = 4                 # fixed-point bits of polygon vertices: 1/16 px
+SUPERSAMPLE = 4           # the static background is drawn 4x larger, then area-averaged
+SURROUND = (70, 70, 70)   # the room around the field (our choice)
+BODY = (45, 45, 45)       # the robot's sides below its cover (dark chassis)
+WALL_SIDE_SHADE = 0.8     # wall faces are a little darker than their tops
+_COLOR_PAINT = {ColorId.YELLOW: 'yellow', ColorId.MAGENTA: 'magenta'}
+
+
+def _disc_vertices(radius_px: float, tolerance_px: float = 0.05) -> int:
+    """Polygon vertices for a circle of this size to stay within the tolerance of the curve."""
+    if radius_px <= tolerance_px:
+        return 8
+    n = math.pi / math.acos(max(-1.0, 1.0 - tolerance_px / radius_px))
+    return int(min(96, max(12, math.ceil(n))))
+
+
+class _Pinhole:
+    """The projection of a CameraModel without distortion (the canvas camera), vectorised."""
+
+    def __init__(self, cam: CameraModel) -> None:
+        self.r = np.asarray(cam.rotation, dtype=float)
+        self.t = np.asarray(cam.position, dtype=float)
+        self.f = np.array([cam.fx, cam.fy])
+        self.c = np.array([cam.cx, cam.cy])
+
+    def project(self, p: np.ndarray) -> np.ndarray:
+        pc = (p - self.t) @ self.r
+        return pc[..., :2] / pc[..., 2:3] * self.f + self.c
+
+
+class Renderer:
+    """Renders a SimWorld (or explicit poses) as the camera `camera` would see it.
+
+    Disturbances (what real cameras do): `noise` pixel noise standard deviation in grey
+    levels (0 = none); `gain` overall lighting gain; `cast` per-channel (R, G, B) colour gains;
+    `blur` Gaussian blur sigma in pixels (0 = none). Lens distortion is the camera model's own
+    plumb_bob coefficients. `seed` makes the noise sequence repeatable.
+    """
+
+    def __init__(self, camera: CameraModel, noise: float = 2.0, gain: float = 1.0,
+                 cast: Sequence[float] = (1.0, 1.0, 1.0), blur: float = 0.0, seed: int = 0,
+                 noise_frames: int = 8, field: FieldGeometry = FIELD, cover: CoverGeometry = COVER,
+                 ball: BallGeometry = BALL) -> None:
+        if noise < 0 or gain < 0 or blur < 0 or len(cast) != 3 or min(cast) < 0:
+            raise ValueError('noise, gain, blur and the colour cast must be >= 0 (cast: 3 values)')
+        self.camera = camera
+        self.noise, self.gain, self.blur = float(noise), float(gain), float(blur)
+        self.cast = tuple(float(c) for c in cast)
+        self.field, self.cover, self.ball = field, cover, ball
+        self._scale = np.array(self.cast) * self.gain
+        self._setup_canvas()
+        self._setup_shapes()
+        self._background = self._draw_background()
+        self._rng = np.random.default_rng(seed)
+        self._noise = self._make_noise(noise_frames) if self.noise > 0 else []
+        self._frame = 0
+
+    # --- set-up -----------------------------------------------------------------------------
+    def _color(self, rgb: Sequence[float]) -> tuple[float, float, float]:
+        c = np.clip(np.asarray(rgb, dtype=float) * self._scale, 0, 255)
+        return tuple(float(v) for v in c)
+
+    def _setup_canvas(self) -> None:
+        """The ideal pinhole canvas to draw on: the image itself, or a larger one to distort."""
+        cam = self.camera
+        self._map = None
+        if not cam.has_distortion:
+            self._canvas_cam = cam
+            return
+        # For every output (distorted) pixel, where it looks in the ideal pinhole image.
+        u, v = np.meshgrid(np.arange(cam.width, dtype=float), np.arange(cam.height, dtype=float))
+        n = cam.undistort_normalized(np.column_stack([u.ravel(), v.ravel()]))
+        mx = (n[:, 0] * cam.fx + cam.cx).reshape(cam.height, cam.width)
+        my = (n[:, 1] * cam.fy + cam.cy).reshape(cam.height, cam.width)
+        # The canvas covers all of it (with a margin), within reason for strong distortion.
+        x0 = max(math.floor(mx.min()) - 2, -cam.width)
+        y0 = max(math.floor(my.min()) - 2, -cam.height)
+        x1 = min(math.ceil(mx.max()) + 3, 2 * cam.width)
+        y1 = min(math.ceil(my.max()) + 3, 2 * cam.height)
+        self._canvas_cam = CameraModel(x1 - x0, y1 - y0, cam.fx, cam.fy, cam.cx - x0, cam.cy - y0,
+                                       (0.0,) * 5, cam.position, cam.orientation)
+        self._map = cv2.convertMaps((mx - x0).astype(np.float32), (my - y0).astype(np.float32),
+                                    cv2.CV_16SC2)
+
+    def _setup_shapes(self) -> None:
+        """Unit-circle templates and the per-frame layers (colour, which discs)."""
+        cv, cov, ball = self._canvas_cam, self.cover, self.ball
+        mpp = cv.metres_per_pixel(cov.top_height)
+
+        def ring(radius: float) -> np.ndarray:
+            n = _disc_vertices(radius / mpp)
+            a = np.arange(n) * (2 * math.pi / n)
+            return np.column_stack([np.cos(a), np.sin(a)]) * radius
+
+        # Discs of a robot in its own frame: (centre x, centre y, ring, height, colour name).
+        body_ring, cover_ring = ring(cov.body_size / 2), ring(cov.cover_diameter / 2)
+        centre_ring, front_ring = ring(cov.centre_patch_diameter / 2), ring(cov.front_patch_diameter / 2)
+        opp_ring = ring(cov.opponent_patch_diameter / 2)
+        body_z = cov.top_height / 2
+        self._home_discs = []
+        for rid in range(len(ID_PATTERN)):
+            left, right = ID_PATTERN[rid]
+            self._home_discs.append([
+                ((0.0, 0.0), body_ring, body_z, 'body'),
+                ((0.0, 0.0), cover_ring, cov.top_height, 'cover'),
+                ((0.0, 0.0), centre_ring, cov.top_height, 'blue'),
+                (cov.left_front, front_ring, cov.top_height, _COLOR_PAINT[left]),
+                (cov.right_front, front_ring, cov.top_height, _COLOR_PAINT[right]),
+            ])
+        self._opp_discs = [
+            ((0.0, 0.0), body_ring, body_z, 'body'),
+            ((0.0, 0.0), cover_ring, cov.top_height, 'cover'),
+            ((0.0, 0.0), opp_ring, cov.top_height, 'yellow'),
+        ]
+        self._ball_ring = ring(ball.radius)
+        # Painter's order: lower things first. Patches of one colour never overlap each other.
+        self._layers = ('red', 'body', 'cover', 'blue', 'yellow', 'magenta')
+        paint = dict(PAINT, body=BODY)
+        self._paint = {k: self._color(paint[k]) for k in self._layers}
+        self._pinhole = _Pinhole(cv)
+
+    def _draw_background(self) -> np.ndarray:
+        """Surround, field floor, goal floors and walls, supersampled and area-averaged."""
+        cv, f, s = self._canvas_cam, self.field, SUPERSAMPLE
+        big = CameraModel(cv.width * s, cv.height * s, cv.fx * s, cv.fy * s,
+                          (cv.cx + 0.5) * s - 0.5, (cv.cy + 0.5) * s - 0.5, (0.0,) * 5,
+                          cv.position, cv.orientation)
+        ph = _Pinhole(big)
+        img = np.empty((big.height, big.width, 3), np.uint8)
+        img[:] = np.round(self._color(SURROUND)).astype(np.uint8)
+
+        def poly(pts3: np.ndarray, color: Sequence[float]) -> None:
+            uv = np.round(ph.project(np.asarray(pts3, dtype=float)) * (1 << SHIFT)).astype(np.int32)
+            cv2.fillPoly(img, [uv.reshape(-1, 1, 2)], self._color(color), cv2.LINE_8, SHIFT)
+
+        hl, hw, gw, gd = f.half_length, f.half_width, f.goal_width / 2, f.goal_depth
+        poly([(-hl, -hw, 0), (hl, -hw, 0), (hl, hw, 0), (-hl, hw, 0)], PAINT['floor'])
+        for sgn, name in ((-1, 'goal_home'), (1, 'goal_opponent')):
+            x0, x1 = sgn * hl, sgn * (hl + gd)
+            poly([(x0, -gw, 0), (x1, -gw, 0), (x1, gw, 0), (x0, gw, 0)], PAINT[name])
+        t, h = WALL_HALF_THICKNESS, f.wall_height
+        boxes = []
+        for (ax, ay), (bx, by) in wall_segments(f):
+            dx, dy = bx - ax, by - ay
+            n = math.hypot(dx, dy)
+            ux, uy = dx / n * t, dy / n * t        # along the wall, half a thickness
+            nx, ny = -uy, ux                       # across it
+            corners = [(ax - ux + nx, ay - uy + ny), (bx + ux + nx, by + uy + ny),
+                       (bx + ux - nx, by + uy - ny), (ax - ux - nx, ay - uy - ny)]
+            boxes.append(corners)
+        side = [c * WALL_SIDE_SHADE for c in PAINT['wall']]
+        for corners in boxes:                       # the faces first, then all tops over them
+            for i in range(4):
+                (x0, y0), (x1, y1) = corners[i], corners[(i + 1) % 4]
+                poly([(x0, y0, 0), (x1, y1, 0), (x1, y1, h), (x0, y0, h)], side)
+        for corners in boxes:
+            poly([(x, y, h) for x, y in corners], PAINT['wall'])
+        return cv2.resize(img, (cv.width, cv.height), interpolation=cv2.INTER_AREA)
+
+    def _make_noise(self, frames: int) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Gaussian pixel noise, split into the parts to add and to subtract (with saturation)."""
+        out = []
+        h, w = self.camera.height, self.camera.width
+        for _ in range(max(1, frames)):
+            n = np.clip(np.round(self._rng.normal(0.0, self.noise, (h, w, 3))), -255, 255)
+            out.append((np.clip(n, 0, 255).astype(np.uint8), np.clip(-n, 0, 255).astype(np.uint8)))
+        return out
+
+    # --- per frame --------------------------------------------------------------------------
+    def render(self, world) -> np.ndarray:
+        """The camera image of a SimWorld now (HxWx3 uint8 RGB)."""
+        return self.render_poses(world.home_poses(), world.opponent_poses(), world.ball_position)
+
+    def render_poses(self, home: Iterable[RobotPose], opponents: Iterable[RobotPose],
+                     ball: tuple[float, float] | None) -> np.ndarray:
+        """The camera image of robots at these poses and the ball there (None: no ball)."""
+        pts: list[np.ndarray] = []      # every vertex of every disc, in field coordinates
+        spans: dict[str, list[tuple[int, int]]] = {k: [] for k in self._layers}
+        count = 0
+
+        def add(x: float, y: float, th: float, discs) -> None:
+            nonlocal count
+            c, s = math.cos(th), math.sin(th)
+            rot = np.array([[c, s], [-s, c]])  # row vectors: p @ rot = R(th) p
+            for (px, py), ring, z, name in discs:
+                cx, cy = x + c * px - s * py, y + s * px + c * py
+                xy = ring @ rot + (cx, cy)
+                pts.append(np.column_stack([xy, np.full(len(ring), z)]))
+                spans[name].append((count, count + len(ring)))
+                count += len(ring)
+
+        if ball is not None and all(map(math.isfinite, ball)):
+            add(ball[0], ball[1], 0.0, [((0.0, 0.0), self._ball_ring, self.ball.centre_height, 'red')])
+        for rid, p in enumerate(home):
+            if p.active:
+                add(p.x, p.y, p.theta, self._home_discs[rid % len(self._home_discs)])
+        for p in opponents:
+            if p.active:
+                add(p.x, p.y, p.theta, self._opp_discs)
+
+        img = self._background.copy()
+        if count:
+            uv = self._pinhole.project(np.concatenate(pts))
+            fixed = np.round(uv * (1 << SHIFT)).astype(np.int32)
+            for name in self._layers:
+                if spans[name]:
+                    polys = [fixed[a:b].reshape(-1, 1, 2) for a, b in spans[name]]
+                    cv2.fillPoly(img, polys, self._paint[name], cv2.LINE_AA, SHIFT)
+        return self._finish(img)
+
+    def _finish(self, img: np.ndarray) -> np.ndarray:
+        if self._map is not None:
+            img = cv2.remap(img, self._map[0], self._map[1], cv2.INTER_LINEAR,
+                            borderMode=cv2.BORDER_REPLICATE)
+        if self.blur > 0:
+            img = cv2.GaussianBlur(img, (0, 0), self.blur)
+        if self._noise:
+            # Pre-computed frames, picked by the seeded generator so runs repeat.
+            plus, minus = self._noise[int(self._rng.integers(len(self._noise)))]
+            img = cv2.add(img, plus)
+            cv2.subtract(img, minus, dst=img)
+        self._frame += 1
+        return img
