@@ -367,11 +367,12 @@ def run(s, worlds, paths=None):
 def test_goal_counts_score_waits_200ms_then_formation():
     s = Strategy()
     t = 0.0
-    s.update(snap(t=t, ball=(0.85, 0.0)), {}, t)
+    home = [(-0.6, 0.2, 0.0), (0.3, -0.3, 0.0), (0.3, 0.3, 0.0)]
+    s.update(snap(t=t, home=home, ball=(0.85, 0.0)), {}, t)
     outs = []
     for k in range(1, 20):
         t = k * DT
-        outs.append((t, s.update(snap(t=t, ball=(0.95, 0.0)), {}, t)))
+        outs.append((t, s.update(snap(t=t, home=home, ball=(0.95, 0.0)), {}, t)))
     assert s.score == [1, 0]
     t_goal = outs[0][0]
     for t, o in outs:

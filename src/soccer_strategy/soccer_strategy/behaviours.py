@@ -88,7 +88,7 @@ class Running:
     finished: bool = False
 
     def locked(self, now: float) -> bool:
-        return not self.finished and now - self.start < self.lock
+        return not self.finished and now - self.start < self.lock - 1e-9
 
 
 @dataclass

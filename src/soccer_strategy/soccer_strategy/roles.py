@@ -327,7 +327,7 @@ class RoleManager:
     memory: Memory = field(default_factory=dict)
 
     def locked(self, now: float) -> bool:
-        return self.role is not None and now - self.start < ROLE_LOCK[self.role]
+        return self.role is not None and now - self.start < ROLE_LOCK[self.role] - 1e-9
 
     def assign(self, role: str, now: float, force: bool = False) -> str:
         if self.role == role:
