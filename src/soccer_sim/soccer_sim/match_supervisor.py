@@ -142,8 +142,9 @@ class Supervisor:
             if c.alive():
                 c.popen.wait(timeout=5.0)
 
-    def stop_all(self, last: Sequence[str] = ()) -> None:
+    def stop_all(self, last: Sequence[str] = (),
+                 timeouts: Sequence[float] = STOP_TIMEOUTS) -> None:
         """Stops every child; those named in `last` after all the others."""
         first = [c for c in self.children if c.name not in last]
-        self.stop(first)
-        self.stop([c for c in self.children if c.name in last])
+        self.stop(first, timeouts)
+        self.stop([c for c in self.children if c.name in last], timeouts)
