@@ -1,0 +1,134 @@
+"""The cellular-automaton path planner of thesis chapter 4 (no rclpy).
+
+    result = Planner(grid=GRID).plan(world, robot, goal)
+
+Phase one and two (obstacles.py), phase three (wave.py), then the descent (descent.py).
+`result.cells` runs from the robot's cell to the goal cell (empty if there is no path),
+`result.points` are those cells' centres in metres, `result.potential` is the rows x cols
+grid of potentials (row j along y, column i along x), `result.status` says what happened.
+
+Potential conventions (what /planner/potential shows): the goal 1, every cell the wave
+reached its value, obstacle cells it did not need their obstacle value (45..60), the wall
+ring 100, free cells it never reached 0 (as the thesis leaves them).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+
+from soccer_msgs_py.geometry import GRID, GridGeometry
+from soccer_msgs_py.types import WorldSnapshot
+
+from .descent import Descent
+from .obstacles import (THESIS_OBSTACLE_VALUES, WALL, Stamper, base_grid, default_band_widths,
+                        make_template, obstacle_points)
+from .wave import BitBoard, spread
+
+Cell = tuple[int, int]
+
+
+@dataclass
+class PlanResult:
+    cells: list[Cell] = field(default_factory=list)
+    points: list[tuple[float, float]] = field(default_factory=list)
+    potential: np.ndarray = field(default_factory=lambda: np.zeros((0, 0), dtype=np.int32))
+    status: str = ''
+    robot_cell: Cell | None = None
+    goal_cell: Cell | None = None
+
+    @property
+    def ok(self) -> bool:
+        return bool(self.cells)
+
+
+class Planner:
+    """One planner per grid; plan() is re-entrant (no state kept between plans)."""
+
+    def __init__(self, grid: GridGeometry = GRID,
+                 obstacle_values: Sequence[int] = THESIS_OBSTACLE_VALUES,
+                 band_widths: Sequence[int] | None = None,
+                 ball_is_obstacle: bool = True) -> None:
+        if grid.columns < 3 or grid.rows < 3:
+            raise ValueError(f'grid must be at least 3x3 cells, got {grid.columns}x{grid.rows}')
+        self.grid = grid
+        if band_widths is None:
+            band_widths = default_band_widths(grid, bands=len(obstacle_values) - 1)
+        self.obstacle_values = tuple(int(v) for v in obstacle_values)
+        self.band_widths = tuple(int(w) for w in band_widths)
+        self.template = make_template(self.obstacle_values, self.band_widths)
+        self.ball_is_obstacle = ball_is_obstacle
+        self.width = grid.columns + 1  # one padding column (wave.py)
+        self.board = BitBoard(grid.rows, self.width)
+        self.base = base_grid(grid.rows, grid.columns)
+        # Escape waves pass obstacle values in rising order; the wall (100) is never passed.
+        self.escape_thresholds = sorted({v for v in self.obstacle_values if v < WALL})
+        self.descent = Descent(self.width, grid.cell_dx, grid.cell_dy)
+        self.stamper = Stamper(self.base, self.template, grid)
+        self._pad = [0] * self.width
+        self._xs = [grid.cell_centre(i, 0)[0] for i in range(grid.columns)]
+        self._ys = [grid.cell_centre(0, j)[1] for j in range(grid.rows)]
+
+    # --- the cells of the robot and of the goal --------------------------------------------
+    def goal_cell(self, goal: tuple[float, float]) -> tuple[Cell, bool]:
+        """The goal's cell, moved onto the nearest inner cell when it is on the wall ring or off
+        the field (INTERFACES.md); the flag says whether it was moved."""
+        g = self.grid
+        i, j = g.cell_of(goal[0], goal[1])
+        ci, cj = min(max(i, 1), g.columns - 2), min(max(j, 1), g.rows - 2)
+        outside = not g.field.inside(goal[0], goal[1])
+        return (ci, cj), outside or (ci, cj) != (i, j)
+
+    def obstacles(self, world: WorldSnapshot, robot: int) -> np.ndarray:
+        """Phases one and two: rows x cols obstacle values for planning `robot`."""
+        pts = obstacle_points(world, robot, self.ball_is_obstacle)
+        return self.stamper.grid_with(pts)[:, :self.grid.columns]
+
+    # --- the plan ---------------------------------------------------------------------------
+    def plan(self, world: WorldSnapshot, robot: int,
+             goal: tuple[float, float] | None) -> PlanResult:
+        g = self.grid
+        if not 0 <= robot < len(world.home):
+            raise ValueError(f'robot {robot} is not a home robot (0..{len(world.home) - 1})')
+        levels = self.stamper.grid_with(obstacle_points(world, robot, self.ball_is_obstacle))
+        cols = g.columns
+        me = world.home[robot]
+        if goal is None or not (math.isfinite(goal[0]) and math.isfinite(goal[1])):
+            return PlanResult(potential=levels[:, :cols].astype(np.int32), status='no goal')
+        if not me.active:
+            return PlanResult(potential=levels[:, :cols].astype(np.int32),
+                              status=f'robot {robot} not seen')
+        gcell, moved = self.goal_cell(goal)
+        rcell = self.stamper.cell_of(me.x, me.y)
+        notes = []
+        if moved:
+            notes.append(f'goal moved into the field to cell {gcell}')
+        rp = rcell[1] * self.width + rcell[0]
+        gp = gcell[1] * self.width + gcell[0]
+        robot_level = int(levels.flat[rp])
+        if robot_level and rcell != gcell:
+            notes.append(f'robot starts on obstacle value {robot_level}')
+        goal_level = int(levels.flat[gp])
+        if goal_level:
+            notes.append(f'goal on obstacle value {goal_level}')
+        # The robot is where it is: its own cell never blocks its wave.
+        levels.flat[rp] = 0
+        wave = spread(self.board, levels, gp, rp, self.escape_thresholds, WALL)
+        levels.flat[rp] = robot_level
+        values = wave.values
+        potential = np.where(values > 0, values, levels)[:, :cols]
+        result = PlanResult(potential=potential, robot_cell=rcell, goal_cell=gcell)
+        if not wave.robot_reached:
+            result.status = '; '.join(['unreachable: no way to the goal cell'] + notes)
+            return result
+        flat = self._pad + values.ravel().tolist() + self._pad
+        cells = self.descent.walk(flat, rcell, gcell)
+        result.cells = cells
+        xs, ys = self._xs, self._ys
+        result.points = [(xs[i], ys[j]) for i, j in cells]
+        if wave.stage.startswith('escape'):
+            notes.append(f'path crosses obstacle bands ({wave.stage})')
+        result.status = '; '.join(['at goal' if len(cells) == 1 else 'ok'] + notes)
+        return result

@@ -1,0 +1,91 @@
+"""The path (thesis 4.3, Figures 4.7 and 4.8): walk down the potential from the robot's cell.
+
+At each cell the robot steps to its lowest Moore neighbour among the cells the wave reached
+(cells it never reached, the thesis's left-over 0s, are not candidates). Among equally low
+neighbours it takes the one whose direction is closest to the direction of the goal cell seen
+from the current cell (Figure 4.8: with the target at t = 20 degrees, box C at 0 degrees is
+20 degrees off, box B at 45 degrees 25, box A at 90 degrees 70: C is chosen).
+Every reached cell but the goal has a strictly lower reached neighbour, so the walk ends at
+the goal in at most (robot's value - 1) steps: no loop is possible.
+"""
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+# Moore neighbourhood (thesis 4.2.1) as (di, dj); the order only settles exact ties of angle.
+MOORE: tuple[tuple[int, int], ...] = ((1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1),
+                                      (0, -1), (1, -1))
+
+
+def step_angle(di: int, dj: int, dx: float, dy: float) -> float:
+    """Direction of a step of (di, dj) cells on the field, cells dx by dy metres."""
+    return math.atan2(dj * dy, di * dx)
+
+
+def closest_to_target(cur: tuple[int, int], candidates: Sequence[tuple[int, int]],
+                      goal: tuple[int, int], dx: float = 1.0, dy: float = 1.0) -> tuple[int, int]:
+    """Figure 4.8's rule: the candidate cell whose direction from `cur` is closest to the goal's."""
+    t = math.atan2((goal[1] - cur[1]) * dy, (goal[0] - cur[0]) * dx)
+    best, best_err = candidates[0], math.inf
+    for c in candidates:
+        a = step_angle(c[0] - cur[0], c[1] - cur[1], dx, dy)
+        err = abs(math.remainder(a - t, math.tau))
+        if err < best_err - 1e-12:
+            best, best_err = c, err
+    return best
+
+
+class Descent:
+    """Walks a potential stored as a flat list with one padding row above and below and a
+    padding column (value 0 = not reached), width W.
+
+    The tie-break compares cosines instead of angles: for angles in [0, pi] the closest
+    direction has the largest cosine, so no atan2 is needed per candidate.
+    """
+
+    def __init__(self, width: int, dx: float, dy: float) -> None:
+        self.width = width
+        self.dx, self.dy = dx, dy
+        self.moves = [(dj * width + di, di, dj, di * dx / math.hypot(di * dx, dj * dy),
+                       dj * dy / math.hypot(di * dx, dj * dy)) for di, dj in MOORE]
+
+    def walk(self, flat: list[int], start: tuple[int, int],
+             goal: tuple[int, int]) -> list[tuple[int, int]]:
+        w = self.width
+        dx, dy = self.dx, self.dy
+        i, j = start
+        gi, gj = goal
+        p = (j + 1) * w + i
+        goal_p = (gj + 1) * w + gi
+        v = flat[p]
+        if v <= 0:
+            return []
+        cells = [start]
+        moves = self.moves
+        while p != goal_p:
+            best = 0
+            ties: list = []
+            for m in moves:
+                u = flat[p + m[0]]
+                if u:
+                    if u < best or not best:
+                        best, ties = u, [m]
+                    elif u == best:
+                        ties.append(m)
+            if not ties or best >= v:  # cannot happen for a reached cell (see module doc)
+                raise RuntimeError(f'potential has no descent at cell {(i, j)}')
+            m = ties[0]
+            if len(ties) > 1:
+                tx, ty = (gi - i) * dx, (gj - j) * dy
+                score = m[3] * tx + m[4] * ty
+                for c in ties[1:]:
+                    s = c[3] * tx + c[4] * ty
+                    if s > score + 1e-12:
+                        m, score = c, s
+            i += m[1]
+            j += m[2]
+            p += m[0]
+            v = best
+            cells.append((i, j))
+        return cells
