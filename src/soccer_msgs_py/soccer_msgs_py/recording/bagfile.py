@@ -26,7 +26,7 @@ from typing import Callable, Iterator, Sequence
 from rosbags.interfaces import Qos
 from rosbags.rosbag2 import Writer
 from rosbags.rosbag2.enums import CompressionFormat, CompressionMode, StoragePlugin
-from rosbags.rosbag2.storage_mcap import PendingChunk
+from rosbags.rosbag2.storage_mcap import McapWriter, PendingChunk
 from rosbags.typesys import Stores, get_typestore
 from rosbags.typesys.msg import get_types_from_msg
 
@@ -110,6 +110,26 @@ def typestore():
 
 
 # --- writing ------------------------------------------------------------------------------
+class _CrcMcapStorage(McapWriter):
+    """rosbags' MCAP storage, plus the chunk CRC (rosbags writes 0 = none), so that readers
+    (rosbags, mcap, recover()) detect a damaged chunk instead of returning garbage."""
+
+    def close_chunk(self) -> None:
+        from binascii import crc32
+        crc = crc32(self.chunk.bio.getbuffer())
+        start = self.bio.tell()
+        super().close_chunk()
+        end = self.bio.tell()
+        # Chunk record: opcode (1), length (8), start, end, uncompressed size (3 x 8), crc.
+        self.bio.seek(start + 33)
+        self.bio.write(struct.pack('<I', crc))
+        self.bio.seek(end)
+
+
+class _Writer(Writer):
+    STORAGE_PLUGINS = {**Writer.STORAGE_PLUGINS, StoragePlugin.MCAP: _CrcMcapStorage}
+
+
 def _free_bytes(path: Path) -> int:
     st = os.statvfs(path)
     return st.f_bavail * st.f_frsize
@@ -150,7 +170,7 @@ class BagWriter:
         if self._free(parent) < min_free_bytes + RESERVE_BYTES:
             raise RecordingError(f'only {self._free(parent) / 2**20:.0f} MB free on {parent}, '
                                  f'need {min_free_bytes / 2**20:.0f} MB')
-        self._w = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+        self._w = _Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
         if compression == 'zstd':
             self._w.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
         try:
@@ -386,7 +406,8 @@ def recover(src: str | Path, dst: str | Path | None = None) -> tuple[Path, int]:
         for fpath in files:
             with open(fpath, 'rb') as f:
                 try:
-                    for rec in StreamReader(f, record_size_limit=2**31).records:
+                    for rec in StreamReader(f, validate_crcs=True,
+                                            record_size_limit=2**31).records:
                         if isinstance(rec, Schema):
                             schemas[rec.id] = rec
                         elif isinstance(rec, Channel):

@@ -22,6 +22,8 @@ from .bagfile import COMPRESSIONS, IMAGE_TYPES, BagWriter, DiskFull, RecordingEr
 
 # ROS's own chatter: every node publishes here when it starts; replaying it means nothing.
 DEFAULT_EXCLUDE = ('/parameter_events',)
+# The recorder's own progress (never recorded): per topic the messages written so far.
+STATUS_TOPIC = '/record/status'
 
 
 def _norm(topic: str) -> str:
@@ -41,13 +43,19 @@ class Recorder:
                  exclude: Sequence[str] = DEFAULT_EXCLUDE, images: bool = True,
                  image_every: int = 1, compression: str = 'zstd', chunk_seconds: float = 1.0,
                  discovery_period: float = 0.5, depth: int = 100, min_free_mb: float = 50.0,
-                 on_error: Callable[[str], None] | None = None) -> None:
+                 on_error: Callable[[str], None] | None = None,
+                 status_topic: str | None = STATUS_TOPIC) -> None:
+        from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.clock import Clock, ClockType
+
+        from ..qos import RELIABLE
         if image_every < 1:
             raise RecordingError(f'image_every must be >= 1, got {image_every}')
         self.node = node
         self.topics = None if not topics else {_norm(t) for t in topics}
         self.exclude = {_norm(t) for t in exclude}
+        if status_topic:
+            self.exclude.add(_norm(status_topic))
         self.images = images
         self.image_every = image_every
         self.depth = depth
@@ -64,6 +72,10 @@ class Recorder:
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._timers = [node.create_timer(discovery_period, self.discover, clock=steady),
                         node.create_timer(chunk_seconds, self._flush, clock=steady)]
+        self._status_pub = None
+        if status_topic:
+            self._status_pub = node.create_publisher(DiagnosticArray, status_topic, RELIABLE)
+            self._timers.append(node.create_timer(0.5, self.publish_status, clock=steady))
         self.discover()
 
     # --- graph ---------------------------------------------------------------------------
@@ -103,6 +115,21 @@ class Recorder:
             cls, topic, lambda data, t=topic, n=every: self._on_message(t, data, n),
             subscription_qos(offered, self.depth), raw=True)
 
+    def publish_status(self) -> None:
+        """/record/status: level OK (ERROR after a write error); values = topic: count."""
+        from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+        if self._status_pub is None:
+            return
+        st = self.writer.stats
+        d = DiagnosticStatus(name='soccer_record', hardware_id=str(self.path),
+                             level=DiagnosticStatus.ERROR if self.error else DiagnosticStatus.OK,
+                             message=self.error or f'{st.messages} messages, '
+                                                   f'{st.bytes / 2**20:.1f} MB')
+        d.values = [KeyValue(key=t, value=str(n)) for t, n in sorted(st.per_topic.items())]
+        arr = DiagnosticArray(status=[d])
+        arr.header.stamp = self.node.get_clock().now().to_msg()
+        self._status_pub.publish(arr)
+
     # --- messages ------------------------------------------------------------------------
     def _on_message(self, topic: str, data: bytes, every: int) -> None:
         if self.writer.closed:
@@ -124,6 +151,7 @@ class Recorder:
 
     def _stop_on_error(self, message: str) -> None:
         self.error = message
+        self.publish_status()
         self._drop_ros_entities()
         if self.on_error is not None:
             self.on_error(message)
@@ -135,7 +163,9 @@ class Recorder:
             self.node.destroy_subscription(s)
         for t in self._timers:
             self.node.destroy_timer(t)
-        self._subs, self._timers = {}, []
+        if self._status_pub is not None:
+            self.node.destroy_publisher(self._status_pub)
+        self._subs, self._timers, self._status_pub = {}, [], None
 
     @property
     def recorded(self) -> dict[str, int]:
