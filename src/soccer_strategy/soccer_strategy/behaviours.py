@@ -50,6 +50,7 @@ class Request:
     target: Point | None = None          # Go to Destination, Keeper Path
     face: str | float | None = None      # Do Angle: FACE_BALL, FACE_GOAL or a heading
     side: int | None = None              # Turn, Forward Turn: LEFT or RIGHT
+    direct: bool = False                 # Go to Destination straight, not round the ball
 
 
 def opponent_turn_region(robot: RobotState, ball: Point) -> str:
@@ -144,7 +145,8 @@ class BehaviourManager:
             if dist(robot.centre, req.target) < C.ARRIVE_DISTANCE:
                 run.finished = True
                 return STOP
-            return go_to(robot, world, path, req.target)
+            # The planner routes round the ball; dragging it (Defend) must go through it.
+            return go_to(robot, world, None if req.direct else path, req.target)
         if k == DO_ANGLE:
             bearing = self._bearing(req.face, robot, world)
             cmd = turn_on_spot(robot.heading, bearing)

@@ -95,6 +95,7 @@ KEEPER_LINE = 0.07            # ours: the keeper moves on x = home goal line + t
 KEEPER_PARALLEL = math.radians(20)  # ours: "parallel to the goal line" within this
 CORNER_WALL_MARGIN = 0.07     # ours: targets stay this far inside the walls (5.2.2.5)
 TAKE_ENEMY_BEHIND = 0.10      # ours: Take Ball target distance from the ball (5.2.2.7)
+LABEL_HYSTERESIS = 0.05      # ours: labels by side keep within this of y = 0 (5.3)
 OPPONENT_NEAR = 0.12          # ours: an opponent this near the ball (centres) takes it (5.3)
 WAIT_H1 = 0.30                # ours: Wait Ball target h1 ahead of the ball (5.2.2.8)
 WAIT_H2 = 0.30                # ours: Wait Ball target h2 behind the ball (5.2.2.8)

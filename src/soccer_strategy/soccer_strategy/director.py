@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from . import constants as C
 from . import regions as R
 from . import roles as Ro
-from .world_model import WorldModel, dist
+from .world_model import ENEMY_GOAL, WorldModel, dist
 
 NK, N1, N2 = 'NK', 'N1', 'N2'
 
@@ -22,10 +22,13 @@ class Decision:
     goal: str | None = None       # 'home' or 'opponent' when the ball is in a goal
 
 
-def label_robots(world: WorldModel, keeper_id: int = 0) -> dict[int, str]:
+def label_robots(world: WorldModel, keeper_id: int = 0,
+                 previous: dict[int, str] | None = None) -> dict[int, str]:
     """First part of Figure 5.27. NK is always the keeper robot. In regions 8 and 9 (and in
     7, and when one player is not seen) the player nearest the ball is N1 (Robot Near Ball);
-    otherwise by side: in 3 or 5 the higher-numbered player is N1, in 4 or 6 the lower."""
+    otherwise by side: in 3 or 5 the higher-numbered player is N1, in 4 or 6 the lower.
+    Within LABEL_HYSTERESIS of the centre line y = 0 the previous labels stay (ours: a ball
+    rolling along y = 0 would swap N1 and N2 at every image)."""
     labels: dict[int, str] = {}
     players = sorted(r.id for r in world.robots if r.id != keeper_id)
     active = {r.id: r for r in world.robots if r.active}
@@ -35,6 +38,12 @@ def label_robots(world: WorldModel, keeper_id: int = 0) -> dict[int, str]:
     if not act_players:
         return labels
     region = world.ball.region
+    if previous and len(act_players) == 2 and region in (R.HOME_UP, R.OPP_UP, R.HOME_DOWN, R.OPP_DOWN) \
+            and abs(world.ball.centre[1]) < C.LABEL_HYSTERESIS \
+            and sorted(previous.get(i, '') for i in act_players) == [N1, N2]:
+        for i in act_players:
+            labels[i] = previous[i]
+        return labels
     if len(act_players) == 1 or len(players) != 2:
         ordered = sorted(act_players, key=lambda i: dist(active[i].centre, world.ball.centre))
     elif region in (R.HOME_UP, R.OPP_UP):
@@ -49,9 +58,25 @@ def label_robots(world: WorldModel, keeper_id: int = 0) -> dict[int, str]:
     return labels
 
 
-def decide(world: WorldModel, keeper_id: int = 0) -> Decision:
+def opponent_at_ball(world: WorldModel) -> bool:
+    """"An opponent robot is near to ball" (5.3). Their keeper in front of its own goal does
+    not count in regions 5 and 6: the Forward role deals with it (Take Score aims past it)."""
+    if not world.ball.active:
+        return False
+    keeper = world.opponent_keeper
+    for o in world.opponents:
+        if dist(o, world.ball.centre) >= C.OPPONENT_NEAR:
+            continue
+        if o == keeper and world.ball.region in (R.OPP_UP, R.OPP_DOWN) and \
+                dist(o, ENEMY_GOAL) < C.KEEP_AREA_DEPTH:
+            continue
+        return True
+    return False
+
+
+def decide(world: WorldModel, keeper_id: int = 0, previous: dict[int, str] | None = None) -> Decision:
     """Both parts of Figure 5.27; the ball must be active."""
-    labels = label_robots(world, keeper_id)
+    labels = label_robots(world, keeper_id, previous)
     region = world.ball.region
     by_label = {lab: i for i, lab in labels.items()}
     roles: dict[int, str] = {}
@@ -62,8 +87,7 @@ def decide(world: WorldModel, keeper_id: int = 0) -> Decision:
     if NK in by_label:
         roles[by_label[NK]] = Ro.KEEPER
     n1, n2 = by_label.get(N1), by_label.get(N2)
-    _, opp_d = world.nearest_opponent_to_ball()
-    if opp_d < C.OPPONENT_NEAR:
+    if opponent_at_ball(world):
         r1, r2 = Ro.TAKE_ENEMY, Ro.WAIT_BALL
     elif region in (R.HOME_UP, R.HOME_DOWN, R.KEEP_AREA):
         r1, r2 = Ro.DEFEND, Ro.WAIT_BALL

@@ -15,9 +15,10 @@ Order of the tests: 1/2, then 7, then 8/9, then 3..6.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
-from soccer_msgs_py.geometry import FIELD, FieldGeometry
+from soccer_msgs_py.geometry import BALL, FIELD, FieldGeometry
 
 from . import constants as C
 
@@ -36,13 +37,15 @@ class RegionMap:
     wall_strip: float = 0.08
     keep_depth: float = C.KEEP_AREA_DEPTH
     keep_half_width: float = C.KEEP_AREA_HALF_WIDTH
+    ball_radius: float = BALL.radius
 
     def region(self, x: float, y: float) -> int:
         f = self.field
         hl, hw, gw = f.half_length, f.half_width, f.goal_width / 2.0
-        if x < -hl:
+        # A goal is the ball wholly over the line (as a referee counts it).
+        if x < -hl - self.ball_radius:
             return GOAL_HOME
-        if x > hl:
+        if x > hl + self.ball_radius:
             return GOAL_OPPONENT
         if x < -hl + self.keep_depth and abs(y) < self.keep_half_width:
             return KEEP_AREA
@@ -64,7 +67,9 @@ class RegionMap:
             for c in range(columns + 4):
                 # two columns each side show the goals' depth
                 x = -f.half_length - 2 * f.length / columns + (c + 0.5) * f.length / columns
-                if abs(x) > f.half_length and abs(y) > f.goal_width / 2.0:
+                if abs(x) > f.half_length:  # draw the goal columns as the goal they are
+                    x = math.copysign(f.half_length + 2 * self.ball_radius, x)
+                if abs(x) > f.half_length + self.ball_radius and abs(y) > f.goal_width / 2.0:
                     row.append(' ')
                 else:
                     row.append(str(self.region(x, y)))

@@ -191,7 +191,7 @@ def role_defend(robot: RobotState, world: WorldModel, mem: Memory) -> B.Request:
         if faces(robot, ball, C.SHOOT_ALIGN * 1.5):
             u = _unit((aim[0] - ball[0], aim[1] - ball[1]))
             drag = clamp_inside((ball[0] + C.DRAG_AHEAD * u[0], ball[1] + C.DRAG_AHEAD * u[1]))
-            return B.Request(B.GO_TO, target=drag)
+            return B.Request(B.GO_TO, target=drag, direct=True)
         return B.Request(B.DO_ANGLE, face=B.FACE_BALL)
     return B.Request(B.GO_TO, target=approach_point(robot, ball, behind, aim))
 

@@ -18,6 +18,7 @@ from soccer_msgs_py.types import STOP, Command, WorldSnapshot
 
 from . import behaviours as B
 from . import constants as C
+from . import regions as R
 from . import roles as Ro
 from .director import decide
 from .world_model import Point, WorldModel, WorldTracker, dist
@@ -64,6 +65,7 @@ class Strategy:
         self.goal_times: list[tuple[str, float]] = []
         self._in_goal = False
         self._last_ball: Point | None = None
+        self._labels: dict[int, str] = {}
         self._role_fns = {
             Ro.FORWARD: Ro.role_forward, Ro.DEFEND: Ro.role_defend, Ro.KEEPER: Ro.role_keeper,
             Ro.TAKE_CORNER: Ro.role_take_corner, Ro.FORMATION: Ro.make_formation(keeper_id),
@@ -89,7 +91,8 @@ class Strategy:
             self._last_ball = None
             return self._all_stop(active, status)
         self._watch_goals(model, now)
-        decision = decide(model, self.keeper_id)
+        decision = decide(model, self.keeper_id, self._labels)
+        self._labels = decision.labels
         commands: dict[int, Command] = {}
         goals: dict[int, tuple[float, float] | None] = {i: None for i in range(self.n)}
         for i in range(self.n):
@@ -131,7 +134,7 @@ class Strategy:
         goal; every robot then waits 200 ms."""
         ball = model.ball.centre
         team = None
-        in_goal = abs(ball[0]) > FIELD.half_length
+        in_goal = model.ball.region in (R.GOAL_HOME, R.GOAL_OPPONENT)
         if in_goal and not self._in_goal:
             team = 'home' if ball[0] > 0 else 'opponent'
         elif not in_goal and self._last_ball is not None and not self._in_goal:

@@ -1,0 +1,99 @@
+#!/usr/bin/env python3
+"""Self-play for tuning the strategy: SimWorld + Planner + Strategy in one loop, no ROS.
+
+Every 40 ms of simulated time (25 Hz, the camera rate) the strategy gets the simulator's ground
+truth and the paths planned for the goals it asked for on the previous image (one image of
+planner latency, as in the running stack), and its commands go straight to the robots' radios
+(`receive_frame`, each runs 100 ms). Vision and the RF link's pacing are left out: this tunes
+the strategy, the full-stack table comes from `soccer-match`.
+
+    .venv/bin/python tools/selfplay.py --opponent both --matches 10 --duration 120
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections import Counter
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+for pkg in ('soccer_msgs_py', 'soccer_sim', 'soccer_planner', 'soccer_strategy'):
+    sys.path.insert(0, str(ROOT / 'src' / pkg))
+
+from soccer_planner.automaton import Planner  # noqa: E402
+from soccer_sim.world import SimConfig, SimWorld  # noqa: E402
+from soccer_strategy.strategy import Strategy  # noqa: E402
+
+FRAME = 0.04  # 25 Hz (thesis 1.3)
+
+
+def play(seed: int, opponent: str, duration: float, keeper_id: int = 0,
+         trace: Counter | None = None) -> dict:
+    """One match; returns score, goals and the time of the first home goal."""
+    w = SimWorld(SimConfig(seed=seed, opponent=opponent))
+    planner = Planner()
+    strategy = Strategy(keeper_id=keeper_id)
+    paths: dict[int, list[tuple[float, float]]] = {}
+    while w.time < duration - 1e-9:
+        world = w.ground_truth()
+        out = strategy.update(world, paths, w.time)
+        for i, cmd in out.commands.items():
+            w.receive_frame(i, cmd.way, cmd.power)
+        # The planner answers this image's goals; the strategy sees the paths next image.
+        paths = {}
+        for i, goal in out.goals.items():
+            if goal is not None and world.home[i].active:
+                res = planner.plan(world, i, goal)
+                if res.cells:
+                    paths[i] = list(res.points)
+        if trace is not None:
+            for i, rs in out.status.robots.items():
+                trace[(rs.role, rs.behaviour)] += 1
+        w.step(FRAME)
+    home_goals = [g['time'] for g in w.goals if g['team'] == 'home']
+    return {'seed': seed, 'opponent': opponent, 'score': list(w.score), 'goals': list(w.goals),
+            'first_home_goal': home_goals[0] if home_goals else None,
+            'strategy_score': list(strategy.score)}
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    p.add_argument('--opponent', choices=('idle', 'chasers', 'both'), default='both')
+    p.add_argument('--matches', type=int, default=10)
+    p.add_argument('--duration', type=float, default=120.0, help='simulated seconds per match')
+    p.add_argument('--seed', type=int, default=1, help='first seed; match k uses seed + k')
+    p.add_argument('--keeper-id', type=int, default=0)
+    p.add_argument('--json', help='write every match result here')
+    p.add_argument('--trace', action='store_true', help='print how often each role/behaviour ran')
+    a = p.parse_args(argv)
+    opponents = ('idle', 'chasers') if a.opponent == 'both' else (a.opponent,)
+    results = []
+    print(f'{"opponent":<8} {"seed":>4} {"for":>4} {"against":>7} {"first goal (s)":>14} {"wall (s)":>8}')
+    for opp in opponents:
+        trace: Counter | None = Counter() if a.trace else None
+        for k in range(a.matches):
+            t0 = time.perf_counter()
+            r = play(a.seed + k, opp, a.duration, a.keeper_id, trace)
+            r['wall_s'] = time.perf_counter() - t0
+            results.append(r)
+            fg = '-' if r['first_home_goal'] is None else f'{r["first_home_goal"]:.1f}'
+            print(f'{opp:<8} {r["seed"]:>4} {r["score"][0]:>4} {r["score"][1]:>7} {fg:>14} {r["wall_s"]:>8.1f}',
+                  flush=True)
+        mine = [r for r in results if r['opponent'] == opp]
+        gf, ga = sum(r['score'][0] for r in mine), sum(r['score'][1] for r in mine)
+        firsts = [r['first_home_goal'] for r in mine if r['first_home_goal'] is not None]
+        fg = f'{max(firsts):.1f}' if len(firsts) == len(mine) else f'{len(mine) - len(firsts)} without'
+        print(f'{opp:<8} {"all":>4} {gf:>4} {ga:>7}   latest first goal: {fg}')
+        if trace:
+            total = sum(trace.values())
+            for (role, beh), n in trace.most_common(15):
+                print(f'    {role:<11} {beh:<20} {100.0 * n / total:5.1f} %')
+    if a.json:
+        Path(a.json).write_text(json.dumps(results, indent=1))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
