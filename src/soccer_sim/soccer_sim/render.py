@@ -31,6 +31,10 @@ from soccer_msgs_py.types import RobotPose
 from .world import WALL_HALF_THICKNESS, wall_segments
 
 SHIFT = 4                 # fixed-point bits of polygon vertices: 1/16 px
+# cv2.fillPoly with LINE_AA covers about 0.65 px beyond a polygon's outline (measured: the
+# summed coverage of discs of 2..25 px radius); discs are drawn that much smaller so that
+# their area, and so the blobs vision finds, have the right size.
+AA_GROWTH_PX = 0.65
 SUPERSAMPLE = 4           # the static background is drawn 4x larger, then area-averaged
 SURROUND = (70, 70, 70)   # the room around the field (our choice)
 BODY = (45, 45, 45)       # the robot's sides below its cover (dark chassis)
@@ -117,18 +121,20 @@ class Renderer:
     def _setup_shapes(self) -> None:
         """Unit-circle templates and the per-frame layers (colour, which discs)."""
         cv, cov, ball = self._canvas_cam, self.cover, self.ball
-        mpp = cv.metres_per_pixel(cov.top_height)
 
-        def ring(radius: float) -> np.ndarray:
+        def ring(radius: float, z: float) -> np.ndarray:
+            mpp = cv.metres_per_pixel(z)
             n = _disc_vertices(radius / mpp)
             a = np.arange(n) * (2 * math.pi / n)
-            return np.column_stack([np.cos(a), np.sin(a)]) * radius
+            r = max(0.3 * radius, radius - AA_GROWTH_PX * mpp)
+            return np.column_stack([np.cos(a), np.sin(a)]) * r
 
         # Discs of a robot in its own frame: (centre x, centre y, ring, height, colour name).
-        body_ring, cover_ring = ring(cov.body_size / 2), ring(cov.cover_diameter / 2)
-        centre_ring, front_ring = ring(cov.centre_patch_diameter / 2), ring(cov.front_patch_diameter / 2)
-        opp_ring = ring(cov.opponent_patch_diameter / 2)
-        body_z = cov.top_height / 2
+        top, body_z = cov.top_height, cov.top_height / 2
+        body_ring, cover_ring = ring(cov.body_size / 2, body_z), ring(cov.cover_diameter / 2, top)
+        centre_ring = ring(cov.centre_patch_diameter / 2, top)
+        front_ring = ring(cov.front_patch_diameter / 2, top)
+        opp_ring = ring(cov.opponent_patch_diameter / 2, top)
         self._home_discs = []
         for rid in range(len(ID_PATTERN)):
             left, right = ID_PATTERN[rid]
@@ -144,7 +150,7 @@ class Renderer:
             ((0.0, 0.0), cover_ring, cov.top_height, 'cover'),
             ((0.0, 0.0), opp_ring, cov.top_height, 'yellow'),
         ]
-        self._ball_ring = ring(ball.radius)
+        self._ball_ring = ring(ball.radius, ball.centre_height)
         # Painter's order: lower things first. Patches of one colour never overlap each other.
         self._layers = ('red', 'body', 'cover', 'blue', 'yellow', 'magenta')
         paint = dict(PAINT, body=BODY)
