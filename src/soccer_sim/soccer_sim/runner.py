@@ -193,6 +193,13 @@ class LockstepMatch:
         while time.perf_counter() < end:
             self.executor.spin_once(timeout_sec=0.01)
 
+    def robots_stopped(self) -> bool:
+        """True when no home robot's wheels are commanded (its frame ran out, or a stop)."""
+        from soccer_msgs_py.rf_protocol import wheels
+        w = self.sim_world()
+        return all(not w.command_active(i) or wheels(*w.home[i].command) == (0, 0)
+                   for i in range(len(w.home)))
+
     def remove_node(self, name: str) -> None:
         """Takes a node out of the stack (as if its process died): destroyed, no goodbye."""
         node = self.nodes.pop(name)

@@ -1,0 +1,156 @@
+"""Benchmark of the whole stack.
+
+    .venv/bin/python bench/bench_stack.py [--quick]
+
+1. The in-process lockstep runner at 320x240 with rendering and vision (target: at least 10x
+   real time, i.e. 4 ms of this machine per 40 ms frame). Reference, measured in the same
+   run: the same cores (SimWorld, Renderer, VisionPipeline, Planner, Strategy) in a plain
+   loop with no ROS at all, so the ratio is what the nodes and the executor add. The
+   runner's profile says where the time goes (per node's callbacks, the simulator's step,
+   and the executor and messages around them).
+2. `soccer-match` (every node its own process, 25 Hz real time): compute latency p95 (image
+   arrival to the strategy output made from it; target <= 10 ms) against the vision-only
+   latency measured in the same match, and the CPU of all nodes (target <= one core)
+   against one core.
+"""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+FRAME = 0.04
+
+
+def core_loop(frames: int, seed: int = 1, opponent: str = 'chasers', width: int = 320,
+              height: int = 240) -> dict:
+    """The stack's cores with no ROS: render, vision, plan, strategy, commands to the robots."""
+    from soccer_msgs_py.camera import CameraModel
+    from soccer_msgs_py.types import WorldSnapshot
+    from soccer_planner.automaton import Planner
+    from soccer_sim.render import Renderer
+    from soccer_sim.world import SimConfig, SimWorld
+    from soccer_strategy.strategy import Strategy
+    from soccer_vision.pipeline import VisionPipeline
+
+    cam = CameraModel.default(width, height)
+    w = SimWorld(SimConfig(seed=seed, opponent=opponent))
+    r = Renderer(cam, seed=seed)
+    vision = VisionPipeline(cam)
+    planner = Planner()
+    strategy = Strategy()
+    paths: dict = {}
+    t = {'render': 0.0, 'vision': 0.0, 'planner': 0.0, 'strategy': 0.0, 'physics': 0.0}
+    clock = time.perf_counter
+    t_all = clock()
+    for _ in range(frames):
+        t0 = clock()
+        w.step(FRAME)
+        t1 = clock()
+        img = r.render(w)
+        t2 = clock()
+        res = vision.process(img)
+        t3 = clock()
+        snap = WorldSnapshot(stamp=w.time, home=tuple(res.home),
+                             opponents=tuple(res.opponents), ball=res.ball)
+        out = strategy.update(snap, paths, w.time)
+        for i, cmd in out.commands.items():
+            w.receive_frame(i, cmd.way, cmd.power)
+        t4 = clock()
+        paths = {}
+        for i, goal in out.goals.items():
+            if goal is not None and snap.home[i].active:
+                pr = planner.plan(snap, i, goal)
+                if pr.cells:
+                    paths[i] = list(pr.points)
+        t5 = clock()
+        t['physics'] += t1 - t0
+        t['render'] += t2 - t1
+        t['vision'] += t3 - t2
+        t['strategy'] += t4 - t3
+        t['planner'] += t5 - t4
+    wall = clock() - t_all
+    return {'wall': wall, 'frames': frames, 'rtf': frames * FRAME / wall,
+            'ms_per_frame': {k: 1000 * v / frames for k, v in t.items()}}
+
+
+def runner_loop(frames: int, seed: int = 1, opponent: str = 'chasers', width: int = 320,
+                height: int = 240, executor: str = 'single') -> dict:
+    from soccer_sim.runner import LockstepMatch, RunConfig
+    cfg = RunConfig(duration=frames * FRAME, seed=seed, opponent=opponent, width=width,
+                    height=height, executor=executor)
+    with LockstepMatch(cfg) as m:
+        for _ in range(10):  # warm-up: first callbacks, discovery
+            m.step()
+        m.timer.seconds = {k: 0.0 for k in m.timer.seconds}
+        m.step_seconds, m.frames_stepped, m.compute = 0.0, 0, []
+        t0 = time.perf_counter()
+        for _ in range(frames):
+            m.step()
+        return m.summary(time.perf_counter() - t0)
+
+
+def multiprocess_match(duration: float) -> dict:
+    with tempfile.TemporaryDirectory() as tmp:
+        summary = Path(tmp) / 'summary.json'
+        cmd = [str(Path(sys.executable).parent / 'soccer-match'), '--duration', str(duration),
+               '--summary', str(summary), '--no-progress', '--log-dir', str(Path(tmp) / 'logs')]
+        p = subprocess.run(cmd, capture_output=True, text=True, timeout=duration * 4 + 120)
+        if not summary.exists():
+            raise RuntimeError(f'soccer-match failed ({p.returncode}): {p.stderr[-500:]}')
+        return json.loads(summary.read_text())
+
+
+def run(quick: bool = False) -> list[dict]:
+    frames = 250 if quick else 750
+    rows = []
+    core = core_loop(frames)
+    rn = runner_loop(frames)
+    rtf = rn['real_time_factor']
+    rows.append({'benchmark': 'stack', 'figure': 'in-process runner 320x240, x real time (target >= 10)',
+                 'value': rtf, 'unit': 'x', 'reference': core['rtf'],
+                 'ratio': rtf / core['rtf']})
+    per = rn['profile_ms_per_frame']
+    for k, v in sorted(per.items(), key=lambda kv: -kv[1]):
+        rows.append({'benchmark': 'stack', 'figure': f'runner ms/frame: {k}', 'value': v,
+                     'unit': 'ms', 'reference': 40.0, 'ratio': v / 40.0})
+    for k, v in core['ms_per_frame'].items():
+        rows.append({'benchmark': 'stack', 'figure': f'cores without ROS ms/frame: {k}',
+                     'value': v, 'unit': 'ms', 'reference': 40.0, 'ratio': v / 40.0})
+    mp = multiprocess_match(20.0 if quick else 60.0)
+    cl, vl = mp['compute_latency'], mp['vision_latency']
+    rows.append({'benchmark': 'stack', 'figure': 'soccer-match compute latency p95 (target <= 10 ms) vs vision p95',
+                 'value': cl['p95_ms'], 'unit': 'ms', 'reference': vl['p95_ms'],
+                 'ratio': (cl['p95_ms'] / vl['p95_ms']) if cl['p95_ms'] and vl['p95_ms'] else None})
+    rows.append({'benchmark': 'stack', 'figure': 'soccer-match compute latency p50',
+                 'value': cl['p50_ms'], 'unit': 'ms', 'reference': vl['p50_ms'],
+                 'ratio': (cl['p50_ms'] / vl['p50_ms']) if cl['p50_ms'] and vl['p50_ms'] else None})
+    rows.append({'benchmark': 'stack', 'figure': 'soccer-match CPU of all nodes (target <= 1 core)',
+                 'value': mp['cpu_cores'], 'unit': 'cores', 'reference': 1.0,
+                 'ratio': mp['cpu_cores']})
+    for k, v in sorted(mp['cpu_seconds'].items()):
+        rows.append({'benchmark': 'stack', 'figure': f'soccer-match CPU: {k}',
+                     'value': v / mp['wall_time'], 'unit': 'cores', 'reference': 1.0,
+                     'ratio': v / mp['wall_time']})
+    rows.append({'benchmark': 'stack', 'figure': 'soccer-match frames dropped (vision+strategy)',
+                 'value': sum(mp['dropped'].values()), 'unit': 'frames',
+                 'reference': mp['frames'].get('sim'), 'ratio': None})
+    return rows
+
+
+def main() -> None:
+    quick = '--quick' in sys.argv
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from run_all import format_table, machine
+    rows = run(quick)
+    print(f'# {machine()}; quick={quick}')
+    print(format_table(rows))
+
+
+if __name__ == '__main__':
+    main()
