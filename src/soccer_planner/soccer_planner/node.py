@@ -1,8 +1,157 @@
-"""Placeholder until issue 3 builds it."""
-import sys
+"""soccer-planner: the cellular-automaton planner as a ROS 2 node (thin: the core is automaton.py).
 
-from soccer_msgs_py.node_runner import not_built
+In:  /vision/home_robots, /vision/opponents, /vision/ball (SENSOR_SUB, assembled by stamp),
+     /robot_N/goal (RELIABLE; NaN = no goal).
+Out: /robot_N/path (RELIABLE; cell centres from the robot's cell to the goal cell, frame
+     `field`, stamp of the image used; an empty path when there is none),
+     /planner/potential (OccupancyGrid: one robot's potentials, see `potential_robot`),
+     /planner/status (DiagnosticArray: per robot the plan's status, path length, time).
+Replans every robot that has a goal on every new image, and one robot on its new goal.
+"""
+from __future__ import annotations
+
+import array
+import sys
+import time
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import PointStamped, PoseArray
+from nav_msgs.msg import OccupancyGrid, Path
+from rclpy.node import Node
+
+from soccer_msgs_py import convert, qos, topics
+from soccer_msgs_py.assembly import BALL, HOME, OPPONENTS, WorldAssembler
+from soccer_msgs_py.geometry import NUM_HOME_ROBOTS, FieldGeometry, GridGeometry
+from soccer_msgs_py.node_runner import StartupError, declare, run_node
+from soccer_msgs_py.types import WorldSnapshot
+
+from .automaton import Planner, PlanResult
+from .obstacles import THESIS_OBSTACLE_VALUES, default_band_widths
+
+PLANNER_STATUS = '/planner/status'
+
+
+class PlannerNode(Node):
+    def __init__(self, **kwargs) -> None:
+        super().__init__('soccer_planner', **kwargs)
+        cols = declare(self, 'columns', 40, 'grid columns along x (thesis 4.2: 40)')
+        rows = declare(self, 'rows', 30, 'grid rows along y (thesis 4.2: 30)')
+        if cols < 3 or rows < 3:
+            raise StartupError(f'columns and rows must be >= 3, got {cols}x{rows}')
+        self.grid = GridGeometry(columns=cols, rows=rows, field=FieldGeometry())
+        robots = list(declare(self, 'robots', list(range(NUM_HOME_ROBOTS)),
+                              'home robot ids to plan for'))
+        bad = [r for r in robots if not 0 <= r < NUM_HOME_ROBOTS]
+        if bad or len(set(robots)) != len(robots):
+            raise StartupError(f'robots must be distinct ids 0..{NUM_HOME_ROBOTS - 1}, got {robots}')
+        values = list(declare(self, 'obstacle_values', list(THESIS_OBSTACLE_VALUES),
+                              'obstacle centre value, then one value per protection band '
+                              '(thesis 4.2.3: 60, 55, 50, 45)'))
+        widths = list(declare(self, 'band_widths', list(default_band_widths(self.grid)),
+                              'width in cells of each protection band (default from robot '
+                              'and cell size: a 7x7 template on 30x40)'))
+        ball = declare(self, 'ball_is_obstacle', True, 'the ball is an obstacle (thesis 4.2.3)')
+        self.potential_robot = declare(self, 'potential_robot', -1,
+                                       'robot whose potentials go to /planner/potential; '
+                                       '-1: the lowest-numbered robot planned each time')
+        try:
+            self.planner = Planner(self.grid, obstacle_values=values, band_widths=widths,
+                                   ball_is_obstacle=ball)
+        except ValueError as e:
+            raise StartupError(str(e)) from e
+        self.robots = robots
+        self.goals: dict[int, tuple[float, float] | None] = {r: None for r in robots}
+        self.world: WorldSnapshot | None = None
+        self.world_ns = 0
+        self.assembler = WorldAssembler()
+        self.plans = 0
+        self.path_pubs = {r: self.create_publisher(
+            Path, topics.robot_path(r), qos.RELIABLE) for r in robots}
+        self.potential_pub = self.create_publisher(OccupancyGrid, topics.PLANNER_POTENTIAL,
+                                                   qos.SENSOR_PUB)
+        self.status_pub = self.create_publisher(DiagnosticArray, PLANNER_STATUS, qos.RELIABLE)
+        self.create_subscription(PoseArray, topics.VISION_HOME,
+                                 lambda m: self._piece(HOME, m, convert.msg_to_home(m)),
+                                 qos.SENSOR_SUB)
+        self.create_subscription(PoseArray, topics.VISION_OPPONENTS,
+                                 lambda m: self._piece(OPPONENTS, m, convert.msg_to_opponents(m)),
+                                 qos.SENSOR_SUB)
+        self.create_subscription(PointStamped, topics.VISION_BALL,
+                                 lambda m: self._piece(BALL, m, convert.msg_to_ball(m)),
+                                 qos.SENSOR_SUB)
+        for r in robots:
+            self.create_subscription(PointStamped, topics.robot_goal(r),
+                                     lambda m, r=r: self._on_goal(r, m), qos.RELIABLE)
+        self.get_logger().info(
+            f'planning for robots {robots} on a {cols}x{rows} grid, obstacle values {values}, '
+            f'band widths {widths}')
+
+    # --- inputs ----------------------------------------------------------------------------
+    def _piece(self, kind: str, msg, value) -> None:
+        ns = convert.stamp_to_ns(msg.header.stamp)
+        world = self.assembler.add(kind, ns, value)
+        if world is None:
+            return
+        self.world, self.world_ns = world, ns
+        self._replan([r for r in self.robots if self.goals[r] is not None])
+
+    def _on_goal(self, robot: int, msg: PointStamped) -> None:
+        goal = convert.msg_to_point(msg)
+        self.goals[robot] = goal
+        if self.world is None:
+            return  # nothing seen yet: the first image plans it
+        self._replan([robot], clear_if_no_goal=True)
+
+    # --- planning --------------------------------------------------------------------------
+    def _replan(self, robots: list[int], clear_if_no_goal: bool = False) -> None:
+        if self.world is None or not robots:
+            return
+        stamp = convert.ns_to_stamp(self.world_ns)
+        statuses = []
+        shown = False
+        for r in sorted(robots):
+            goal = self.goals[r]
+            if goal is None and not clear_if_no_goal:
+                continue
+            t0 = time.perf_counter()
+            result = self.planner.plan(self.world, r, goal)
+            dt = time.perf_counter() - t0
+            self.plans += 1
+            self.path_pubs[r].publish(convert.path_to_msg(result.points, stamp))
+            statuses.append(self._status(r, result, dt))
+            if not shown and self.potential_robot in (-1, r) and goal is not None:
+                self.potential_pub.publish(self._potential_msg(result, stamp))
+                shown = True
+        if statuses:
+            self.status_pub.publish(DiagnosticArray(header=convert.header(stamp),
+                                                    status=statuses))
+
+    def _status(self, robot: int, result: PlanResult, seconds: float) -> DiagnosticStatus:
+        level = DiagnosticStatus.OK if result.ok else DiagnosticStatus.WARN
+        return DiagnosticStatus(level=level, name=f'planner/robot_{robot}', message=result.status,
+                                hardware_id=f'robot_{robot}',
+                                values=[KeyValue(key='cells', value=str(len(result.cells))),
+                                        KeyValue(key='plan_ms', value=f'{seconds * 1e3:.3f}')])
+
+    def _potential_msg(self, result: PlanResult, stamp) -> OccupancyGrid:
+        g = self.grid
+        msg = OccupancyGrid(header=convert.header(stamp))
+        msg.info.map_load_time = stamp
+        # OccupancyGrid has square cells: x is exact, y is drawn at cell_dx (docs/planner.md).
+        msg.info.resolution = float(g.cell_dx)
+        msg.info.width, msg.info.height = g.columns, g.rows
+        msg.info.origin.position.x = -g.field.half_length
+        msg.info.origin.position.y = -g.field.half_width
+        msg.info.origin.orientation.w = 1.0
+        data = np.clip(result.potential, 0, 100).astype(np.int8)
+        msg.data = array.array('b', data.tobytes())
+        return msg
 
 
 def main() -> None:
-    sys.exit(not_built('soccer-planner', 3))
+    sys.exit(run_node(PlannerNode))
+
+
+if __name__ == '__main__':
+    main()
