@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import signal
 import sys
@@ -21,7 +22,7 @@ from typing import Any
 
 from .match_config import (Disturbances, MatchConfig, child_specs, choose_rf_port,
                            default_domain, match_env, parse_resolution)
-from .match_stats import latency_figures, progress_line, result_of
+from .match_stats import latency_figures, percentile, progress_line, result_of
 from .match_supervisor import Supervisor
 
 PROG = 'soccer-match'
@@ -98,24 +99,45 @@ def recorded_messages(record: str | None) -> int | None:
         return None
 
 
-def air_latency(rf_history: list[dict]) -> dict:
-    """The bridge's own figures of command age (arrival to first byte on the wire).
-
-    Read from /rf/status: any value whose key mentions 'age' and a percentile or median.
-    """
-    out: dict[str, Any] = {}
-    if not rf_history:
-        return out
-    last = rf_history[-1]
-    for name, values in last.items():
-        for k, v in values.items():
-            kl = k.lower()
-            if 'age' in kl or 'latency' in kl or 'use' in kl or 'bytes' in kl:
-                try:
-                    out[f'{name}: {k}'] = float(v)
-                except ValueError:
-                    out[f'{name}: {k}'] = v
+def _window_values(rf_history: list[dict], key: str) -> list[float]:
+    out = []
+    for status in rf_history:
+        v = status.get('rf_bridge', {}).get(key)
+        try:
+            f = float(v)
+        except (TypeError, ValueError):
+            continue
+        if math.isfinite(f):
+            out.append(f)
     return out
+
+
+def air_latency(rf_history: list[dict], compute: dict | None = None) -> dict:
+    """Air latency from the bridge's /rf/status windows (about one a second).
+
+    The bridge measures command age: from a command's arrival to the first byte of its frame
+    on the wire. Per window it gives a median and a p95; here the median over the windows of
+    each, the worst window's p95, the link use and the longest refresh gap. With the compute
+    latency (image to command) added, `image_to_air_*` estimates image to first byte.
+    """
+    ages50 = _window_values(rf_history, 'age_median_ms')
+    ages95 = _window_values(rf_history, 'age_p95_ms')
+    use = _window_values(rf_history, 'link_use')
+    gaps = _window_values(rf_history, 'refresh_max_ms')
+    if not (ages50 or use):
+        return {}
+    out: dict[str, Any] = {
+        'command_age_p50_ms': percentile(ages50, 50),
+        'command_age_p95_ms': percentile(ages95, 50),
+        'command_age_worst_p95_ms': max(ages95) if ages95 else None,
+        'link_use': percentile(use, 50),
+        'refresh_max_ms': max(gaps) if gaps else None,
+        'windows': len(rf_history),
+    }
+    if compute and compute.get('p50_ms') is not None and out['command_age_p50_ms'] is not None:
+        out['image_to_air_p50_ms'] = compute['p50_ms'] + out['command_age_p50_ms']
+        out['image_to_air_p95_ms'] = compute['p95_ms'] + (out['command_age_p95_ms'] or 0.0)
+    return {k: (round(v, 3) if isinstance(v, float) else v) for k, v in out.items()}
 
 
 class Match:
@@ -240,6 +262,7 @@ class Match:
         if rec_msgs is not None:
             frames['recorder'] = rec_msgs
         score = list(monitor.goals.score)
+        compute = latency_figures(monitor.compute_lat.latencies)
         return {
             'score': score,
             'goals': monitor.goals.goals,
@@ -252,9 +275,9 @@ class Match:
             'mode': 'hardware' if cfg.hardware else 'multi-process',
             'frames': frames,
             'dropped': monitor.dropped(),
-            'compute_latency': latency_figures(monitor.compute_lat.latencies),
+            'compute_latency': compute,
             'vision_latency': latency_figures(monitor.vision_lat.latencies),
-            'air_latency': air_latency(monitor.rf_history),
+            'air_latency': air_latency(monitor.rf_history, compute),
             'cpu_seconds': cpu,
             'cpu_cores': round(stack_cpu / wall, 3) if wall > 0 else None,
             'monitor_cpu_seconds': round(own_cpu, 3),

@@ -30,6 +30,7 @@ class StackObserver(Node):
         self._strategy_set: set[int] = set()
         self.last_commands: dict[int, tuple[int, int]] = {}
         self.rf_status: dict[str, dict[str, str]] = {}
+        self.rf_history: list[dict[str, dict[str, str]]] = []
         self.strategy_status: dict[str, dict[str, str]] = {}
         self.create_subscription(PoseArray, topics.SIM_GROUND_TRUTH, self._on_truth, ANY_SUB)
         self.create_subscription(PoseArray, topics.VISION_HOME, self._on_vision, ANY_SUB)
@@ -58,6 +59,7 @@ class StackObserver(Node):
     def _on_rf(self, msg: DiagnosticArray) -> None:
         self.counts['rf_status'] += 1
         self.rf_status = parse_diagnostics(msg)
+        self.rf_history.append(self.rf_status)
 
     def _on_path(self, _msg: Path) -> None:
         self.counts['planner'] += 1
@@ -80,6 +82,6 @@ class StackObserver(Node):
         return {'vision': dropped(self.truth_stamps, self.vision_stamps),
                 'strategy': dropped(self.vision_stamps, self.strategy_stamps)}
 
-    def air_latency(self) -> dict:
+    def air_latency(self, compute: dict | None = None) -> dict:
         from .match import air_latency
-        return air_latency([self.rf_status] if self.rf_status else [])
+        return air_latency(self.rf_history, compute)

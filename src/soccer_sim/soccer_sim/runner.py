@@ -257,6 +257,7 @@ class LockstepMatch:
                         'strategy': obs.dropped()['strategy']},
             'compute_latency': latency_figures(self.compute),
             'air_latency': obs.air_latency(),
+            'air_latency_note': 'command age on simulated time (lockstep)',
             'wall_time': round(wall, 3),
             'real_time_factor': round(self.sim_time / wall, 3) if wall > 0 else None,
             'profile_seconds': profile,
