@@ -64,13 +64,16 @@ class Classifier:
         self.lut = build_lut(config)
 
     def index(self, rgb: np.ndarray) -> np.ndarray:
-        r = rgb[..., 0] >> SHIFT
-        g = rgb[..., 1] >> SHIFT
-        b = rgb[..., 2] >> SHIFT
-        return (r.astype(np.intp) << (2 * BITS)) | (g.astype(np.intp) << BITS) | b
+        q = rgb >> SHIFT
+        i = q[..., 0].astype(np.intp)
+        i <<= BITS
+        i |= q[..., 1]
+        i <<= BITS
+        i |= q[..., 2]
+        return i
 
     def classify(self, rgb: np.ndarray) -> np.ndarray:
         """HxWx3 uint8 RGB -> HxW uint8 ColorId."""
         if rgb.dtype != np.uint8 or rgb.ndim != 3 or rgb.shape[2] != 3:
             raise ValueError('need an HxWx3 uint8 RGB image')
-        return self.lut[self.index(rgb)]
+        return self.lut.take(self.index(rgb))

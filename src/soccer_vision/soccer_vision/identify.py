@@ -8,8 +8,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from soccer_msgs_py.colors import PATTERN_ID, ColorId
 from soccer_msgs_py.geometry import COVER, CoverGeometry, normalize_angle
 
@@ -40,20 +38,26 @@ def fit_pose(centre: tuple[float, float], left: tuple[float, float], right: tupl
     the measured ones: the heading uses all three patches, not just the front pair, and is
     well defined at any heading. The position is the fitted blue-disc centre.
     """
-    model = np.array([(0.0, 0.0), cover.left_front, cover.right_front])
-    meas = np.array([centre, left, right], dtype=float)
-    w = np.asarray(weights, dtype=float)
-    w = w / w.sum()
-    mc = w @ model
-    pc = w @ meas
-    m0 = model - mc
-    p0 = meas - pc
-    # rotation maximising sum w (p0 . R m0): theta = atan2(sum w (m x p), sum w (m . p))
-    s = np.sum(w * (m0[:, 0] * p0[:, 1] - m0[:, 1] * p0[:, 0]))
-    c = np.sum(w * (m0[:, 0] * p0[:, 0] + m0[:, 1] * p0[:, 1]))
+    (mx0, my0), (mx1, my1), (mx2, my2) = (0.0, 0.0), cover.left_front, cover.right_front
+    (px0, py0), (px1, py1), (px2, py2) = centre, left, right
+    w0, w1, w2 = weights
+    ws = w0 + w1 + w2
+    w0, w1, w2 = w0 / ws, w1 / ws, w2 / ws
+    mcx = w0 * mx0 + w1 * mx1 + w2 * mx2
+    mcy = w0 * my0 + w1 * my1 + w2 * my2
+    pcx = w0 * px0 + w1 * px1 + w2 * px2
+    pcy = w0 * py0 + w1 * py1 + w2 * py2
+    s = c = 0.0
+    for w, mx, my, px, py in ((w0, mx0, my0, px0, py0), (w1, mx1, my1, px1, py1),
+                              (w2, mx2, my2, px2, py2)):
+        ax, ay, bx, by = mx - mcx, my - mcy, px - pcx, py - pcy
+        s += w * (ax * by - ay * bx)   # rotation maximising sum w (p0 . R m0)
+        c += w * (ax * bx + ay * by)
     th = math.atan2(s, c)
-    rot = np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
-    t = pc - rot @ mc
-    resid = meas - (model @ rot.T + t)
-    rms = float(np.sqrt(np.mean(np.sum(resid ** 2, axis=1))))
-    return float(t[0]), float(t[1]), normalize_angle(th), rms
+    ct, st = math.cos(th), math.sin(th)
+    tx = pcx - (ct * mcx - st * mcy)
+    ty = pcy - (st * mcx + ct * mcy)
+    r2 = 0.0
+    for mx, my, px, py in ((mx0, my0, px0, py0), (mx1, my1, px1, py1), (mx2, my2, px2, py2)):
+        r2 += (px - (ct * mx - st * my + tx)) ** 2 + (py - (st * mx + ct * my + ty)) ** 2
+    return tx, ty, normalize_angle(th), math.sqrt(r2 / 3.0)

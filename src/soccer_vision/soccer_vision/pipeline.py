@@ -25,7 +25,7 @@ from .blobs import Blobs, find_blobs
 from .classify import Classifier
 from .config import VisionConfig
 from .identify import fit_pose, order_left_right, robot_id
-from .refine import (blend_weights, estimate_colour, gather, ring_median, unmix_weights,
+from .refine import (blend_weights, estimate_colour, gather, ring_median,
                      weighted_centres)
 
 # Errors reported in /vision/status (INTERFACES.md: ball lost, two balls, more than three
@@ -41,10 +41,16 @@ UNKNOWN_PATTERN = 'blue patch without a valid id pattern'
 _FIT_WEIGHTS = (COVER.centre_patch_diameter ** 2, COVER.front_patch_diameter ** 2,
                 COVER.front_patch_diameter ** 2)
 _PATCH_COLOURS = (ColorId.BLUE, ColorId.YELLOW, ColorId.MAGENTA)
-
-
-def _disc_area(d: float) -> float:
-    return math.pi * d * d / 4.0
+_PATCH_IDS = np.array([int(c) for c in _PATCH_COLOURS])
+# Object areas seen from above (m^2): the patches, and the ball's silhouette.
+_A_BALL = math.pi * BALL.radius ** 2
+_A_CENTRE = math.pi * (COVER.centre_patch_diameter / 2) ** 2
+_A_FRONT = math.pi * (COVER.front_patch_diameter / 2) ** 2
+_A_OPP = math.pi * (COVER.opponent_patch_diameter / 2) ** 2
+# The ring checked for the dark cover: half way between patch edge and cover edge.
+_RING_M = (COVER.centre_patch_diameter / 2 + COVER.cover_diameter / 2) / 2
+_RING_COS = np.cos(np.linspace(0, 2 * np.pi, 16, endpoint=False))[None, :]
+_RING_SIN = np.sin(np.linspace(0, 2 * np.pi, 16, endpoint=False))[None, :]
 
 
 @dataclass
@@ -84,59 +90,52 @@ class VisionPipeline:
         du, dv = pu - p, pv - p
         return p, np.abs(du[:, 0] * dv[:, 1] - du[:, 1] * dv[:, 0])
 
-    def _on_cover(self, rgb: np.ndarray, idx: np.ndarray, uv: np.ndarray,
-                  xy: np.ndarray) -> np.ndarray:
-        """Which blobs sit on a dark cover (the ring between patch and cover edge is dark)."""
-        if idx.size == 0:
+    def _on_cover(self, rgb: np.ndarray, uv: np.ndarray, ring_px: np.ndarray) -> np.ndarray:
+        """Which blobs sit on a dark cover: a ring between patch and cover edge is dark."""
+        if uv.shape[0] == 0:
             return np.zeros(0, dtype=bool)
-        r = (COVER.centre_patch_diameter / 2 + COVER.cover_diameter / 2) / 2
-        a = np.linspace(0, 2 * np.pi, 16, endpoint=False)
-        c = xy[idx]
-        ring = np.stack([c[:, None, 0] + r * np.cos(a), c[:, None, 1] + r * np.sin(a),
-                         np.full((idx.size, a.size), COVER.top_height)], axis=-1)
-        px = self.camera.project(ring.reshape(-1, 3))
         h, w = rgb.shape[:2]
-        pu = np.clip(np.rint(px[:, 0]), 0, w - 1).astype(np.int64)
-        pv = np.clip(np.rint(px[:, 1]), 0, h - 1).astype(np.int64)
-        ring_v = np.median(rgb[pv, pu].max(axis=1).reshape(idx.size, a.size), axis=1)
-        cu = np.clip(np.rint(uv[idx, 0]), 0, w - 1).astype(np.int64)
-        cv = np.clip(np.rint(uv[idx, 1]), 0, h - 1).astype(np.int64)
+        pu = np.clip(np.rint(uv[:, 0:1] + ring_px[:, None] * _RING_COS), 0, w - 1).astype(np.intp)
+        pv = np.clip(np.rint(uv[:, 1:2] + ring_px[:, None] * _RING_SIN), 0, h - 1).astype(np.intp)
+        ring_v = np.median(rgb[pv, pu].max(axis=2), axis=1)
+        cu = np.clip(np.rint(uv[:, 0]), 0, w - 1).astype(np.intp)
+        cv = np.clip(np.rint(uv[:, 1]), 0, h - 1).astype(np.intp)
         centre_v = rgb[cv, cu].max(axis=1).astype(np.float64)
         return ring_v <= self.config.ring_ratio * centre_v
 
     # --- sub-pixel centres ----------------------------------------------------------------
-    def _refine_patches(self, rgb: np.ndarray, labels: np.ndarray, uv: np.ndarray,
-                        colour: np.ndarray, radius_px: np.ndarray) -> np.ndarray:
+    def _refine(self, rgb: np.ndarray, labels: np.ndarray, uv: np.ndarray, colour: np.ndarray,
+                radius_px: np.ndarray) -> np.ndarray:
+        """Sub-pixel centres of blobs: patches by unmixing against the cover, the ball by
+        its blend with the local background. One window stack for all."""
         if uv.shape[0] == 0 or not self.config.subpixel:
             return uv
         margin = self.config.refine_margin_px
         k = int(math.ceil(float(radius_px.max()) + margin + 1.0))
         vals, xs, ys, inside = gather(rgb, uv, k)
         labs = labels[np.clip(ys, 0, labels.shape[0] - 1), np.clip(xs, 0, labels.shape[1] - 1)]
-        basis = self._patch_fallback.copy()
-        for i, c in enumerate(_PATCH_COLOURS):  # this frame's colours: light and cast included
-            basis[:, i] = estimate_colour(vals, (labs == c) & inside, basis[:, i])
-        gain = np.linalg.norm(basis, axis=0).mean() / np.linalg.norm(self._patch_fallback, axis=0).mean()
-        dark = np.asarray(self.config.cover_rgb, dtype=np.float64) * gain
-        frac = unmix_weights(vals, basis, dark)                     # (N, n, n, 3)
-        which = np.searchsorted(np.array([int(c) for c in _PATCH_COLOURS]), colour)
-        w = np.take_along_axis(frac, which[:, None, None, None], axis=3)[..., 0]
+        labs = np.where(inside, labs, 0)
+        valsf = vals.astype(np.float64)
+        w = np.zeros(xs.shape)
+        red = colour == ColorId.RED
+        patch = ~red
+        if patch.any():
+            basis = self._patch_fallback.copy()
+            for i, c in enumerate(_PATCH_COLOURS):  # this frame's colours: light, cast included
+                basis[:, i] = estimate_colour(valsf, labs == c, basis[:, i])
+            gain = (np.linalg.norm(basis, axis=0).sum()
+                    / np.linalg.norm(self._patch_fallback, axis=0).sum())
+            dark = np.asarray(self.config.cover_rgb, dtype=np.float64) * gain
+            inv = np.linalg.inv(basis - dark[:, None])
+            which = np.searchsorted(_PATCH_IDS, colour[patch])
+            rows = inv[which]                                   # (M, 3)
+            w[patch] = np.einsum('nijc,nc->nij', valsf[patch] - dark, rows)
+        if red.any():
+            rv = valsf[red]
+            col = estimate_colour(rv, labs[red] == ColorId.RED, self._red_fallback)
+            bg = ring_median(rv)
+            w[red] = blend_weights(rv, np.broadcast_to(col, bg.shape), bg)
         w = np.where(inside, w, 0.0)
-        c, tot = weighted_centres(w, xs, ys, uv, radius_px + margin)
-        return np.where((tot > 0)[:, None], c, uv)
-
-    def _refine_ball(self, rgb: np.ndarray, labels: np.ndarray, uv: np.ndarray,
-                     radius_px: np.ndarray) -> np.ndarray:
-        if uv.shape[0] == 0 or not self.config.subpixel:
-            return uv
-        margin = self.config.refine_margin_px
-        k = int(math.ceil(float(radius_px.max()) + margin + 1.0))
-        vals, xs, ys, inside = gather(rgb, uv, k)
-        labs = labels[np.clip(ys, 0, labels.shape[0] - 1), np.clip(xs, 0, labels.shape[1] - 1)]
-        red = np.stack([estimate_colour(vals[i], (labs[i] == ColorId.RED) & inside[i],
-                                        self._red_fallback) for i in range(len(uv))])
-        bg = ring_median(vals)
-        w = np.where(inside, blend_weights(vals, red, bg), 0.0)
         c, tot = weighted_centres(w, xs, ys, uv, radius_px + margin)
         return np.where((tot > 0)[:, None], c, uv)
 
@@ -152,79 +151,96 @@ class VisionPipeline:
         b = blobs.take(blobs.area >= cfg.min_blob_area)
         errors: list[str] = []
 
-        uv = np.stack([b.cx, b.cy], axis=1) if len(b) else np.zeros((0, 2))
-        is_red = b.color == ColorId.RED
+        # where each blob is (binary centroid on its own plane) and how big it should be
+        uv = np.stack([b.cx, b.cy], axis=1)
+        col = b.color
+        is_red = col == ColorId.RED
         z = np.where(is_red, BALL.centre_height, COVER.top_height)
         xy, pix_area = self._plane(uv, z)
-        with np.errstate(divide='ignore', invalid='ignore'):
-            ratio_ball = b.area * pix_area / _disc_area(BALL.diameter)
-            ratio_centre = b.area * pix_area / _disc_area(COVER.centre_patch_diameter)
-            ratio_front = b.area * pix_area / _disc_area(COVER.front_patch_diameter)
-            ratio_opp = b.area * pix_area / _disc_area(COVER.opponent_patch_diameter)
-            # metres -> pixels near each blob, for the refinement apertures
-            px_per_m = 1.0 / np.sqrt(pix_area)
         finite = np.all(np.isfinite(xy), axis=1)
+        pix_area = np.where(finite, pix_area, np.inf)
+        area_m2 = b.area * pix_area
+        px_per_m = 1.0 / np.sqrt(pix_area)
+        r_ball = area_m2 / _A_BALL
+        r_centre = area_m2 / _A_CENTRE
+        r_front = area_m2 / _A_FRONT
+        r_opp = area_m2 / _A_OPP
+        lo, hi = cfg.area_lo, cfg.area_hi
+        is_blue = col == ColorId.BLUE
+        is_yel = col == ColorId.YELLOW
+        is_mag = col == ColorId.MAGENTA
+        ball_like = is_red & (r_ball >= lo) & (r_ball <= hi)
+        blue_like = is_blue & (r_centre >= lo) & (r_centre <= hi)
+        front_like = (is_yel | is_mag) & (r_front >= lo) & (r_front <= hi)
+        opp_like = is_yel & (r_opp >= lo) & (r_opp <= hi)
+        # centre and opponent patches must sit on a dark cover
+        cov_idx = np.flatnonzero(blue_like | opp_like)
+        on_cover = np.zeros(len(b), dtype=bool)
+        on_cover[cov_idx] = self._on_cover(rgb, uv[cov_idx], _RING_M * px_per_m[cov_idx])
+        blue_like &= on_cover
+        # a yellow blob near a blue patch is a front patch, else (lonely) an opponent's
+        bxy = xy[blue_like]
+        lonely = np.ones(len(b), dtype=bool)
+        yel_idx = np.flatnonzero(is_yel)
+        if bxy.shape[0] and yel_idx.size:
+            d = np.hypot(xy[yel_idx, 0, None] - bxy[None, :, 0], xy[yel_idx, 1, None] - bxy[None, :, 1])
+            lonely[yel_idx] = d.min(axis=1) > cfg.lonely_m
+        opp_like &= on_cover & lonely
+        front_like &= ~opp_like
+        as_opp = opp_like
 
-        def like(r: np.ndarray) -> np.ndarray:
-            return finite & (r >= cfg.area_lo) & (r <= cfg.area_hi)
+        # sub-pixel centres of everything that may be used, then onto each one's plane
+        sel = np.flatnonzero(ball_like | blue_like | front_like | opp_like)
+        radius_m = np.where(is_red[sel], BALL.radius,
+                            np.where(is_blue[sel] | as_opp[sel], COVER.centre_patch_diameter / 2,
+                                     COVER.front_patch_diameter / 2))
+        ruv = uv.copy()
+        ruv[sel] = self._refine(rgb, labels, uv[sel], col[sel], radius_m * px_per_m[sel])
+        rxy = xy.copy()
+        if sel.size:
+            rxy[sel] = self.camera.pixel_to_plane(ruv[sel], z[sel])
 
         # --- ball (3.2.3, 3.3.3): the red blob nearest the expected area; two is an error
-        ball_idx = np.flatnonzero(is_red & like(ratio_ball))
+        ball_idx = np.flatnonzero(ball_like)
         ball = Ball()
         ball_px = None
-        ball_like_px = [tuple(uv[i]) for i in ball_idx]
         if ball_idx.size == 0:
             errors.append(BALL_LOST)
         elif ball_idx.size > 1:
             errors.append(TWO_BALLS)
         else:
-            i = ball_idx[0]
-            r_px = np.array([BALL.radius * px_per_m[i]])
-            buv = self._refine_ball(rgb, labels, uv[i:i + 1], r_px)
-            bxy = self.camera.pixel_to_plane(buv, BALL.centre_height)[0]
-            ball = Ball(float(bxy[0]), float(bxy[1]))
-            ball_px = (float(buv[0, 0]), float(buv[0, 1]))
+            i = int(ball_idx[0])
+            ball = Ball(float(rxy[i, 0]), float(rxy[i, 1]))
+            ball_px = (float(ruv[i, 0]), float(ruv[i, 1]))
 
-        # --- home robots (3.3.2): blue, then two front patches in the window around it
-        blue_idx = np.flatnonzero((b.color == ColorId.BLUE) & like(ratio_centre))
-        blue_idx = blue_idx[self._on_cover(rgb, blue_idx, uv, xy)]
-        front_mask = ((b.color == ColorId.YELLOW) | (b.color == ColorId.MAGENTA)) & like(ratio_front)
-        front_idx = np.flatnonzero(front_mask)
-        # refine every patch that takes part once, all together
-        part = np.concatenate([blue_idx, front_idx])
-        radius_m = np.where(b.color[part] == ColorId.BLUE, COVER.centre_patch_diameter / 2,
-                            COVER.front_patch_diameter / 2)
-        ruv = self._refine_patches(rgb, labels, uv[part], b.color[part], radius_m * px_per_m[part])
-        rxy = self.camera.pixel_to_plane(ruv, COVER.top_height) if part.size else np.zeros((0, 2))
-        ref_xy = {int(i): rxy[k] for k, i in enumerate(part)}
-        ref_uv = {int(i): ruv[k] for k, i in enumerate(part)}
-
-        candidates: dict[int, list[tuple[float, RobotPose, int, tuple[int, int]]]] = {}
-        used_front: set[int] = set()
+        # --- home robots (3.3.2): each blue patch, then two front patches in its window
+        blue_idx = np.flatnonzero(blue_like)
+        front_idx = np.flatnonzero(front_like)
+        fxy = rxy[front_idx]
+        candidates: dict[int, list] = {}
         for bi in blue_idx:
-            c = ref_xy[int(bi)]
-            near = [int(f) for f in front_idx
-                    if np.hypot(*(ref_xy[int(f)] - c)) <= cfg.window_m]
+            cx, cy = float(rxy[bi, 0]), float(rxy[bi, 1])
+            near = front_idx[np.hypot(fxy[:, 0] - cx, fxy[:, 1] - cy) <= cfg.window_m].tolist()
             best = None
-            for a_k in range(len(near)):
-                for b_k in range(a_k + 1, len(near)):
-                    fa, fb = near[a_k], near[b_k]
-                    pa, pb = ref_xy[fa] - c, ref_xy[fb] - c
-                    ang_a = math.degrees(math.atan2(pa[1], pa[0]))
-                    ang_b = math.degrees(math.atan2(pb[1], pb[0]))
-                    li, ri = order_left_right(ang_a, ang_b)
-                    left, right = (fa, fb)[li], (fa, fb)[ri]
-                    _, _, th, rms = fit_pose(tuple(c), tuple(ref_xy[left]), tuple(ref_xy[right]),
-                                             weights=_FIT_WEIGHTS)
+            for ka in range(len(near)):
+                for kb in range(ka + 1, len(near)):
+                    fa, fb = near[ka], near[kb]
+                    ax, ay = rxy[fa, 0] - cx, rxy[fa, 1] - cy
+                    bx, by = rxy[fb, 0] - cx, rxy[fb, 1] - cy
+                    li, _ = order_left_right(math.degrees(math.atan2(ay, ax)),
+                                             math.degrees(math.atan2(by, bx)))
+                    left, right = (fa, fb) if li == 0 else (fb, fa)
+                    _, _, th, rms = fit_pose((cx, cy), (rxy[left, 0], rxy[left, 1]),
+                                             (rxy[right, 0], rxy[right, 1]), _FIT_WEIGHTS)
                     if rms <= cfg.layout_tol_m and (best is None or rms < best[0]):
                         # position: the blue disc's centre (INTERFACES.md), the best measured
                         # patch; heading: the rigid fit of all three patches
-                        best = (rms, RobotPose(float(c[0]), float(c[1]), th), left, right)
+                        best = (rms, RobotPose(cx, cy, th), left, right)
             if best is None:
                 errors.append(UNKNOWN_PATTERN)
                 continue
             rms, pose, left, right = best
-            rid = robot_id(ColorId(int(b.color[left])), ColorId(int(b.color[right])))
+            rid = robot_id(ColorId(int(col[left])), ColorId(int(col[right])))
             if rid is None:
                 errors.append(UNKNOWN_PATTERN)
                 continue
@@ -232,43 +248,31 @@ class VisionPipeline:
 
         home = [RobotPose.lost() for _ in range(NUM_HOME_ROBOTS)]
         home_px: list[tuple[float, float] | None] = [None] * NUM_HOME_ROBOTS
+        used_front: set[int] = set()
         for rid, cands in candidates.items():
             cands.sort(key=lambda t: t[0])
             if len(cands) > 1:
                 errors.append(DUPLICATE_ID.format(rid))
             rms, pose, bi, pair = cands[0]
             home[rid] = pose
-            home_px[rid] = (float(ref_uv[bi][0]), float(ref_uv[bi][1]))
+            home_px[rid] = (float(ruv[bi, 0]), float(ruv[bi, 1]))
             used_front.update(pair)
         for rid in range(NUM_HOME_ROBOTS):
             if not home[rid].active:
                 errors.append(ROBOT_LOST.format(rid))
 
         # --- opponents: lonely yellow blobs (3.3.2, 3.3.3); more than three is an error
-        blue_any = np.flatnonzero((b.color == ColorId.BLUE) & finite & (ratio_centre >= cfg.area_lo))
-        opp_idx = []
-        for yi in np.flatnonzero((b.color == ColorId.YELLOW) & like(ratio_opp)):
-            if int(yi) in used_front:
-                continue
-            if blue_any.size and np.min(np.hypot(*(xy[blue_any] - xy[yi]).T)) <= cfg.lonely_m:
-                continue
-            opp_idx.append(int(yi))
-        if opp_idx:
-            keep = self._on_cover(rgb, np.array(opp_idx), uv, xy)
-            opp_idx = [i for i, k in zip(opp_idx, keep) if k]
+        opp_idx = [i for i in np.flatnonzero(opp_like).tolist() if i not in used_front]
         if len(opp_idx) > NUM_OPPONENTS:
             errors.append(TOO_MANY_OPPONENTS)
-            opp_idx.sort(key=lambda i: abs(math.log(ratio_opp[i])))
-            opp_idx = opp_idx[:NUM_OPPONENTS]
-        opp_idx = np.array(sorted(opp_idx), dtype=np.int64)
-        ouv = self._refine_patches(rgb, labels, uv[opp_idx], b.color[opp_idx],
-                                   COVER.opponent_patch_diameter / 2 * px_per_m[opp_idx])
-        oxy = self.camera.pixel_to_plane(ouv, COVER.top_height) if opp_idx.size else np.zeros((0, 2))
-        opponents = [(float(p[0]), float(p[1])) for p in oxy]
+            opp_idx.sort(key=lambda i: abs(math.log(r_opp[i])))
+            opp_idx = sorted(opp_idx[:NUM_OPPONENTS])
+        opponents = [(float(rxy[i, 0]), float(rxy[i, 1])) for i in opp_idx]
 
         counts = {'blobs': int(len(blobs)), 'ball_like': int(ball_idx.size),
                   'blue': int(blue_idx.size), 'front': int(front_idx.size),
                   'home': sum(1 for r in home if r.active), 'opponents': len(opponents)}
         return VisionResult(tuple(home), opponents, ball, errors, counts,
                             time.perf_counter() - t0, home_px,
-                            [(float(p[0]), float(p[1])) for p in ouv], ball_px, ball_like_px)
+                            [(float(ruv[i, 0]), float(ruv[i, 1])) for i in opp_idx], ball_px,
+                            [(float(uv[i, 0]), float(uv[i, 1])) for i in ball_idx])

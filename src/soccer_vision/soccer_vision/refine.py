@@ -50,26 +50,18 @@ def weighted_centres(weights: np.ndarray, xs: np.ndarray, ys: np.ndarray,
 
 def estimate_colour(vals: np.ndarray, mask: np.ndarray, fallback: np.ndarray) -> np.ndarray:
     """The full colour of a class: mean of the brighter half of its classified pixels."""
-    px = vals[mask].reshape(-1, 3).astype(np.float64)
+    px = vals[mask]
     if px.shape[0] < 3:
         return np.asarray(fallback, dtype=np.float64)
     s = px.sum(axis=1)
     return px[s >= np.median(s)].mean(axis=0)
 
 
-def unmix_weights(vals: np.ndarray, basis: np.ndarray, dark: np.ndarray) -> np.ndarray:
-    """Fractions (..., 3) of each basis colour (columns of basis, relative to dark)."""
-    m = basis - dark[:, None]
-    inv = np.linalg.pinv(m)
-    return (vals.astype(np.float64) - dark) @ inv.T
-
-
 def blend_weights(vals: np.ndarray, colour: np.ndarray, background: np.ndarray) -> np.ndarray:
     """Fraction of colour in a blend with a per-window background: (N, n, n)."""
-    d = colour - background                         # (N, 3)
+    d = np.asarray(colour, dtype=np.float64) - background   # (N, 3)
     den = np.maximum(np.sum(d * d, axis=1), 1.0)
-    return np.einsum('nijc,nc->nij', vals.astype(np.float64) - background[:, None, None, :],
-                     d) / den[:, None, None]
+    return np.einsum('nijc,nc->nij', vals - background[:, None, None, :], d) / den[:, None, None]
 
 
 def ring_median(vals: np.ndarray) -> np.ndarray:
@@ -79,4 +71,4 @@ def ring_median(vals: np.ndarray) -> np.ndarray:
     lef = vals[:, 1:-1, 0, :]
     rig = vals[:, 1:-1, -1, :]
     ring = np.concatenate([top, bot, lef, rig], axis=1)
-    return np.median(ring.astype(np.float64), axis=1)
+    return np.median(ring, axis=1)
