@@ -62,7 +62,7 @@ def random_scene(rng: np.random.Generator, n_home: int = 3, n_opp: int = 3, n_ba
     return s
 
 
-class TestRenderer:
+class VisionRenderer:
     def __init__(self, camera: CameraModel, supersample: int = 4) -> None:
         self.cam = camera
         self.ss = supersample

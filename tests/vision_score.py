@@ -7,7 +7,7 @@ import numpy as np
 
 from soccer_vision.config import VisionConfig
 from soccer_vision.pipeline import VisionPipeline
-from vision_render import DISTURBANCES, TestRenderer, make_camera, random_scene
+from vision_render import DISTURBANCES, VisionRenderer, make_camera, random_scene
 
 MATCH_M = 0.02  # a report within 2 cm of a true object is that object; farther is false
 
@@ -18,7 +18,7 @@ def evaluate(width: int, height: int, disturbance: str, frames: int, seed: int =
     dist = d.pop('distortion', (0.0,) * 5)
     n_specks = d.pop('specks', 0)
     cam = make_camera(width, height, dist)
-    ren = TestRenderer(cam)
+    ren = VisionRenderer(cam)
     pipe = VisionPipeline(cam, config or VisionConfig())
     rng = np.random.default_rng(seed)
     present = ided = 0

@@ -1,8 +1,132 @@
-"""Placeholder until issue 8 builds it."""
+"""soccer-vision: /camera/* in, the four vision topics (+ debug image) out (INTERFACES.md).
+
+Each image is processed with the CameraInfo of the same stamp: drivers publish the info right
+after the image, so an image waits for its info, or for the next image (then the latest info,
+or the default camera of its size, is used). Every image gets all four outputs.
+"""
+from __future__ import annotations
+
 import sys
 
-from soccer_msgs_py.node_runner import not_built
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import PointStamped, PoseArray, PoseStamped
+from rclpy.node import Node
+from sensor_msgs.msg import CameraInfo, Image
+
+from soccer_msgs_py import convert, qos, topics
+from soccer_msgs_py.camera import CameraModel
+from soccer_msgs_py.geometry import BALL
+from soccer_msgs_py.node_runner import StartupError, declare, run_node
+
+from .config import VisionConfig
+from .params import config_to_params, params_to_config
+from .pipeline import VisionPipeline, VisionResult
+
+
+class VisionNode(Node):
+    def __init__(self, **kwargs) -> None:
+        super().__init__('soccer_vision', **kwargs)
+        values = {k: declare(self, k, v) for k, v in config_to_params(VisionConfig()).items()}
+        try:
+            self.config = params_to_config(values)
+        except (ValueError, TypeError) as e:
+            raise StartupError(f'bad vision parameter: {e}') from e
+        self.pipeline: VisionPipeline | None = None
+        self._info: CameraInfo | None = None
+        self._pose: PoseStamped | None = None
+        self._camera: CameraModel | None = None
+        self._pending: Image | None = None
+        self.frames = 0
+        self.pub_home = self.create_publisher(PoseArray, topics.VISION_HOME, qos.SENSOR_PUB)
+        self.pub_opp = self.create_publisher(PoseArray, topics.VISION_OPPONENTS, qos.SENSOR_PUB)
+        self.pub_ball = self.create_publisher(PointStamped, topics.VISION_BALL, qos.SENSOR_PUB)
+        self.pub_status = self.create_publisher(DiagnosticArray, topics.VISION_STATUS, qos.SENSOR_PUB)
+        self.pub_debug = self.create_publisher(Image, topics.VISION_DEBUG_IMAGE, qos.SENSOR_PUB)
+        self.create_subscription(Image, topics.CAMERA_IMAGE, self._on_image, qos.SENSOR_SUB)
+        self.create_subscription(CameraInfo, topics.CAMERA_INFO, self._on_info, qos.SENSOR_SUB)
+        self.create_subscription(PoseStamped, topics.CAMERA_POSE, self._on_pose, qos.LATCHED)
+        self._pipeline_for(CameraModel.default())  # builds the colour table now, not on frame 1
+        self.get_logger().info(f'vision ready (mode {self.config.mode})')
+
+    # --- camera -----------------------------------------------------------------------------
+    def _pipeline_for(self, cam: CameraModel) -> VisionPipeline:
+        if self.pipeline is None:
+            self.pipeline = VisionPipeline(cam, self.config)
+        elif cam != self.pipeline.camera:
+            self.pipeline.set_camera(cam)
+        return self.pipeline
+
+    def _camera_for(self, img: Image) -> tuple[CameraModel, list[str]]:
+        notes: list[str] = []
+        if self._camera is None and self._info is not None:
+            try:
+                self._camera = convert.info_to_camera(self._info, self._pose)
+            except ValueError as e:
+                notes.append(f'bad camera info: {e}')
+        cam = self._camera
+        if cam is None or cam.width != img.width or cam.height != img.height:
+            if cam is not None:
+                notes.append('camera info size differs from the image: default camera used')
+            cam = CameraModel.default(img.width, img.height)
+            if self._pose is not None:
+                p, o = self._pose.pose.position, self._pose.pose.orientation
+                cam = cam.with_pose((p.x, p.y, p.z), (o.x, o.y, o.z, o.w))
+        return cam, notes
+
+    def _on_pose(self, msg: PoseStamped) -> None:
+        self._pose = msg
+        self._camera = None
+
+    def _on_info(self, msg: CameraInfo) -> None:
+        self._info = msg
+        self._camera = None
+        if self._pending is not None and self._pending.header.stamp == msg.header.stamp:
+            img, self._pending = self._pending, None
+            self._process(img)
+
+    def _on_image(self, msg: Image) -> None:
+        if self._pending is not None:  # its info never came: use what we have
+            img, self._pending = self._pending, None
+            self._process(img)
+        if self._info is not None and self._info.header.stamp == msg.header.stamp:
+            self._process(msg)  # the info came first
+        else:
+            self._pending = msg
+
+    # --- processing -------------------------------------------------------------------------
+    def _process(self, msg: Image) -> None:
+        stamp = msg.header.stamp
+        try:
+            rgb = convert.msg_to_image(msg)
+        except ValueError as e:
+            self.get_logger().warning(str(e), throttle_duration_sec=5.0)
+            self._publish_status(stamp, None, [str(e)])
+            return
+        cam, notes = self._camera_for(msg)
+        pipe = self._pipeline_for(cam)
+        res = pipe.process(rgb)
+        self.frames += 1
+        self.pub_home.publish(convert.home_to_msg(res.home, stamp))
+        self.pub_opp.publish(convert.opponents_to_msg(res.opponents, stamp))
+        self.pub_ball.publish(convert.ball_to_msg(res.ball, stamp, BALL.centre_height))
+        self._publish_status(stamp, res, notes)
+        if self.pub_debug.get_subscription_count() > 0:
+            from .debug import draw_debug
+            self.pub_debug.publish(convert.image_to_msg(draw_debug(rgb, res, cam), stamp))
+
+    def _publish_status(self, stamp, res: VisionResult | None, notes: list[str]) -> None:
+        errors = (list(res.errors) if res else []) + notes
+        st = DiagnosticStatus(name='soccer_vision', hardware_id='camera',
+                              level=DiagnosticStatus.WARN if errors else DiagnosticStatus.OK,
+                              message='; '.join(errors) if errors else 'ok')
+        values = [KeyValue(key='frames', value=str(self.frames))]
+        if res is not None:
+            values.append(KeyValue(key='processing_ms', value=f'{res.seconds * 1000:.3f}'))
+            values += [KeyValue(key=k, value=str(v)) for k, v in res.counts.items()]
+        values += [KeyValue(key='error', value=e) for e in errors]
+        st.values = values
+        self.pub_status.publish(DiagnosticArray(header=convert.header(stamp), status=[st]))
 
 
 def main() -> None:
-    sys.exit(not_built('soccer-vision', 8))
+    sys.exit(run_node(VisionNode))
