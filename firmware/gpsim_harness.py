@@ -115,8 +115,23 @@ class Session:
         self._line_free = int(round(t))
         return self._line_free
 
-    def byte_starts(self, n: int, at: int, bit_cycles: float = BIT_CYCLES) -> list[int]:
-        return [round(at + i * 10 * bit_cycles) for i in range(n)]
+    def send_edges(self, edges: list[tuple[int, int]], idle_after: int = 0) -> int:
+        """Queues raw (cycle, level) changes on the line (noise, not bytes); they must come
+        after what is queued. The line is then left high (idle) for idle_after cycles.
+        Returns the first cycle after that."""
+        level = self._edges[-1][1] if self._edges else 1
+        for c, v in edges:
+            if c < self._line_free:
+                raise ValueError('edges overlap what is already queued')
+            if v != level:
+                self._edges.append((int(c), v))
+                level = v
+            self._line_free = int(c)
+        if level == 0:
+            self._line_free += 1
+            self._edges.append((self._line_free, 1))
+        self._line_free += idle_after
+        return self._line_free
 
     def sample(self, cycle: int, regs: tuple[str, ...] = DEFAULT_REGS) -> int:
         """Reads registers at `cycle` (cycles must not decrease). Returns the sample index."""
@@ -149,14 +164,22 @@ class Session:
                       '{ 1, 0 }', 'name dipground', 'end',
                       'node dipnode', 'attach dipnode ' + ' '.join(closed) + ' dipground']
         for k, pin in enumerate(self._pins):
-            f = workdir / f'pin_{k}.txt'
-            lines += [f'module load FileRecorder rec{k}', f'rec{k}.file = "{f}"',
+            # Short names relative to gpsim's working directory: this gpsim mangles longer
+            # file names given to FileRecorder, and the recorder writes nothing unless its
+            # 'digital' attribute is set explicitly.
+            lines += [f'module load FileRecorder rec{k}', f'rec{k}.file = "p{k}.txt"',
+                      f'rec{k}.digital = true',
                       f'node pinnode{k}', f'attach pinnode{k} {pin} rec{k}.pin']
         if self._logs:
-            lines.append(f'log on {workdir / "writes.log"}')
+            lines.append('log on w.log')
             lines += [f'log w {r}' for r in self._logs]
         for cycle, regs in self._samples:
             lines += [f'break c {cycle}', 'run', *regs]
+        # gpsim does not flush its files on quit: close them by switching the recorders to
+        # spare files and turning the log off.
+        lines += [f'rec{k}.file = "z{k}.txt"' for k in range(len(self._pins))]
+        if self._logs:
+            lines.append('log off')
         lines += [f'symbol harness_end = "{END_MARKER}"', 'harness_end', 'quit', '']
         return '\n'.join(lines)
 
@@ -174,8 +197,8 @@ class Session:
             if END_MARKER not in out:
                 raise RuntimeError('gpsim stopped before the end of the script:\n' + out[-3000:])
             samples = _parse_samples(out, self._samples)
-            writes = _parse_log(work / 'writes.log') if self._logs else []
-            pins = {pin: _parse_recording(work / f'pin_{k}.txt') for k, pin in enumerate(self._pins)}
+            writes = _parse_log(work / 'w.log') if self._logs else []
+            pins = {pin: _parse_recording(work / f'p{k}.txt') for k, pin in enumerate(self._pins)}
         return Result(samples, [c for c, _ in self._samples], writes, pins, out)
 
 
@@ -204,7 +227,7 @@ def _parse_samples(out: str, wanted: list[tuple[int, tuple[str, ...]]]) -> list[
     return samples
 
 
-_LOG_CYCLE = re.compile(r'^0x([0-9A-Fa-f]{16}) ')
+_LOG_CYCLE = re.compile(r'0x([0-9A-Fa-f]{16}) p16f877 ')
 _LOG_WRITE = re.compile(r'Wrote: 0x([0-9A-Fa-f]+) to (\w+)\(0x[0-9A-Fa-f]+\)')
 
 
@@ -212,9 +235,9 @@ def _parse_log(path: pathlib.Path) -> list[Write]:
     """gpsim's log: a line starting with the 16-digit cycle, then `Wrote: ... to reg(addr)`."""
     writes, cycle = [], None
     if not path.exists():
-        return writes
+        raise RuntimeError(f'gpsim wrote no log {path.name}')
     for line in path.read_text(errors='replace').splitlines():
-        m = _LOG_CYCLE.match(line)
+        m = _LOG_CYCLE.search(line)
         if m:
             cycle = int(m.group(1), 16)
             continue
@@ -227,7 +250,7 @@ def _parse_log(path: pathlib.Path) -> list[Write]:
 def _parse_recording(path: pathlib.Path) -> list[tuple[int, int]]:
     """FileRecorder writes two lines per change: `cycle digital` then `cycle volts`."""
     if not path.exists():
-        return []
+        raise RuntimeError(f'gpsim wrote no recording {path.name}')
     rows = [line.split() for line in path.read_text().splitlines() if line.strip()]
     changes = []
     for k in range(0, len(rows) - 1, 2):
@@ -236,3 +259,80 @@ def _parse_recording(path: pathlib.Path) -> list[tuple[int, int]]:
             raise RuntimeError(f'unexpected FileRecorder rows {rows[k]} {rows[k + 1]}')
         changes.append((int(c1), int(d)))
     return changes
+
+
+# ---------------------------------------------------------------- reading the motors back
+# INTERFACES.md, Firmware: left motor PWM on CCP1 with direction RD0 (forward) / RD1
+# (backward); right motor PWM on CCP2 with RD2 / RD3. Duty is power/10 of the PWM's full
+# scale, which for Timer2 is 4 * (PR2 + 1) ten-bit counts.
+
+@dataclasses.dataclass(frozen=True)
+class Wheel:
+    counts: int          # 10-bit duty
+    forward: bool
+    backward: bool
+    full_scale: int
+
+    def check(self, want: int, moving_direction: int = 0) -> str | None:
+        """None if this wheel does what a signed command `want` (-10..10) asks, else why not.
+        moving_direction: the way's direction for this wheel (+1/-1/0); with want == 0 a
+        moving way may leave that one direction pin set (INTERFACES.md, RF link)."""
+        target = abs(want) * self.full_scale / 10
+        if abs(self.counts - target) > 1:
+            return f'duty {self.counts}/{self.full_scale}, want {target:g} (command {want})'
+        if self.forward and self.backward:
+            return 'both direction pins high'
+        if want > 0 and not (self.forward and not self.backward):
+            return f'command {want} but direction pins fwd={self.forward} back={self.backward}'
+        if want < 0 and not (self.backward and not self.forward):
+            return f'command {want} but direction pins fwd={self.forward} back={self.backward}'
+        if want == 0:
+            allowed = {(False, False)}
+            if moving_direction > 0:
+                allowed.add((True, False))
+            elif moving_direction < 0:
+                allowed.add((False, True))
+            if (self.forward, self.backward) not in allowed:
+                return f'stopped wheel has fwd={self.forward} back={self.backward}'
+        return None
+
+
+def motors(regs: dict[str, int]) -> tuple[Wheel, Wheel]:
+    """(left, right) from sampled or replayed portd, ccpr1l, ccp1con, ccpr2l, ccp2con, pr2."""
+    full = 4 * (regs['pr2'] + 1)
+    d = regs['portd']
+    left = Wheel((regs['ccpr1l'] << 2) | ((regs['ccp1con'] >> 4) & 3), bool(d & 1), bool(d & 2), full)
+    right = Wheel((regs['ccpr2l'] << 2) | ((regs['ccp2con'] >> 4) & 3), bool(d & 4), bool(d & 8), full)
+    return left, right
+
+
+def motors_stopped(regs: dict[str, int]) -> bool:
+    """INTERFACES.md: a stopped motor has both direction pins low and duty 0."""
+    left, right = motors(regs)
+    return (regs['portd'] & 0x0F) == 0 and left.counts == 0 and right.counts == 0
+
+
+def check_motors(regs: dict[str, int], left: int, right: int,
+                 directions: tuple[int, int] = (0, 0)) -> str | None:
+    lw, rw = motors(regs)
+    for name, wheel, want, dirn in (('left', lw, left, directions[0]), ('right', rw, right, directions[1])):
+        why = wheel.check(want, dirn)
+        if why:
+            return f'{name} wheel: {why}'
+    return None
+
+
+MOTOR_REGS = ('portd', 'ccpr1l', 'ccp1con', 'ccpr2l', 'ccp2con')
+
+
+def replay(writes: list[Write], pr2: int, on: str = 'frames_ok') -> list[tuple[int, dict[str, int]]]:
+    """Replays logged writes to the motor registers and returns (cycle, registers) at every
+    write to `on` (the firmware's good-frame counter; its first write is the reset clear)."""
+    state = {'portd': 0, 'ccpr1l': 0, 'ccp1con': 0, 'ccpr2l': 0, 'ccp2con': 0, 'pr2': pr2}
+    out = []
+    for w in writes:
+        if w.reg in state:
+            state[w.reg] = w.value
+        elif w.reg == on:
+            out.append((w.cycle, dict(state)))
+    return out
