@@ -223,8 +223,7 @@ class ReplayNode(Node):
     def destroy_node(self) -> None:
         self.replayer.stop()
         self._thread.join(timeout=5.0)
-        print(f'soccer-replay: published {self.replayer.stats.published} messages',
-              file=sys.stderr, flush=True)
+        self.get_logger().info(f'published {self.replayer.stats.published} messages')
         super().destroy_node()
 
 
