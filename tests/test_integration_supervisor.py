@@ -61,6 +61,7 @@ def test_a_child_that_dies_is_found_with_its_reason_and_output(tmp_path):
         time.sleep(0.02)
     dead = sup.dead()
     assert dead is bad
+    _wait_up(tmp_path, ['ok'])  # a child stopped before it set its handlers dies of SIGINT
     assert dead.why() == 'exit status 3'
     assert 'no camera' in dead.tail()
     assert ok.alive()
