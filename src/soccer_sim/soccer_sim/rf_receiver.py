@@ -1,0 +1,146 @@
+"""The robots' RF receivers, simulated: a TCP server that a pyserial `socket://` URL writes to.
+
+No rclpy. Each connection is a 2400-baud line of its own (INTERFACES.md, RF link): a byte
+that arrives at sim time t is on the air behind the bytes before it, one byte time each
+(10 bits at 2400 baud), so a frame takes effect when its last byte would have arrived:
+
+    server = RfServer('127.0.0.1', 7424)
+    server.poll(now)                 # take what the sockets hold, stamped with sim time `now`
+    for t, frame in server.due(t1):  # frames whose last byte is in by t1, in time order
+        ...
+
+Frames are found with the shared soccer_msgs_py.rf_protocol.StreamDecoder, so the simulator
+accepts exactly what the firmware accepts. Clients may connect, drop and reconnect at any time;
+bytes already received from a client that dropped are still played out (they were on the air).
+"""
+from __future__ import annotations
+
+import socket
+from collections import deque
+from dataclasses import dataclass
+
+from soccer_msgs_py.rf_protocol import BYTE_TIME_S, Frame, StreamDecoder
+
+
+class VirtualLine:
+    """One serial line: bytes queue behind each other at one byte time each."""
+
+    def __init__(self, byte_time: float = BYTE_TIME_S) -> None:
+        self.byte_time = byte_time
+        self.decoder = StreamDecoder()
+        self._queue: deque[tuple[float, int]] = deque()   # (time its stop bit ends, byte)
+        self._free = float('-inf')                        # when the line is idle again
+        self.bytes_in = 0
+        self.frames_out = 0
+
+    def push(self, data: bytes, now: float) -> None:
+        """Bytes handed to the line at sim time `now` (they start as soon as the line is free)."""
+        t = max(now, self._free)
+        for b in data:
+            t += self.byte_time
+            self._queue.append((t, b))
+        self._free = t
+        self.bytes_in += len(data)
+
+    def due(self, until: float) -> list[tuple[float, Frame]]:
+        """Frames completed by `until`, each with the time its last byte arrived."""
+        out = []
+        q = self._queue
+        while q and q[0][0] <= until + 1e-12:
+            t, b = q.popleft()
+            f = self.decoder.feed_byte(b)
+            if f is not None:
+                out.append((t, f))
+        self.frames_out += len(out)
+        return out
+
+    @property
+    def pending(self) -> int:
+        return len(self._queue)
+
+    @property
+    def busy_until(self) -> float:
+        return self._free
+
+
+@dataclass
+class _Client:
+    sock: socket.socket | None
+    peer: str
+    line: VirtualLine
+
+
+class RfServer:
+    """Listens for RF byte streams; one VirtualLine per connection."""
+
+    def __init__(self, host: str = '127.0.0.1', port: int = 7424, byte_time: float = BYTE_TIME_S) -> None:
+        self.byte_time = byte_time
+        self._listen = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        try:
+            self._listen.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            self._listen.bind((host, port))
+            self._listen.listen(8)
+            self._listen.setblocking(False)
+        except OSError:
+            self._listen.close()
+            raise
+        self.host, self.port = self._listen.getsockname()[:2]
+        self._clients: list[_Client] = []
+        self.connections_total = 0
+        self.bytes_total = 0
+        self.frames_total = 0
+
+    @property
+    def connected(self) -> int:
+        """How many clients are connected now."""
+        return sum(1 for c in self._clients if c.sock is not None)
+
+    def poll(self, now: float) -> int:
+        """Accepts new clients and reads every socket without blocking; returns bytes read."""
+        n = 0
+        while True:
+            try:
+                sock, addr = self._listen.accept()
+            except (BlockingIOError, InterruptedError):
+                break
+            sock.setblocking(False)
+            try:
+                sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            except OSError:
+                pass
+            self._clients.append(_Client(sock, f'{addr[0]}:{addr[1]}', VirtualLine(self.byte_time)))
+            self.connections_total += 1
+        for c in self._clients:
+            while c.sock is not None:
+                try:
+                    data = c.sock.recv(65536)
+                except (BlockingIOError, InterruptedError):
+                    break
+                except OSError:  # reset by peer
+                    data = b''
+                if not data:
+                    c.sock.close()
+                    c.sock = None
+                    break
+                c.line.push(data, now)
+                n += len(data)
+        self.bytes_total += n
+        return n
+
+    def due(self, until: float) -> list[tuple[float, Frame]]:
+        """Every line's frames completed by `until`, in time order; forgets drained closed lines."""
+        out = []
+        for c in self._clients:
+            out.extend(c.line.due(until))
+        self._clients = [c for c in self._clients if c.sock is not None or c.line.pending]
+        out.sort(key=lambda tf: tf[0])
+        self.frames_total += len(out)
+        return out
+
+    def close(self) -> None:
+        for c in self._clients:
+            if c.sock is not None:
+                c.sock.close()
+                c.sock = None
+        self._clients = []
+        self._listen.close()
