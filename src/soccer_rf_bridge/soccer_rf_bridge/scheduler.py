@@ -73,19 +73,23 @@ class Pacer:
         self._spent: float | None = None      # the credit pointer: credit = now - _spent
         self._uart_free = -math.inf           # when a real UART would have sent all we wrote
         self._last_now = -math.inf
+        self._idle = True                     # nothing to send at the last look
 
     def reset(self, now: float) -> None:
         """Start afresh (new connection, clock jumped back): one frame of credit."""
         self._spent = now - self.frame_time
         self._uart_free = -math.inf
         self._last_now = now
+        self._idle = True
 
     def _sync(self, now: float) -> None:
         if self._spent is None or now < self._last_now - _EPS:
             self.reset(now)
         self._last_now = max(self._last_now, now)
-        # Cap the saved credit: a stall is not made up by a burst.
-        self._spent = max(self._spent, now - self.burst_frames * self.frame_time)
+        # Cap the saved credit: a stall is not made up by more than a short burst, and time
+        # spent idle is not saved at all beyond the one frame that may go at once.
+        frames = 1 if self._idle else self.burst_frames
+        self._spent = max(self._spent, now - frames * self.frame_time)
 
     def ready(self, now: float, early: bool = True) -> bool:
         """Whether a frame may be written now (`early`: up to `lead` before its credit)."""
@@ -103,11 +107,13 @@ class Pacer:
         start = self.next_start(now)
         self._spent += self.frame_time
         self._uart_free = start + self.frame_time
+        self._idle = False
         return start
 
     def idle(self, now: float) -> None:
         """Nothing to send now: keep no more than one frame of credit (no burst after idle)."""
         self._sync(now)
+        self._idle = True
         self._spent = max(self._spent, now - self.frame_time)
 
 
