@@ -92,6 +92,7 @@ DRAG_AHEAD = 0.30             # ours: Defend drags the ball toward a point this 
 KEEP_AREA_DEPTH = 0.22        # ours: the keep area reaches this far out of the goal line
 KEEP_AREA_HALF_WIDTH = 0.32   # ours: and this far either side of the goal's centre
 KEEPER_LINE = 0.07            # ours: the keeper moves on x = home goal line + this
+KEEPER_CLEAR_RANGE = 0.09    # ours: the keeper spins the ball away when it is this near
 KEEPER_PARALLEL = math.radians(20)  # ours: "parallel to the goal line" within this
 CORNER_WALL_MARGIN = 0.07     # ours: targets stay this far inside the walls (5.2.2.5)
 TAKE_ENEMY_BEHIND = 0.10      # ours: Take Ball target distance from the ball (5.2.2.7)
