@@ -1,0 +1,249 @@
+"""Benchmark: can soccer-record keep up with a match (25 Hz camera + every other topic)?
+
+    .venv/bin/python bench/bench_record.py            # ten minutes, as the issue asks
+    .venv/bin/python bench/bench_record.py --quick    # 20 s
+    .venv/bin/python bench/bench_record.py --seconds 120 --compression lz4
+
+Three processes on a private DDS domain: a publisher with the stack's traffic (320x240 rgb8
+images and camera_info at 25 Hz, like the simulator: a drawn field plus sensor noise; the
+three vision topics, ground truth and three robot commands at 25 Hz; /clock at 100 Hz), the
+real `soccer-record`, and, as the reference measured in the same run, a subscriber that takes
+the same topics as raw bytes and throws them away (the cost of just receiving). Reported: the
+messages dropped (published minus recorded), the recorder's CPU against the reference's, and
+the MB/s offered and written.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+BIN = Path(sys.executable).parent
+IMAGE_W, IMAGE_H, FPS = 320, 240, 25.0  # thesis 1.3: 320x240 at 25 Hz
+TOPICS_25HZ = ['/camera/image_raw', '/camera/camera_info', '/vision/home_robots',
+               '/vision/opponents', '/vision/ball', '/sim/ground_truth',
+               '/robot_0/command', '/robot_1/command', '/robot_2/command']
+
+
+def _cpu_seconds(pid: int) -> float:
+    with open(f'/proc/{pid}/stat') as f:
+        fields = f.read().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+# --- roles run as child processes ---------------------------------------------------------
+def publisher(seconds: float) -> None:
+    import numpy as np
+    import rclpy
+    from rclpy.node import Node
+    from geometry_msgs.msg import PointStamped, PoseArray
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import CameraInfo, Image
+    from std_msgs.msg import UInt8MultiArray
+
+    from soccer_msgs_py.camera import CameraModel
+    from soccer_msgs_py.convert import (camera_to_info, command_to_msg, ns_to_stamp,
+                                        world_to_msgs)
+    from soccer_msgs_py.dds import use_project_profile
+    from soccer_msgs_py.qos import RELIABLE, SENSOR_PUB
+    from soccer_msgs_py.recording.topdown import MatchState, TopDown
+    from soccer_msgs_py.types import Ball, Command, RobotPose, WorldSnapshot
+    import cv2
+
+    use_project_profile()
+    rclpy.init()
+    node = Node('bench_publisher')
+    kinds = [('/camera/image_raw', Image), ('/camera/camera_info', CameraInfo),
+             ('/vision/home_robots', PoseArray), ('/vision/opponents', PoseArray),
+             ('/vision/ball', PointStamped), ('/sim/ground_truth', PoseArray),
+             ('/robot_0/command', UInt8MultiArray), ('/robot_1/command', UInt8MultiArray),
+             ('/robot_2/command', UInt8MultiArray), ('/clock', Clock)]
+    pubs = {t: node.create_publisher(cls, t, SENSOR_PUB if t.startswith(('/camera', '/vision'))
+                                     else RELIABLE) for t, cls in kinds}
+    cam = CameraModel.default(IMAGE_W, IMAGE_H)
+    drawer = TopDown(px_per_m=IMAGE_W / 2.4)
+    rng = np.random.default_rng(1)
+    # 4 s of frames drawn beforehand (drawing live would slow the publisher below 25 Hz):
+    # the field seen from above plus sensor noise, since real frames do not compress well.
+    frames = []
+    for j in range(100):
+        t = j / FPS
+        st = MatchState(time=t, ball=(0.6 * np.sin(t / 3), 0.1),
+                        home=[(-0.5 + 0.4 * i, 0.3 * np.cos(t + i), t) for i in range(3)],
+                        opponents=[(0.3, 0.2), (0.5, -0.2), (0.7, 0.0)])
+        rgb = cv2.resize(drawer.draw(st), (IMAGE_W, IMAGE_H), interpolation=cv2.INTER_AREA)
+        frames.append(np.clip(rgb.astype(np.int16) + rng.normal(0, 3, rgb.shape).astype(np.int16),
+                              0, 255).astype(np.uint8))
+    # Wait until both subscribers (recorder and reference) match every topic.
+    end = time.monotonic() + 60
+    while time.monotonic() < end and not all(p.get_subscription_count() >= 2 for p in pubs.values()):
+        time.sleep(0.05)
+    counts = {t: 0 for t in pubs}
+    image_bytes = 0
+    t0 = time.monotonic()
+    k = 0
+    clock_k = 0
+    while True:
+        due = t0 + k / FPS
+        now = time.monotonic()
+        if now - t0 >= seconds:
+            break
+        while clock_k / 100.0 <= now - t0:  # /clock at 100 Hz
+            pubs['/clock'].publish(Clock(clock=ns_to_stamp(int(clock_k * 1e7))))
+            counts['/clock'] += 1
+            clock_k += 1
+        if now < due:
+            time.sleep(min(due - now, 0.01))
+            continue
+        t = k / FPS
+        stamp = ns_to_stamp(int(t * 1e9))
+        x = 0.6 * np.sin(t / 3)
+        world = WorldSnapshot(stamp=t, home=tuple(RobotPose(-0.5 + 0.4 * i, 0.3 * np.cos(t + i), t)
+                                                  for i in range(3)),
+                              opponents=((0.3, 0.2), (0.5, -0.2), (0.7, 0.0)), ball=Ball(x, 0.1))
+        noisy = frames[k % len(frames)]
+        img = Image(height=IMAGE_H, width=IMAGE_W, encoding='rgb8', step=IMAGE_W * 3)
+        img.header.stamp = stamp
+        img.header.frame_id = 'camera_optical'
+        img.data = noisy.tobytes()
+        home, opp, ball = world_to_msgs(world)
+        truth = PoseArray(header=home.header)
+        truth.poses = list(home.poses) + list(opp.poses)
+        for topic, msg in (('/camera/image_raw', img), ('/camera/camera_info', camera_to_info(cam, stamp)),
+                           ('/vision/home_robots', home), ('/vision/opponents', opp),
+                           ('/vision/ball', ball), ('/sim/ground_truth', truth),
+                           ('/robot_0/command', command_to_msg(Command(8, k % 11))),
+                           ('/robot_1/command', command_to_msg(Command(4, 5))),
+                           ('/robot_2/command', command_to_msg(Command(5, 0)))):
+            pubs[topic].publish(msg)
+            counts[topic] += 1
+        image_bytes += len(img.data)
+        k += 1
+    elapsed = time.monotonic() - t0
+    time.sleep(2.0)  # let the last messages be delivered before the publishers go away
+    print(json.dumps({'counts': counts, 'seconds': elapsed,
+                      'image_bytes': image_bytes}), flush=True)
+    node.destroy_node()
+    rclpy.shutdown()
+
+
+def sink() -> None:
+    """The reference: subscribes raw to the same topics like the recorder, keeps nothing."""
+    import rclpy
+    from rclpy.node import Node
+    from soccer_msgs_py.dds import use_project_profile
+    from soccer_msgs_py.recording.rosqos import message_class, subscription_qos
+
+    use_project_profile()
+    rclpy.init()
+    node = Node('bench_sink')
+    received: dict[str, int] = {}
+    stop = []
+    signal.signal(signal.SIGTERM, lambda *a: stop.append(1))
+    subs = {}
+    while not stop:
+        for topic, types in node.get_topic_names_and_types():
+            if topic in subs or topic in ('/rosout', '/parameter_events', '/record/status'):
+                continue
+            pubs = node.get_publishers_info_by_topic(topic)
+            if pubs:
+                received[topic] = 0
+                subs[topic] = node.create_subscription(
+                    message_class(types[0]), topic,
+                    lambda d, t=topic: received.__setitem__(t, received[t] + 1),
+                    subscription_qos([p.qos_profile for p in pubs], 100), raw=True)
+        rclpy.spin_once(node, timeout_sec=0.1)
+        for _ in range(50):
+            rclpy.spin_once(node, timeout_sec=0.01)
+    print(json.dumps(received), flush=True)
+
+
+# --- the benchmark ------------------------------------------------------------------------
+def run(quick: bool = False, seconds: float | None = None, compression: str = 'zstd') -> list[dict]:
+    from soccer_msgs_py.dds import use_project_profile
+    from soccer_msgs_py.recording.bagfile import BagReader
+    seconds = seconds or (20.0 if quick else 600.0)
+    env = use_project_profile(dict(os.environ))
+    env['ROS_DOMAIN_ID'] = str(180 + os.getpid() % 20)
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env['PYTHONUNBUFFERED'] = '1'
+    tmp = Path(tempfile.mkdtemp(prefix='bench_record_'))
+    bag = tmp / 'bag'
+    me = [sys.executable, str(Path(__file__).resolve())]
+    rec = subprocess.Popen([str(BIN / 'soccer-record'), '-o', str(bag), '--compression', compression],
+                           env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    ref = subprocess.Popen(me + ['--role', 'sink'], env=env, stdout=subprocess.PIPE, text=True)
+    pub = subprocess.Popen(me + ['--role', 'publisher', '--seconds', str(seconds)], env=env,
+                           stdout=subprocess.PIPE, text=True)
+    # CPU is measured between the first and the last published message (publisher-reported
+    # timing is not needed: sample at start of publishing and at its end).
+    time.sleep(1.0)
+    cpu0 = {p.pid: _cpu_seconds(p.pid) for p in (rec, ref)}
+    w0 = time.monotonic()
+    out, _ = pub.communicate(timeout=seconds + 300)
+    wall = time.monotonic() - w0
+    cpu1 = {p.pid: _cpu_seconds(p.pid) for p in (rec, ref)}
+    published = json.loads(out.strip().splitlines()[-1])
+    rec.send_signal(signal.SIGINT)
+    _, rec_err = rec.communicate(timeout=60)
+    ref.send_signal(signal.SIGTERM)
+    ref_out, _ = ref.communicate(timeout=60)
+    reference_recv = json.loads(ref_out.strip().splitlines()[-1])
+    r = BagReader(bag)
+    recorded = {t: info.count for t, info in r.topics.items()}
+    size = sum(f.stat().st_size for f in bag.iterdir())
+    n_pub = sum(published['counts'].values())
+    n_rec = sum(recorded.get(t, 0) for t in published['counts'])
+    n_ref = sum(reference_recv.get(t, 0) for t in published['counts'])
+    cpu_rec = 100 * (cpu1[rec.pid] - cpu0[rec.pid]) / wall
+    cpu_ref = 100 * (cpu1[ref.pid] - cpu0[ref.pid]) / wall
+    offered = published['image_bytes'] / published['seconds'] / 2**20
+    written = size / published['seconds'] / 2**20
+    for p in bag.iterdir():
+        p.unlink()
+    bag.rmdir()
+    tmp.rmdir()
+    name = f'record {seconds:.0f} s, {compression}'
+    return [
+        {'benchmark': name, 'figure': 'messages dropped (published - recorded)',
+         'value': n_pub - n_rec, 'unit': 'messages', 'reference': n_pub - n_ref,
+         'ratio': None, 'published': n_pub, 'images': published['counts']['/camera/image_raw'],
+         'seconds': published['seconds']},
+        {'benchmark': name, 'figure': 'recorder CPU (reference: raw subscriber only)',
+         'value': round(cpu_rec, 1), 'unit': '% of one core', 'reference': round(cpu_ref, 1),
+         'ratio': round(cpu_rec / cpu_ref, 2) if cpu_ref > 0 else None},
+        {'benchmark': name, 'figure': 'written to disk (reference: image bytes offered)',
+         'value': round(written, 2), 'unit': 'MiB/s', 'reference': round(offered, 2),
+         'ratio': round(written / offered, 3) if offered else None},
+    ]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument('--quick', action='store_true')
+    ap.add_argument('--seconds', type=float)
+    ap.add_argument('--compression', default='zstd', choices=('zstd', 'lz4', 'none'))
+    ap.add_argument('--role', choices=('publisher', 'sink'))
+    args = ap.parse_args()
+    if args.role == 'publisher':
+        return publisher(args.seconds)
+    if args.role == 'sink':
+        return sink()
+    rows = run(args.quick, args.seconds, args.compression)
+    print(f'{"benchmark":<22} {"figure":<50} {"value":>9} {"unit":<14} {"reference":>9} {"ratio":>6}')
+    for row in rows:
+        print(f'{row["benchmark"]:<22} {row["figure"]:<50} {row["value"]!s:>9} {row["unit"]:<14} '
+              f'{row["reference"]!s:>9} {row["ratio"]!s:>6}')
+    print(f'published messages: {rows[0]["published"]} ({rows[0]["images"]} images, '
+          f'{rows[0]["images"] / rows[0]["seconds"]:.2f} Hz); machine: {os.cpu_count()} cores')
+
+
+if __name__ == '__main__':
+    main()
