@@ -189,6 +189,21 @@ def test_bad_frames_change_nothing_and_resync(cod, bad):
     assert r.samples[2]['frames_ok'] == 2
 
 
+def test_any_number_of_preamble_bytes(cod):
+    """INTERFACES.md: three or more 0x55 are a valid preamble; 300 of them too (a counter
+    that wrapped at 256 would miss this one)."""
+    s = gh.Session(cod, robot=0)
+    t = START
+    for n, (way, power) in zip((3, 4, 255, 256, 300), ((8, 1), (2, 2), (4, 3), (6, 4), (9, 5))):
+        t = s.send(bytes([0x55] * n) + rf.encode(0, way, power)[3:], at=t)
+        s.sample(t + ms(3))
+        t += ms(10)
+    r = s.run()
+    for k, (way, power) in enumerate(((8, 1), (2, 2), (4, 3), (6, 4), (9, 5))):
+        assert gh.check_motors(r.samples[k], *rf.wheels(way, power), moving_dirs(way)) is None, k
+    assert r.samples[-1]['frames_ok'] == 5
+
+
 def test_long_garbage_bursts_then_a_good_frame(cod):
     """Random bytes (0x55 and near-addresses common) for ~8 s, then a frame: accepted."""
     rnd = random.Random(877)
