@@ -98,6 +98,8 @@ class PlannerNode(Node):
 
     def _on_goal(self, robot: int, msg: PointStamped) -> None:
         goal = convert.msg_to_point(msg)
+        if goal == self.goals[robot]:
+            return  # not a new goal (strategies resend theirs): the next image replans it
         self.goals[robot] = goal
         if self.world is None:
             return  # nothing seen yet: the first image plans it
