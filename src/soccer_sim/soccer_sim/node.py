@@ -1,8 +1,207 @@
-"""Placeholder until issue 10 builds it."""
-import sys
+"""`soccer-sim`: the simulator node. Replaces the overhead camera and the robots' radio.
 
-from soccer_msgs_py.node_runner import not_built
+Publishes /clock, /camera/image_raw + /camera/camera_info (25 Hz of sim time, same stamp),
+/camera/pose (latched), /sim/ground_truth (with every image, its stamp) and /game/score;
+listens for the RF byte stream on a TCP port (`rf_port`, for pyserial `socket://` URLs).
+
+Time: the simulator is the clock. Without `lockstep` a steady (wall) timer advances the
+world at `real_time_factor`; with `lockstep:=true` nothing moves until `step_frame()` is called
+(an in-process runner's handle: one camera period per call). The node's own timer runs on the
+steady clock on purpose: it is what makes sim time, so it cannot wait for it.
+"""
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock as ClockMsg
+from geometry_msgs.msg import PoseArray
+from sensor_msgs.msg import CameraInfo, Image
+from geometry_msgs.msg import PoseStamped
+from std_msgs.msg import UInt8MultiArray
+
+from soccer_msgs_py import topics
+from soccer_msgs_py.camera import DEFAULT_HEIGHT, DEFAULT_RATE_HZ, CameraModel
+from soccer_msgs_py.convert import (camera_pose_msg, camera_to_info, header, image_to_msg,
+                                    ns_to_stamp, pose_from_xy_yaw)
+from soccer_msgs_py.node_runner import StartupError, declare, run_node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from soccer_msgs_py.qos import LATCHED, SENSOR_PUB
+
+from .render import Renderer
+from .rf_receiver import RfServer
+from .world import OPPONENT_POLICIES, SimConfig, SimWorld
+
+DEFAULT_RF_PORT = 7424      # INTERFACES.md: the simulator's receivers on 127.0.0.1:7424
+# /clock comes in bursts (8 per camera frame in lockstep): keep them all for recorders; a
+# best-effort depth-1 subscriber (rclpy's TimeSource) still matches and takes the latest.
+CLOCK_PUB = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST,
+                       reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
+MAX_LAG_S = 0.25            # sim seconds of backlog before the wall-driven loop gives up catching up
+
+
+class SimNode(Node):
+    def __init__(self, **kwargs) -> None:
+        super().__init__('sim', **kwargs)
+        d = SimConfig()
+        p = {
+            'seed': declare(self, 'seed', 1, 'seed of the world (kickoff, opponents) and the noise'),
+            'opponent': declare(self, 'opponent', 'chasers', f'opponent policy: {", ".join(OPPONENT_POLICIES)}'),
+            'width': declare(self, 'width', 320, 'image width (px)'),
+            'height': declare(self, 'height', 240, 'image height (px)'),
+            'camera_rate': declare(self, 'camera_rate', DEFAULT_RATE_HZ, 'images per sim second (thesis 1.3: 25)'),
+            'camera_height': declare(self, 'camera_height', DEFAULT_HEIGHT, 'camera above the centre spot (m)'),
+            'real_time_factor': declare(self, 'real_time_factor', 1.0, 'sim seconds per wall second'),
+            'lockstep': declare(self, 'lockstep', False, 'move only when step_frame() is called'),
+            'clock_period': declare(self, 'clock_period', 0.005, 'sim seconds between /clock messages'),
+            'wall_period': declare(self, 'wall_period', 0.005, 'wall seconds between loop ticks'),
+            'rf_host': declare(self, 'rf_host', '127.0.0.1', 'address of the RF receiver socket'),
+            'rf_port': declare(self, 'rf_port', DEFAULT_RF_PORT, 'TCP port of the RF receiver (0: any)'),
+            'top_speed': declare(self, 'top_speed', d.top_speed, 'wheel speed at power 10 (m/s)'),
+            'motor_tau': declare(self, 'motor_tau', d.motor_tau, 'motor time constant (s)'),
+            'opponent_speed': declare(self, 'opponent_speed', d.opponent_speed, 'opponents top speed / top_speed'),
+            'restart_delay': declare(self, 'restart_delay', d.restart_delay, 'goal to ball-on-centre-spot (s)'),
+            'kickoff_jitter': declare(self, 'kickoff_jitter', d.kickoff_jitter, 'random kickoff offsets (m)'),
+            'noise': declare(self, 'noise', 2.0, 'pixel noise standard deviation (grey levels)'),
+            'gain': declare(self, 'gain', 1.0, 'lighting gain'),
+            'colour_cast': declare(self, 'colour_cast', [1.0, 1.0, 1.0], 'R, G, B gains'),
+            'blur': declare(self, 'blur', 0.0, 'Gaussian blur sigma (px)'),
+            'distortion_k1': declare(self, 'distortion_k1', 0.0, 'plumb_bob k1'),
+            'distortion_k2': declare(self, 'distortion_k2', 0.0, 'plumb_bob k2'),
+            'distortion_p1': declare(self, 'distortion_p1', 0.0, 'plumb_bob p1'),
+            'distortion_p2': declare(self, 'distortion_p2', 0.0, 'plumb_bob p2'),
+            'distortion_k3': declare(self, 'distortion_k3', 0.0, 'plumb_bob k3'),
+        }
+        self.params = p
+        if p['width'] <= 0 or p['height'] <= 0:
+            raise StartupError(f'image size must be positive, got {p["width"]}x{p["height"]}')
+        for k in ('camera_rate', 'real_time_factor', 'clock_period', 'wall_period', 'camera_height'):
+            if not p[k] > 0:
+                raise StartupError(f'{k} must be positive, got {p[k]}')
+        if not 0 <= p['rf_port'] <= 65535:
+            raise StartupError(f'rf_port must be 0..65535, got {p["rf_port"]}')
+        try:
+            cfg = SimConfig(seed=int(p['seed']), opponent=p['opponent'], top_speed=float(p['top_speed']),
+                            motor_tau=float(p['motor_tau']), opponent_speed=float(p['opponent_speed']),
+                            restart_delay=float(p['restart_delay']),
+                            kickoff_jitter=float(p['kickoff_jitter']))
+            distortion = tuple(float(p[f'distortion_{k}']) for k in ('k1', 'k2', 'p1', 'p2', 'k3'))
+            self.camera = CameraModel.default(int(p['width']), int(p['height']), distortion,
+                                              float(p['camera_height']))
+            self.renderer = Renderer(self.camera, noise=float(p['noise']), gain=float(p['gain']),
+                                     cast=tuple(float(c) for c in p['colour_cast']),
+                                     blur=float(p['blur']), seed=int(p['seed']))
+        except ValueError as e:
+            raise StartupError(str(e)) from e
+        self.world = SimWorld(cfg)
+        try:
+            self.rf = RfServer(p['rf_host'], int(p['rf_port']))
+        except OSError as e:
+            raise StartupError(f'cannot listen for RF on {p["rf_host"]}:{p["rf_port"]}: {e.strerror or e}') from e
+        self.rf_port = self.rf.port
+
+        self._frame_ns = int(round(1e9 / p['camera_rate']))
+        self._clock_ns = max(1, int(round(p['clock_period'] * 1e9)))
+        self._next_frame_ns = self._frame_ns
+        self.frames = 0
+        self.frames_applied = 0
+
+        self._pub_clock = self.create_publisher(ClockMsg, topics.CLOCK, CLOCK_PUB)
+        self._pub_image = self.create_publisher(Image, topics.CAMERA_IMAGE, SENSOR_PUB)
+        self._pub_info = self.create_publisher(CameraInfo, topics.CAMERA_INFO, SENSOR_PUB)
+        self._pub_truth = self.create_publisher(PoseArray, topics.SIM_GROUND_TRUTH, SENSOR_PUB)
+        self._pub_score = self.create_publisher(UInt8MultiArray, topics.GAME_SCORE, LATCHED)
+        self._pub_pose = self.create_publisher(PoseStamped, topics.CAMERA_POSE, LATCHED)
+        self._pub_pose.publish(camera_pose_msg(self.camera, ns_to_stamp(0)))
+        self._publish_clock()
+        self._publish_score()
+
+        self.lockstep = bool(p['lockstep'])
+        self._rtf = float(p['real_time_factor'])
+        self._wall0 = time.monotonic()
+        self._sim0_ns = 0
+        self._behind_warned = 0.0
+        if not self.lockstep:
+            self._timer = self.create_timer(float(p['wall_period']), self._tick,
+                                            clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.get_logger().info(
+            f'simulating {p["width"]}x{p["height"]} at {p["camera_rate"]:g} Hz, opponent '
+            f'{p["opponent"]}, seed {p["seed"]}, RF on {self.rf.host}:{self.rf_port}, '
+            + ('lockstep' if self.lockstep else f'real_time_factor {self._rtf:g}'))
+
+    # --- time ------------------------------------------------------------------------------
+    def step_frame(self) -> None:
+        """Advances one camera period and publishes /clock (every clock_period), then the image,
+        camera_info, ground truth and score of the new time."""
+        self._advance_to(self._next_frame_ns)
+        self._publish_frame()
+
+    def _tick(self) -> None:
+        """Wall-driven loop: catch sim time up with the wall clock times real_time_factor."""
+        now = time.monotonic()
+        target = self._sim0_ns + int((now - self._wall0) * self._rtf * 1e9)
+        if target - self.world.time_ns > MAX_LAG_S * 1e9:
+            # The machine cannot keep up: run at the speed it can instead of piling up lag.
+            if now - self._behind_warned > 10.0:
+                self._behind_warned = now
+                self.get_logger().warning(
+                    f'cannot keep real_time_factor {self._rtf:g}: running slower than asked')
+            target = self.world.time_ns + int(MAX_LAG_S * 1e9)
+            self._wall0 = now
+            self._sim0_ns = target
+        while self.world.time_ns < target:
+            if target >= self._next_frame_ns:
+                self._advance_to(self._next_frame_ns)
+                self._publish_frame()
+            else:
+                self._advance_to(target)
+
+    def _advance_to(self, t_ns: int) -> None:
+        """Steps the world to t_ns in clock periods, applying RF frames at their arrival time."""
+        w = self.world
+        while w.time_ns < t_ns:
+            end = min(t_ns, (w.time_ns // self._clock_ns + 1) * self._clock_ns)
+            self.rf.poll(w.time)
+            for t, f in self.rf.due(end / 1e9):
+                w.advance_to_ns(min(end, int(math.ceil(t * 1e9))))
+                w.receive_frame(f.robot, f.way, f.power)
+                self.frames_applied += 1
+            w.advance_to_ns(end)
+            self._publish_clock()
+
+    # --- output ----------------------------------------------------------------------------
+    def _publish_clock(self) -> None:
+        self._pub_clock.publish(ClockMsg(clock=ns_to_stamp(self.world.time_ns)))
+
+    def _publish_frame(self) -> None:
+        w = self.world
+        stamp = ns_to_stamp(w.time_ns)
+        self._next_frame_ns = w.time_ns + self._frame_ns
+        rgb = self.renderer.render(w)
+        self._pub_image.publish(image_to_msg(rgb, stamp))
+        self._pub_info.publish(camera_to_info(self.camera, stamp))
+        bx, by = w.ball_position
+        poses = [pose_from_xy_yaw(bx, by, 0.0)]
+        poses += [pose_from_xy_yaw(r.x, r.y, r.theta) for r in w.home_poses()]
+        poses += [pose_from_xy_yaw(r.x, r.y, r.theta) for r in w.opponent_poses()]
+        self._pub_truth.publish(PoseArray(header=header(stamp), poses=poses))
+        self._publish_score()
+        self.frames += 1
+
+    def _publish_score(self) -> None:
+        h, o = self.world.score
+        self._pub_score.publish(UInt8MultiArray(data=bytes([min(h, 255), min(o, 255)])))
+
+    def destroy_node(self) -> None:
+        rf = getattr(self, 'rf', None)
+        if rf is not None:
+            rf.close()
+        super().destroy_node()
 
 
 def main() -> None:
-    sys.exit(not_built('soccer-sim', 10))
+    sys.exit(run_node(SimNode))

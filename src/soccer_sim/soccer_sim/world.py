@@ -272,7 +272,11 @@ class SimWorld:
         """Advances sim time by dt seconds, running every fixed physics substep that ends in it."""
         if dt < 0:
             raise ValueError(f'dt must be >= 0, got {dt}')
-        self._time_ns += int(round(dt * 1e9))
+        self.advance_to_ns(self._time_ns + int(round(dt * 1e9)))
+
+    def advance_to_ns(self, time_ns: int) -> None:
+        """Advances sim time to `time_ns` (integer nanoseconds; never backwards)."""
+        self._time_ns = max(self._time_ns, int(time_ns))
         while (self._steps + 1) * self._pdt_ns <= self._time_ns:
             self._substep()
 
