@@ -53,6 +53,12 @@ class VisionConfig:
     # picks the blob nearest 300 px / 150 px for its own camera, 3.2.3).
     area_lo: float = 0.35
     area_hi: float = 2.8
+    # An opponent patch (35 mm) has 2.5 times the area of a front patch (22 mm): a yellow
+    # blob is only an opponent from this fraction of the opponent patch's area up.
+    opp_area_lo: float = 0.9
+    # ... and with no other front-patch-like blob this close (a home robot whose blue patch
+    # was missed still has two front patches 40 mm apart: not an opponent).
+    companion_m: float = 0.05
     # Smallest blob considered at all (pixels): specks below this are noise.
     min_blob_area: int = 2
     # Search window around a blue patch for its front patches (thesis 3.3.2: h = 20 px for
@@ -66,6 +72,9 @@ class VisionConfig:
     # on the cover around a centre or opponent patch must be at most this fraction of the
     # patch's own. Rejects fragments of large coloured areas (goals, clothes) of patch size.
     ring_ratio: float = 0.45
+    # Only the ball's colour counts beyond the field's lines (floor level): the goals are
+    # painted in team colours, and a robot's patch next to one would join it.
+    mask_outside_field: bool = True
     # 8-connectivity (as cv2's default) or 4.
     connectivity: int = 8
     # Sub-pixel refinement of blob centroids by colour unmixing (False: binary centroids,

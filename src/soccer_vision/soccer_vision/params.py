@@ -7,7 +7,7 @@ from .config import COLOR_NAMES, VisionConfig
 
 # Scalar parameters of VisionConfig exposed as ROS parameters (name -> field).
 SCALARS = ('mode', 'min_value', 'min_saturation', 'area_lo', 'area_hi', 'min_blob_area',
-           'window_m', 'lonely_m', 'layout_tol_m', 'ring_ratio', 'connectivity', 'subpixel',
+           'window_m', 'lonely_m', 'opp_area_lo', 'companion_m', 'layout_tol_m', 'ring_ratio', 'connectivity', 'subpixel', 'mask_outside_field',
            'refine_margin_px')
 
 
@@ -19,7 +19,8 @@ def config_to_params(cfg: VisionConfig) -> dict[str, Any]:
         p[f'{n}_radius'] = float(cfg.radii[n])
         p[f'{n}_paint'] = [int(v) for v in cfg.patch_rgb[n]]
     p['cover_rgb'] = [int(v) for v in cfg.cover_rgb]
-    for k in ('min_saturation', 'area_lo', 'area_hi', 'window_m', 'lonely_m', 'layout_tol_m',
+    for k in ('min_saturation', 'area_lo', 'area_hi', 'window_m', 'lonely_m', 'opp_area_lo',
+              'companion_m', 'opp_area_lo', 'companion_m', 'layout_tol_m',
               'ring_ratio', 'refine_margin_px'):
         p[k] = float(p[k])
     for k in ('min_value', 'min_blob_area', 'connectivity'):

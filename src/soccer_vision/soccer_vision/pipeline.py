@@ -18,7 +18,7 @@ import numpy as np
 
 from soccer_msgs_py.camera import CameraModel
 from soccer_msgs_py.colors import ColorId
-from soccer_msgs_py.geometry import BALL, COVER, NUM_HOME_ROBOTS, NUM_OPPONENTS
+from soccer_msgs_py.geometry import BALL, COVER, FIELD, NUM_HOME_ROBOTS, NUM_OPPONENTS
 from soccer_msgs_py.types import Ball, RobotPose
 
 from .blobs import Blobs, find_blobs
@@ -73,12 +73,24 @@ class VisionPipeline:
         self.config = config
         self.classifier = Classifier(config)
         self.camera = camera
+        self._outside = self._outside_pixels(camera)
         self._patch_fallback = np.array([config.patch_rgb[n] for n in ('blue', 'yellow', 'magenta')],
                                         dtype=np.float64).T  # columns: blue, yellow, magenta
         self._red_fallback = np.asarray(config.patch_rgb['red'], dtype=np.float64)
 
     def set_camera(self, camera: CameraModel) -> None:
         self.camera = camera
+        self._outside = self._outside_pixels(camera)
+
+    def _outside_pixels(self, cam: CameraModel) -> np.ndarray:
+        """Flat indices of the pixels whose floor point is beyond the field's lines."""
+        if not self.config.mask_outside_field:
+            return np.zeros(0, dtype=np.intp)
+        u, v = np.meshgrid(np.arange(cam.width, dtype=float), np.arange(cam.height, dtype=float))
+        p = cam.pixel_to_plane(np.stack([u.ravel(), v.ravel()], axis=1), 0.0)
+        with np.errstate(invalid='ignore'):
+            out = ~((np.abs(p[:, 0]) <= FIELD.half_length) & (np.abs(p[:, 1]) <= FIELD.half_width))
+        return np.flatnonzero(out)
 
     # --- geometry ---------------------------------------------------------------------
     def _plane(self, uv: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -147,6 +159,10 @@ class VisionPipeline:
             raise ValueError(f'image {rgb.shape[1]}x{rgb.shape[0]} does not match the camera '
                              f'{self.camera.width}x{self.camera.height}')
         labels = self.classifier.classify(rgb)
+        if self._outside.size:
+            flat = labels.reshape(-1)
+            out = flat[self._outside]
+            flat[self._outside] = np.where(out == ColorId.RED, out, 0)
         _, blobs = find_blobs(labels, cfg.connectivity)
         b = blobs.take(blobs.area >= cfg.min_blob_area)
         errors: list[str] = []
@@ -172,7 +188,7 @@ class VisionPipeline:
         ball_like = is_red & (r_ball >= lo) & (r_ball <= hi)
         blue_like = is_blue & (r_centre >= lo) & (r_centre <= hi)
         front_like = (is_yel | is_mag) & (r_front >= lo) & (r_front <= hi)
-        opp_like = is_yel & (r_opp >= lo) & (r_opp <= hi)
+        opp_like = is_yel & (r_opp >= cfg.opp_area_lo) & (r_opp <= hi)
         # centre and opponent patches must sit on a dark cover
         cov_idx = np.flatnonzero(blue_like | opp_like)
         on_cover = np.zeros(len(b), dtype=bool)
@@ -186,6 +202,12 @@ class VisionPipeline:
             d = np.hypot(xy[yel_idx, 0, None] - bxy[None, :, 0], xy[yel_idx, 1, None] - bxy[None, :, 1])
             lonely[yel_idx] = d.min(axis=1) > cfg.lonely_m
         opp_like &= on_cover & lonely
+        opp_i = np.flatnonzero(opp_like)
+        comp = np.flatnonzero(front_like)
+        if opp_i.size and comp.size:
+            d = np.hypot(xy[opp_i, 0, None] - xy[None, comp, 0], xy[opp_i, 1, None] - xy[None, comp, 1])
+            d[opp_i[:, None] == comp[None, :]] = np.inf
+            opp_like[opp_i[d.min(axis=1) <= cfg.companion_m]] = False
         front_like &= ~opp_like
         as_opp = opp_like
 

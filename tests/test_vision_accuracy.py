@@ -1,0 +1,120 @@
+"""The pipeline on images of the independent test renderer, under every disturbance."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from soccer_msgs_py.camera import CameraModel
+from soccer_vision.config import VisionConfig
+from soccer_vision.pipeline import (BALL_LOST, TOO_MANY_OPPONENTS, TWO_BALLS, VisionPipeline)
+from vision_render import DISTURBANCES, Scene, VisionRenderer, make_camera
+from vision_score import evaluate
+
+# The issue's targets: (position median mm, heading median deg) per resolution.
+TARGETS = {(320, 240): (1.5, 1.5), (640, 480): (1.0, 1.0)}
+FRAMES = {(320, 240): 25, (640, 480): 12}
+
+
+@pytest.mark.parametrize('disturbance', list(DISTURBANCES))
+@pytest.mark.parametrize('size', list(TARGETS))
+def test_accuracy_meets_the_targets(size, disturbance):
+    r = evaluate(*size, disturbance, FRAMES[size], seed=11)
+    pos, head = TARGETS[size]
+    assert r['false_positives'] == 0, r
+    assert r['id_rate'] >= 0.995, r
+    assert r['ball_rate'] >= 0.99, r
+    assert r['opp_rate'] >= 0.99, r
+    assert r['pos_median_mm'] <= pos, r
+    assert r['head_median_deg'] <= head, r
+
+
+def _pipe(w=320, h=240):
+    cam = make_camera(w, h)
+    return cam, VisionRenderer(cam), VisionPipeline(cam)
+
+
+def test_two_balls_are_an_error_and_no_ball():
+    cam, ren, pipe = _pipe()
+    res = pipe.process(ren.render(Scene(balls=[(0.1, 0.1), (-0.3, 0.2)])))
+    assert not res.ball.active and TWO_BALLS in res.errors
+    res = pipe.process(ren.render(Scene()))
+    assert not res.ball.active and BALL_LOST in res.errors
+    assert not any(r.active for r in res.home) and res.opponents == []
+
+
+def test_more_than_three_opponents_is_an_error_and_three_real_ones_are_kept():
+    cam, ren, pipe = _pipe()
+    opp = [(-0.6, 0.4), (-0.2, -0.3), (0.3, 0.35), (0.65, -0.4)]
+    res = pipe.process(ren.render(Scene(opponents=opp, balls=[(0.0, 0.0)])))
+    assert TOO_MANY_OPPONENTS in res.errors
+    assert len(res.opponents) == 3
+    for ox, oy in res.opponents:
+        assert min(math.hypot(ox - x, oy - y) for x, y in opp) < 0.003
+
+
+def test_front_patches_and_specks_are_not_opponents_and_half_robots_not_robots():
+    cam, ren, pipe = _pipe()
+    s = Scene(home={0: (0.2, 0.1, 2.5), 2: (-0.4, -0.3, -3.1)}, balls=[(0.5, 0.5)])
+    res = pipe.process(ren.render(s))
+    assert res.opponents == []
+    assert res.home[0].active and res.home[2].active and not res.home[1].active
+    assert 'robot 1 lost' in res.errors
+    # the same robots with their blue patches covered: nothing is reported at all
+    cam2 = cam
+    img = ren.render(s)
+    for x, y, _ in s.home.values():
+        u, v = cam2.project(np.array([[x, y, 0.05]]))[0]
+        img[int(v) - 3:int(v) + 4, int(u) - 3:int(u) + 4] = (15, 15, 15)
+    res = pipe.process(img)
+    assert not any(r.active for r in res.home)
+    assert res.opponents == []
+
+
+def test_a_tilted_camera_and_another_resolution():
+    # Not the default pose: 2 cm off centre, 3 degrees tilted, 800x600; still sub-mm.
+    q = (math.cos(math.radians(1.5)), math.sin(math.radians(1.5)), 0.0, 0.0)  # (x, y, z, w)
+    base = CameraModel.default(800, 600)
+    cam = base.with_pose((0.02, -0.01, 1.5), (q[0], q[1], 0.0, 0.0))
+    cam = base.with_pose((0.02, -0.01, 1.5), (0.99965732, 0.02617695, 0.0, 0.0))
+    ren, pipe = VisionRenderer(cam), VisionPipeline(cam)
+    s = Scene(home={1: (0.3, -0.2, 0.7)}, opponents=[(-0.5, 0.3)], balls=[(0.1, 0.4)])
+    res = pipe.process(ren.render(s, noise=3.0))
+    x, y, th = s.home[1]
+    assert math.hypot(res.home[1].x - x, res.home[1].y - y) < 0.001
+    assert abs(math.remainder(res.home[1].theta - th, 2 * math.pi)) < math.radians(1)
+    assert math.hypot(res.ball.x - 0.1, res.ball.y - 0.4) < 0.001
+
+
+def test_thesis_mode_works_in_its_own_light():
+    r = evaluate(320, 240, 'clean', 10, seed=3, config=VisionConfig(mode='thesis'))
+    assert r['id_rate'] >= 0.99 and r['false_positives'] == 0, r
+
+
+def test_on_the_simulators_images():
+    world = pytest.importorskip('soccer_sim.world')
+    render = pytest.importorskip('soccer_sim.render')
+    if not (hasattr(world, 'SimWorld') and hasattr(render, 'Renderer')):
+        pytest.skip('simulator not built yet')
+    for size in ((320, 240), (640, 480)):
+        cam = CameraModel.default(*size)
+        w = world.SimWorld(world.SimConfig(seed=1, opponent='chasers'))
+        ren = render.Renderer(cam)
+        pipe = VisionPipeline(cam)
+        errs, heads, seen, total = [], [], 0, 0
+        for _ in range(10):
+            w.step(0.2)
+            truth = w.ground_truth()
+            res = pipe.process(ren.render(w))
+            for rid, t in enumerate(truth.home):
+                if not t.active:
+                    continue
+                total += 1
+                got = res.home[rid]
+                if got.active and math.hypot(got.x - t.x, got.y - t.y) < 0.02:
+                    seen += 1
+                    errs.append(math.hypot(got.x - t.x, got.y - t.y))
+                    heads.append(abs(math.degrees(math.remainder(got.theta - t.theta, 2 * math.pi))))
+        assert seen >= 0.995 * total
+        assert np.median(errs) <= TARGETS[size][0] / 1000 and np.median(heads) <= TARGETS[size][1]
