@@ -86,10 +86,11 @@ class Result:
 
 class Session:
     def __init__(self, cod: pathlib.Path = DEFAULT_COD, robot: int | None = None) -> None:
-        """robot: what the DIP switch on RB0..RB1 says. A 0 bit is a closed switch (pin held
-        low); a 1 bit is an open switch (the firmware's pull-up). None = all open (3)."""
+        """robot: the DIP switch on RB0..RB1, both pins driven to its bits (RB0 = bit 0).
+        None drives both high: 3, the setting that accepts no frame."""
         self.cod = pathlib.Path(cod)
         self.robot = 3 if robot is None else robot
+        self._switch_later: tuple[int, int] | None = None
         self._edges: list[tuple[int, int]] = []   # (cycle, level) on RC7, idle high
         self._line_free = 0                       # first cycle after the last byte sent
         self._samples: list[tuple[int, tuple[str, ...]]] = []
@@ -140,6 +141,10 @@ class Session:
         self._samples.append((int(cycle), tuple(regs)))
         return len(self._samples) - 1
 
+    def set_switch(self, cycle: int, robot: int) -> None:
+        """Moves the DIP switch to `robot` at `cycle` (the firmware reads it only at reset)."""
+        self._switch_later = (int(cycle), robot)
+
     def log_writes(self, *regs: str) -> None:
         self._logs += regs
 
@@ -158,11 +163,14 @@ class Session:
         else:   # an idle line: the receiver's output rests high
             lines += ['stimulus asynchronous_stimulus', 'initial_state 1', 'start_cycle 0',
                       '{ 1, 1 }', 'name rfdata', 'end', 'node rfline', 'attach rfline portc7 rfdata']
-        closed = [f'portb{i}' for i in range(2) if not (self.robot >> i) & 1]
-        if closed:
-            lines += ['stimulus asynchronous_stimulus', 'initial_state 0', 'start_cycle 0',
-                      '{ 1, 0 }', 'name dipground', 'end',
-                      'node dipnode', 'attach dipnode ' + ' '.join(closed) + ' dipground']
+        for i in range(2):
+            level = (self.robot >> i) & 1
+            data = f'1, {level}'
+            if self._switch_later:
+                data += f', {self._switch_later[0]}, {(self._switch_later[1] >> i) & 1}'
+            lines += ['stimulus asynchronous_stimulus', f'initial_state {level}', 'start_cycle 0',
+                      f'{{ {data} }}', f'name dip{i}', 'end',
+                      f'node dipnode{i}', f'attach dipnode{i} portb{i} dip{i}']
         for k, pin in enumerate(self._pins):
             # Short names relative to gpsim's working directory: this gpsim mangles longer
             # file names given to FileRecorder, and the recorder writes nothing unless its

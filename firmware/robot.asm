@@ -2,7 +2,8 @@
 ;
 ; PIC16F877 at 4 MHz (1 us per instruction cycle), for gpasm (gputils).
 ;   RC7/RX   USART receive, 2400 baud 8N1, from the RF receiver's Dout
-;   RB0..RB1 robot number (DIP switch to ground, internal pull-ups; 3 = accept nothing)
+;   RB0..RB1 robot number, the pin levels in binary (DIP switch to +5 V with 10k pull-downs;
+;            3 = accept nothing)
 ;   RC2/CCP1 left motor PWM,  RD0 left forward,  RD1 left backward
 ;   RC1/CCP2 right motor PWM, RD2 right forward, RD3 right backward
 ;   RB7      alive/battery LED, toggled every LED_TICKS Timer0 overflows
@@ -295,9 +296,10 @@ main
         movwf   TRISC
         movlw   b'01111111'             ; RB7 (LED) output, RB0..RB6 inputs
         movwf   TRISB
-        ; RBPU = 0 (pull-ups for the DIP switch), Timer0 on the instruction clock with the
-        ; prescaler (1:256); the watchdog then runs without one (18 ms nominal).
-        movlw   b'00000111'
+        ; RBPU = 1: no weak pull-ups (the DIP switch has its own pull-downs, so the pin
+        ; levels are the robot number); Timer0 on the instruction clock with the prescaler
+        ; (1:256); the watchdog then runs without one (18 ms nominal).
+        movlw   b'10000111'
         movwf   OPTION_REG
         movlw   PWM_PR2
         movwf   PR2
@@ -323,7 +325,7 @@ main
         clrf    rx_errors
         movlw   LED_TICKS
         movwf   led_count
-        ; give the pull-ups ~0.8 ms to charge the switch lines, then read the robot number
+        ; let the switch lines settle (~0.8 ms) after power-up, then read the robot number
         clrf    delay_count
 settle
         clrwdt

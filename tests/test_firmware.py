@@ -313,3 +313,16 @@ def test_robot_answers_only_to_its_own_address(cod):
     r = s.run()
     assert r.samples[0]['my_robot'] == 1 and r.samples[0]['frames_ok'] == 1
     assert gh.check_motors(r.samples[0], -9, -9) is None
+
+
+def test_robot_number_is_read_at_start_only(cod):
+    """Moving the DIP switch from 1 to 2 after start changes nothing until the next reset."""
+    s = gh.Session(cod, robot=1)
+    s.set_switch(ms(10), 2)
+    s.sample(ms(15), ('portb',))
+    end = s.send(rf.encode(2, 8, 4) + rf.encode(1, 8, 6), at=START)
+    s.sample(end + ms(3))
+    r = s.run()
+    assert r.samples[0]['portb'] & 0x03 == 2          # the pins did change
+    assert r.samples[1]['my_robot'] == 1 and r.samples[1]['frames_ok'] == 1
+    assert gh.check_motors(r.samples[1], 6, 6) is None
