@@ -13,8 +13,9 @@ MATCH_M = 0.02  # a report within 2 cm of a true object is that object; farther 
 
 
 def evaluate(width: int, height: int, disturbance: str, frames: int, seed: int = 0,
-             config: VisionConfig | None = None) -> dict:
+             config: VisionConfig | None = None, overrides: dict | None = None) -> dict:
     d = dict(DISTURBANCES[disturbance])
+    d.update(overrides or {})
     dist = d.pop('distortion', (0.0,) * 5)
     n_specks = d.pop('specks', 0)
     cam = make_camera(width, height, dist)
@@ -50,8 +51,6 @@ def evaluate(width: int, height: int, disturbance: str, frames: int, seed: int =
                 bx, by = scene.balls[0]
                 if math.hypot(res.ball.x - bx, res.ball.y - by) <= MATCH_M:
                     ball_found += 1
-                    pos_err_ball = math.hypot(res.ball.x - bx, res.ball.y - by)
-                    pos_err.append(pos_err_ball) if False else None
                 else:
                     false_pos += 1
         opp_present += len(scene.opponents)
