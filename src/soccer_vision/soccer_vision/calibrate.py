@@ -58,12 +58,12 @@ def _frame_from_bag(path: str, index: int, topic: str) -> tuple[np.ndarray, Came
             raise CalibrationError(f'no {topic} in {path}')
         n = 0
         info = None
+        image = None
         for conn, _, raw in reader.messages(connections=conns):
             msg = reader.deserialize(raw, conn.msgtype)
             if conn.topic == info_topic:
                 info = msg
-                continue
-            if n == index:
+            elif image is None and n == index:
                 img = np.frombuffer(bytes(msg.data), dtype=np.uint8)
                 img = img.reshape(msg.height, msg.step)[:, :msg.width * 3].reshape(msg.height, msg.width, 3)
                 if msg.encoding == 'bgr8':
@@ -71,9 +71,11 @@ def _frame_from_bag(path: str, index: int, topic: str) -> tuple[np.ndarray, Came
                 elif msg.encoding != 'rgb8':
                     raise CalibrationError(f'unsupported encoding {msg.encoding}')
                 image = np.ascontiguousarray(img)
-                break
-            n += 1
-        else:
+            else:
+                n += 1 if image is None else 0
+            if image is not None and info is not None:
+                break  # drivers publish the info right after its image
+        if image is None:
             raise CalibrationError(f'{path} has only {n} images on {topic}')
     cam = CameraModel.default(image.shape[1], image.shape[0])
     if info is not None and int(info.width) == image.shape[1]:
