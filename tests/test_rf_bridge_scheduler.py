@@ -220,14 +220,14 @@ def test_repeat_chosen_over_a_change_only_when_the_change_would_break_a_deadline
         s._update(t)
         live = {r: st for r, st in s.robots.items() if st.live}
         pending = [r for r, st in live.items() if st.cmd != st.on_air]
-        deadlines = {r: st.t_start + s.max_gap for r, st in live.items()
-                     if st.t_start is not None and st.chain}
+        deadlines = {r: st.t_slot + s.max_gap for r, st in live.items()
+                     if st.t_slot is not None and st.chain}
         for f in s.poll(t):
             if f.kind == 'repeat' and pending:
                 checked += 1
                 for c in pending:
                     others = [d for q, d in deadlines.items() if q != c]
-                    assert not _feasible_by_search(others, f.start + T)
+                    assert not _feasible_by_search(others, f.slot + T)
         k += 1
         t = k * T
     assert checked > 10  # the situation did arise
@@ -329,3 +329,16 @@ def test_percentile_matches_definition():
     assert math.isnan(percentile([], 50))
     assert percentile([3, 1, 2], 50) == 2
     assert percentile([0, 10], 95) == pytest.approx(9.5)
+
+
+def test_coarse_ticks_keep_arrival_gaps_within_the_robot_timeout():
+    """Lockstep simulation: the clock moves 40 ms a step and frames written in one tick
+    arrive together at that tick. No robot may then go 100 ms without a frame's arrival."""
+    rng = random.Random(5)
+    s = LinkScheduler(lead=0.0125)
+    feed, _ = behaviour_feed(s, rng)
+    sent = run(s, 0.0, 10.0, dt=0.04, feed=feed)
+    for r in range(3):
+        arrivals = [t for t, f in sent if f.robot == r and t > 0.5]
+        assert max(b - a for a, b in zip(arrivals, arrivals[1:])) <= 0.1 + 1e-9
+    assert len(sent) / 10.0 == pytest.approx(40.0, abs=0.5)

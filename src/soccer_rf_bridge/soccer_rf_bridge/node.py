@@ -97,15 +97,13 @@ class RfBridgeNode(Node):
         why = self.sched.command(robot, bytes(msg.data), now)
         if why is not None:
             self.get_logger().warning(f'rejected: {why}', throttle_duration_sec=1.0)
-            return
-        self._pump(now, early=False)
+        # Frames go out on the timer's ticks only, so they stay on the 25 ms grid.
 
     def _on_stop(self, msg: Bool) -> None:
         now = self._now()
         if bool(msg.data) != self.sched.stopped:
             self.get_logger().info(f'/soccer/stop {"on: stopping every robot" if msg.data else "off"}')
         self.sched.set_stop(bool(msg.data), now)
-        self._pump(now, early=False)
 
     # --- output ------------------------------------------------------------------------------
     def _tick(self) -> None:
@@ -118,13 +116,13 @@ class RfBridgeNode(Node):
             self.sched.link_reset(now)
         self._pump(now)
 
-    def _pump(self, now: float, early: bool = True) -> None:
+    def _pump(self, now: float) -> None:
         if not self.link.connected:
             return
         self.link.flush(now)
         if self.link.busy():
             return  # the OS is not taking bytes: do not queue stale frames behind them
-        for frame in self.sched.poll(now, early):
+        for frame in self.sched.poll(now):
             self.link.write(frame.data, now)
             if not self.link.connected:
                 break

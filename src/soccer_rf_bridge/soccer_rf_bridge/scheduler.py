@@ -91,11 +91,16 @@ class Pacer:
         frames = 1 if self._idle else self.burst_frames
         self._spent = max(self._spent, now - frames * self.frame_time)
 
-    def ready(self, now: float, early: bool = True) -> bool:
-        """Whether a frame may be written now (`early`: up to `lead` before its credit)."""
+    def ready(self, now: float) -> bool:
+        """Whether a frame may be written now (up to `lead` before its credit completes)."""
         self._sync(now)
-        lead = self.lead if early else 0.0
-        return now - self._spent >= self.frame_time - lead - _EPS
+        return now - self._spent >= self.frame_time - self.lead - _EPS
+
+    def next_slot(self, now: float) -> float:
+        """When the next frame's credit completes: its slot on the ideal 25 ms grid, which
+        late or early ticks do not move (planning uses it, so jitter does not)."""
+        self._sync(now)
+        return self._spent + self.frame_time
 
     def next_start(self, now: float) -> float:
         """When the first byte of a frame written now leaves a real UART."""
@@ -124,6 +129,7 @@ class SentFrame:
     power: int
     data: bytes
     start: float            # first byte on the wire (UART model)
+    slot: float             # its slot on the pacer's grid (what the deadlines plan with)
     kind: str               # 'change', 'repeat' or 'stop'
     age: float | None       # for a change: start - arrival of the command (its command age)
     gap: float | None       # start - start of this robot's previous frame, while it was live
@@ -138,6 +144,7 @@ class RobotState:
     stops_left: int = 0                    # stop frames still to send (expired / global stop)
     on_air: tuple[int, int] | None = None  # the last frame sent to it
     t_start: float | None = None           # start of its last frame
+    t_slot: float | None = None            # grid slot of its last frame
     chain: bool = False                    # the last frame was sent while live (for gaps)
 
 
@@ -182,6 +189,22 @@ class LinkScheduler:
         self.rejects = 0
         self.total_frames = 0
         self._stats = WindowStats(t0=-math.inf)
+        self._last_tick: float | None = None
+        self._tick_dts: list[float] = []     # recent intervals between the caller's ticks
+
+    @property
+    def effective_max_gap(self) -> float:
+        """max_gap less what coarse ticks add: frames written in one tick reach a receiver
+        together, so when the clock moves in steps longer than a frame (a lockstep simulator
+        stepping 40 ms), arrival gaps can exceed the planned ones by the difference."""
+        if not self._tick_dts:
+            return self.max_gap
+        dts = sorted(self._tick_dts)
+        quantum = dts[len(dts) // 2]
+        T = self.pacer.frame_time
+        if quantum <= 1.25 * T:
+            return self.max_gap  # ticks of about a frame: ordinary timer jitter, no steps
+        return max(T, self.max_gap - (quantum - T))
 
     # --- inputs ------------------------------------------------------------------------------
     def command(self, robot: int, data: Sequence[int] | bytes, now: float) -> str | None:
@@ -217,23 +240,23 @@ class LinkScheduler:
         """The port was reopened: nothing is known to be on the air; pacing starts afresh."""
         self.pacer.reset(now)
         for st in self.robots.values():
-            st.on_air, st.t_start, st.chain = None, None, False
+            st.on_air, st.t_start, st.t_slot, st.chain = None, None, None, False
             st.t_change = now
             st.stops_left = self.stop_frames if self.stopped else 0
         self._update(now)
 
     # --- output ------------------------------------------------------------------------------
-    def poll(self, now: float, early: bool = True) -> list[SentFrame]:
-        """The frames to write now (usually zero or one; two after a late tick).
-
-        `early=False` between the caller's ticks (e.g. when a command arrives): only a frame
-        whose credit is complete, so the ticks keep the frames on their 25 ms grid.
-        """
+    def poll(self, now: float) -> list[SentFrame]:
+        """The frames to write now: call on every tick of the caller's timer (usually zero or
+        one frame; two after a late tick). Calling only on ticks keeps the writes on the
+        pacer's grid (a frame's slot rounded to the nearest tick)."""
         self._update(now)
+        if self._last_tick is not None and now > self._last_tick:
+            self._tick_dts = (self._tick_dts + [now - self._last_tick])[-16:]
+        self._last_tick = now
         out: list[SentFrame] = []
-        while self.pacer.ready(now, early):
-            s0 = self.pacer.next_start(now)
-            r = self._choose(s0)
+        while self.pacer.ready(now):
+            r = self._choose(self.pacer.next_slot(now))
             if r is None:
                 self.pacer.idle(now)
                 break
@@ -271,8 +294,9 @@ class LinkScheduler:
 
     def _choose(self, s0: float) -> int | None:
         T = self.pacer.frame_time
-        deadlines = {r: st.t_start + self.max_gap for r, st in self.robots.items()
-                     if st.live and st.t_start is not None and st.chain}
+        gap = self.effective_max_gap
+        deadlines = {r: st.t_slot + gap for r, st in self.robots.items()
+                     if st.live and st.t_slot is not None and st.chain}
         changes, repeats = [], []
         for r, st in self.robots.items():
             target = self._target(st)
@@ -294,6 +318,7 @@ class LinkScheduler:
         st = self.robots[r]
         target = self._target(st)
         assert target is not None
+        slot = self.pacer.next_slot(now)
         start = self.pacer.consume(now)
         change = target != st.on_air
         kind = 'stop' if not st.live else ('change' if change else 'repeat')
@@ -301,7 +326,7 @@ class LinkScheduler:
         gap = start - st.t_start if (st.live and st.chain and st.t_start is not None) else None
         if not st.live:
             st.stops_left -= 1
-        st.on_air, st.t_start, st.chain = target, start, st.live
+        st.on_air, st.t_start, st.t_slot, st.chain = target, start, slot, st.live
         data = rf.encode(r, *target)
         self.total_frames += 1
         w = self._stats
@@ -313,7 +338,7 @@ class LinkScheduler:
             w.gaps.setdefault(r, []).append(gap)
         if age is not None and st.live:
             w.ages.setdefault(r, []).append(age)
-        return SentFrame(r, target[0], target[1], data, start, kind, age, gap)
+        return SentFrame(r, target[0], target[1], data, start, slot, kind, age, gap)
 
 
 def _feasible(deadlines: list[float], first: float, slot: float) -> bool:
