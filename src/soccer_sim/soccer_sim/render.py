@@ -155,7 +155,21 @@ class Renderer:
         self._layers = ('red', 'body', 'cover', 'blue', 'yellow', 'magenta')
         paint = dict(PAINT, body=BODY)
         self._paint = {k: self._color(paint[k]) for k in self._layers}
+        # Each kind of object as one template: all its outline points in its own frame, their
+        # heights, and which slice of them is which disc of which layer.
+        self._home_templates = [self._template(d) for d in self._home_discs]
+        self._opp_template = self._template(self._opp_discs)
+        self._ball_template = self._template([((0.0, 0.0), self._ball_ring, ball.centre_height, 'red')])
         self._pinhole = _Pinhole(cv)
+
+    def _template(self, discs) -> tuple[np.ndarray, np.ndarray, list[tuple[int, int, int]]]:
+        pts, zs, spans, n = [], [], [], 0
+        for (px, py), ring, z, name in discs:
+            pts.append(ring + (px, py))
+            zs.append(np.full(len(ring), z))
+            spans.append((self._layers.index(name), n, n + len(ring)))
+            n += len(ring)
+        return np.concatenate(pts), np.concatenate(zs), spans
 
     def _draw_background(self) -> np.ndarray:
         """Surround, field floor, goal floors and walls, supersampled and area-averaged."""
@@ -212,37 +226,36 @@ class Renderer:
     def render_poses(self, home: Iterable[RobotPose], opponents: Iterable[RobotPose],
                      ball: tuple[float, float] | None) -> np.ndarray:
         """The camera image of robots at these poses and the ball there (None: no ball)."""
-        pts: list[np.ndarray] = []      # every vertex of every disc, in field coordinates
-        spans: dict[str, list[tuple[int, int]]] = {k: [] for k in self._layers}
-        count = 0
-
-        def add(x: float, y: float, th: float, discs) -> None:
-            nonlocal count
-            c, s = math.cos(th), math.sin(th)
-            rot = np.array([[c, s], [-s, c]])  # row vectors: p @ rot = R(th) p
-            for (px, py), ring, z, name in discs:
-                cx, cy = x + c * px - s * py, y + s * px + c * py
-                xy = ring @ rot + (cx, cy)
-                pts.append(np.column_stack([xy, np.full(len(ring), z)]))
-                spans[name].append((count, count + len(ring)))
-                count += len(ring)
-
+        objs = []   # (x, y, heading, template)
         if ball is not None and all(map(math.isfinite, ball)):
-            add(ball[0], ball[1], 0.0, [((0.0, 0.0), self._ball_ring, self.ball.centre_height, 'red')])
+            objs.append((ball[0], ball[1], 0.0, self._ball_template))
         for rid, p in enumerate(home):
             if p.active:
-                add(p.x, p.y, p.theta, self._home_discs[rid % len(self._home_discs)])
+                objs.append((p.x, p.y, p.theta, self._home_templates[rid % len(self._home_templates)]))
         for p in opponents:
             if p.active:
-                add(p.x, p.y, p.theta, self._opp_discs)
-
+                objs.append((p.x, p.y, p.theta, self._opp_template))
         img = self._background.copy()
-        if count:
-            uv = self._pinhole.project(np.concatenate(pts))
-            fixed = np.round(uv * (1 << SHIFT)).astype(np.int32)
-            for name in self._layers:
-                if spans[name]:
-                    polys = [fixed[a:b].reshape(-1, 1, 2) for a, b in spans[name]]
+        if objs:
+            # Every outline point of every object, placed and projected in one go.
+            counts = [len(t[0]) for *_, t in objs]
+            local = np.concatenate([t[0] for *_, t in objs])
+            pose = np.repeat(np.array([(x, y, math.cos(th), math.sin(th)) for x, y, th, _ in objs]),
+                             counts, axis=0)
+            pts = np.empty((len(local), 3))
+            pts[:, 0] = pose[:, 0] + pose[:, 2] * local[:, 0] - pose[:, 3] * local[:, 1]
+            pts[:, 1] = pose[:, 1] + pose[:, 3] * local[:, 0] + pose[:, 2] * local[:, 1]
+            pts[:, 2] = np.concatenate([t[1] for *_, t in objs])
+            uv = self._pinhole.project(pts)
+            fixed = np.round(uv * (1 << SHIFT)).astype(np.int32).reshape(-1, 1, 2)
+            layers: list[list[np.ndarray]] = [[] for _ in self._layers]
+            offset = 0
+            for (*_, t), n in zip(objs, counts):
+                for layer, a, b in t[2]:
+                    layers[layer].append(fixed[offset + a:offset + b])
+                offset += n
+            for name, polys in zip(self._layers, layers):
+                if polys:
                     cv2.fillPoly(img, polys, self._paint[name], cv2.LINE_AA, SHIFT)
         return self._finish(img)
 

@@ -1,0 +1,121 @@
+"""Simulator render (and physics) speed.
+
+    .venv/bin/python bench/bench_render.py [--quick]
+
+Times Renderer.render() on a playing world (chasers, the ball and six robots moving) for a
+few camera set-ups. The reference, measured in the same run on the same frames, is a naive
+renderer of the same scene: the static field redrawn every frame and fresh Gaussian noise
+drawn every frame (what the pre-rendered background and pre-computed noise save). The
+issue's target is under 1.5 ms at 320x240 with noise. The physics row compares one 40 ms
+world step with the 40 ms it simulates (the ratio is the fraction of real time it takes).
+"""
+from __future__ import annotations
+
+import statistics
+import sys
+import time
+
+import numpy as np
+
+
+from soccer_msgs_py.camera import CameraModel
+from soccer_sim.render import Renderer
+from soccer_sim.world import SimConfig, SimWorld
+
+TARGET_MS = 1.5
+
+
+def _worlds(n: int) -> list[SimWorld]:
+    """n snapshots of a game in play (rendering reads only the poses)."""
+    w = SimWorld(SimConfig(seed=1, opponent='chasers'))
+    out = []
+    for i in range(n):
+        for k in range(3):
+            w.receive_frame(k, (8, 7, 9, 4)[(i // 10 + k) % 4], 7)
+        w.step(0.04)
+        out.append((w.home_poses(), w.opponent_poses(), w.ball_position))
+    return out
+
+
+class NaiveRenderer(Renderer):
+    """The same drawing, without the savings: background redrawn, noise drawn, every frame."""
+
+    def render_poses(self, home, opponents, ball):
+        self._background = self._draw_background()
+        noise, self._noise = self._noise, []
+        img = super().render_poses(home, opponents, ball)
+        self._noise = noise
+        if self.noise > 0:
+            n = self._rng.normal(0.0, self.noise, img.shape)
+            img = np.clip(img + n, 0, 255).astype(np.uint8)
+        return img
+
+
+def _time_ms(r: Renderer, states, rounds: int, clock=time.perf_counter) -> float:
+    best = []
+    for _ in range(rounds):
+        t0 = clock()
+        for h, o, b in states:
+            r.render_poses(h, o, b)
+        best.append((clock() - t0) / len(states) * 1000.0)
+    return statistics.median(best)
+
+
+def run(quick: bool = False) -> list[dict]:
+    frames = 50 if quick else 200
+    rounds = 3 if quick else 9
+    states = _worlds(frames)
+    setups = [
+        ('320x240 noise 2 (default)', CameraModel.default(320, 240), {'noise': 2.0}),
+        ('320x240 no noise', CameraModel.default(320, 240), {'noise': 0.0}),
+        ('320x240 noise+distortion+blur', CameraModel.default(320, 240, distortion=(-0.2, 0.04, 0, 0, 0)),
+         {'noise': 2.0, 'blur': 0.8}),
+        ('640x480 noise 2', CameraModel.default(640, 480), {'noise': 2.0}),
+    ]
+    # Rounds interleave the set-ups so that a machine shared with others loads them alike.
+    fast = [Renderer(cam, **kw) for _, cam, kw in setups]
+    naive = [NaiveRenderer(cam, **kw) for _, cam, kw in setups]
+    t_fast = [[] for _ in setups]
+    t_naive = [[] for _ in setups]
+    few = states[:10]
+    for _ in range(rounds):
+        for i in range(len(setups)):
+            t_fast[i].append(_time_ms(fast[i], states, 1))
+            t_naive[i].append(_time_ms(naive[i], few, 1))
+    rows = []
+    for i, (name, _, _) in enumerate(setups):
+        f, n = statistics.median(t_fast[i]), statistics.median(t_naive[i])
+        rows.append({'benchmark': 'render', 'figure': name, 'value': round(f, 4), 'unit': 'ms/frame',
+                     'reference': round(n, 4), 'ratio': round(f / n, 4)})
+    rows.append({'benchmark': 'render', 'figure': '320x240 default vs 1.5 ms target',
+                 'value': rows[0]['value'], 'unit': 'ms/frame', 'reference': TARGET_MS,
+                 'ratio': round(rows[0]['value'] / TARGET_MS, 4)})
+    # CPU time of this process: what the frame costs, less sensitive to other loads.
+    cpu = _time_ms(fast[0], states, rounds, time.process_time)
+    rows.append({'benchmark': 'render', 'figure': '320x240 default, CPU time vs 1.5 ms target',
+                 'value': round(cpu, 4), 'unit': 'ms/frame', 'reference': TARGET_MS,
+                 'ratio': round(cpu / TARGET_MS, 4)})
+    w = SimWorld(SimConfig(seed=1, opponent='chasers'))
+    n = 100 if quick else 750
+    t0 = time.perf_counter()
+    for i in range(n):
+        w.receive_frame(i % 3, 8, 6)
+        w.step(0.04)
+    step_ms = (time.perf_counter() - t0) / n * 1000.0
+    rows.append({'benchmark': 'physics', 'figure': 'SimWorld.step(0.04), chasers (8 substeps)',
+                 'value': round(step_ms, 4), 'unit': 'ms/frame', 'reference': 40.0,
+                 'ratio': round(step_ms / 40.0, 4)})
+    return rows
+
+
+def main() -> None:
+    quick = '--quick' in sys.argv
+    rows = run(quick)
+    print(f'{"benchmark":10} {"figure":44} {"value":>10} {"unit":9} {"reference":>10} {"ratio":>8}')
+    for r in rows:
+        print(f'{r["benchmark"]:10} {r["figure"]:44} {r["value"]:10.4f} {r["unit"]:9} '
+              f'{r["reference"]:10.4f} {r["ratio"]:8.4f}')
+
+
+if __name__ == '__main__':
+    main()
