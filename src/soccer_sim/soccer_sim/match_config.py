@@ -20,6 +20,11 @@ from .match_supervisor import ChildSpec
 BIN = Path(sys.executable).parent
 DEFAULT_RF_PORT = 7424  # INTERFACES.md: the simulator's receiver, 127.0.0.1:7424
 ROBOT_IDS = (0, 1, 2)
+# How long the RF bridge repeats a command before it sends stop frames (its `max_age`). The
+# issue: a node that dies must leave every robot stopped within 150 ms. The bridge needs up
+# to 10 ms (its tick) to notice and 3 x 25 ms (three robots' stop frames at 2400 baud) to
+# stop all, so 150 - 10 - 75 = 65 ms; 60 ms still spans one late image at 25 Hz (40 ms).
+BRIDGE_MAX_AGE_S = 0.06
 
 
 @dataclass
@@ -91,7 +96,7 @@ def node_parameters(cfg: MatchConfig, rf_port: int) -> dict[str, dict[str, Any]]
         'vision': {'use_sim_time': sim_time},
         'planner': {'use_sim_time': sim_time},
         'strategy': {'use_sim_time': sim_time},
-        'rf_bridge': {'use_sim_time': sim_time, 'port': port},
+        'rf_bridge': {'use_sim_time': sim_time, 'port': port, 'max_age': BRIDGE_MAX_AGE_S},
     }
     if cfg.hardware:
         del params['sim']

@@ -38,7 +38,14 @@ class RunConfig:
     record: str | None = None        # rosbag2 directory, recorded in-process
     domain: int | None = None        # None: a free one
     frame_timeout: float = 10.0      # wall seconds the stack may take to answer one frame
-    executor: str = 'single'         # 'single' (SingleThreadedExecutor) or 'events'
+    # 'events' (rclpy's EventsExecutor: no wait set rebuilt per spin, ~3x less overhead here,
+    # and seeded runs repeat exactly) or 'single' (SingleThreadedExecutor).
+    executor: str = 'events'
+    # The frame's 40 ms is played in this many slices, the stack spun between them, so that
+    # the RF bridge's 10 ms timer runs at its own pace on sim time as it does in real time
+    # (its pacing and the stop of robots whose commands went stale are then not quantised
+    # to 40 ms). 1 = one slice per frame.
+    substeps: int = 4
     extra_parameters: dict[str, dict[str, Any]] = field(default_factory=dict)
     profile: bool = True             # time every node's callbacks
 
@@ -97,6 +104,8 @@ class LockstepMatch:
         self.params = node_parameters(mcfg, self.rf_port)
         self.params['sim']['lockstep'] = True
         self.params['sim'].pop('real_time_factor', None)
+        # /clock once per slice is all the nodes need (fewer clock callbacks per frame).
+        self.params['sim']['clock_period'] = FRAME_S / max(1, cfg.substeps)
         for name, extra in cfg.extra_parameters.items():
             self.params.setdefault(name, {}).update(extra)
         self.nodes: dict[str, Any] = {}
@@ -161,6 +170,7 @@ class LockstepMatch:
         """Simulates one frame and spins until the stack has answered it; False on timeout."""
         n_truth = len(self.observer.truth_stamps)
         t0 = time.perf_counter()
+        self._play_slices()
         self.sim.step_frame()
         t1 = time.perf_counter()
         self.step_seconds += t1 - t0
@@ -179,6 +189,26 @@ class LockstepMatch:
         for _ in range(3):
             self.executor.spin_once(timeout_sec=0.0)
         return answered
+
+    def _play_slices(self) -> None:
+        """All but the last slice of the next frame, spinning until the bridge saw each."""
+        n = max(1, self.cfg.substeps)
+        if n == 1:
+            return
+        advance = getattr(self.sim, 'advance_to_ns', None) or getattr(self.sim, '_advance_to')
+        w = self.sim_world()
+        t0 = w.time_ns
+        frame_ns = int(round(FRAME_S * 1e9))
+        bridge = self.nodes.get('rf_bridge')
+        for j in range(1, n):
+            t = t0 + frame_ns * j // n
+            ts = time.perf_counter()
+            advance(t)
+            self.step_seconds += time.perf_counter() - ts
+            if bridge is not None:
+                self._spin_until(lambda: bridge.get_clock().now().nanoseconds >= t)
+            for _ in range(2):  # the timer that the new time made due
+                self.executor.spin_once(timeout_sec=0.0)
 
     def _spin_until(self, cond: Callable[[], bool]) -> bool:
         end = time.perf_counter() + self.cfg.frame_timeout
