@@ -117,6 +117,7 @@ class SimNode(Node):
         self._pub_score = self.create_publisher(UInt8MultiArray, topics.GAME_SCORE, LATCHED)
         self._pub_pose = self.create_publisher(PoseStamped, topics.CAMERA_POSE, LATCHED)
         self._pub_pose.publish(camera_pose_msg(self.camera, ns_to_stamp(0)))
+        self._info = camera_to_info(self.camera, ns_to_stamp(0))
         self._publish_clock()
         self._publish_score()
 
@@ -183,7 +184,8 @@ class SimNode(Node):
         self._next_frame_ns = w.time_ns + self._frame_ns
         rgb = self.renderer.render(w)
         self._pub_image.publish(image_to_msg(rgb, stamp))
-        self._pub_info.publish(camera_to_info(self.camera, stamp))
+        self._info.header.stamp = stamp    # built once: constructing CameraInfo is slow
+        self._pub_info.publish(self._info)
         bx, by = w.ball_position
         poses = [pose_from_xy_yaw(bx, by, 0.0)]
         poses += [pose_from_xy_yaw(r.x, r.y, r.theta) for r in w.home_poses()]

@@ -390,51 +390,53 @@ class SimWorld:
         keeper.target = self._wheel_targets(keeper, f.half_length - rr - 0.02, gy, vmax,
                                             face=math.pi / 2)
         # Push the ball toward the home goal (at -x); come from behind it, around it if needed.
+        # (Plain floats: this runs every physics step and small numpy arrays are slow.)
         gx = -f.half_length - 0.05
-        d = np.array([gx - bx, -by])
-        d /= max(1e-9, float(np.hypot(*d)))
+        dx, dy = gx - bx, -by
+        n = max(1e-9, math.hypot(dx, dy))
+        dx, dy = dx / n, dy / n
+        nx, ny = -dy, dx                        # the push direction's left normal
+        push_angle = math.atan2(dy, dx)
         standoff = rr + br + 0.02
-        ball = np.array([bx, by])
-        behind = ball - d * standoff
+        hx, hy = bx - dx * standoff, by - dy * standoff   # the spot behind the ball
         # The one nearer the spot behind the ball attacks; the other follows up beside it (two
         # robots aiming at one spot only block each other).
-        dist = [float(np.hypot(*(np.array(self.opponents[k].body.position) - behind))) for k in (1, 2)]
+        dist = [math.hypot(self.opponents[k].body.position[0] - hx,
+                           self.opponents[k].body.position[1] - hy) for k in (1, 2)]
         attacker = 1 if dist[0] <= dist[1] else 2
         for k in (1, 2):
             r = self.opponents[k]
-            jit = self._chaser[k]
-            if now >= jit.until:  # a little seeded hesitation so seeds give different games
-                jit.until = now + 0.5
-                jit.offset = tuple(self._rng.normal(0.0, 0.01, 2))
+            st = self._chaser[k]
+            if now >= st.until:  # a little seeded hesitation so seeds give different games
+                st.until = now + 0.5
+                st.offset = tuple(float(v) for v in self._rng.normal(0.0, 0.01, 2))
             px, py = r.body.position
-            rel = np.array([px - bx, py - by])
-            along = float(rel @ d)              # < 0: robot is behind the ball
-            lateral = float(rel[0] * -d[1] + rel[1] * d[0])
+            rx, ry = px - bx, py - by
+            along = rx * dx + ry * dy               # < 0: robot is behind the ball
+            lateral = rx * nx + ry * ny
             side = 1.0 if lateral >= 0 else -1.0
-            normal = np.array([-d[1], d[0]])
-            heading = float(r.body.angle)
-            aligned = abs(math.cos(heading - math.atan2(d[1], d[0]))) > 0.95  # either end on
+            aligned = abs(math.cos(r.body.angle - push_angle)) > 0.95  # either end on
             face = None
             # Push once lined up behind the ball; keep pushing while it stays in front.
-            if k == attacker and jit.pushing:
-                jit.pushing = along < -0.3 * rr and abs(lateral) < 0.05
+            if k == attacker and st.pushing:
+                st.pushing = along < -0.3 * rr and abs(lateral) < 0.05
             elif k == attacker:
-                jit.pushing = along < -0.5 * rr and abs(lateral) < 0.025 and aligned
+                st.pushing = along < -0.5 * rr and abs(lateral) < 0.025 and aligned
             else:
-                jit.pushing = False
+                st.pushing = False
             if k != attacker:
-                t = ball - d * 0.25 + normal * side * 0.15
-            elif jit.pushing:
-                t = ball + d * 0.15                 # lined up: drive through the ball
-            elif along > -rr:
-                t = behind + normal * side * standoff   # ahead of it: go round on our side
+                tx, ty = bx - dx * 0.25 + nx * side * 0.15, by - dy * 0.25 + ny * side * 0.15
+            elif st.pushing:
+                tx, ty = bx + dx * 0.15, by + dy * 0.15      # lined up: drive through the ball
+            elif along > -rr:                                 # ahead of it: round on our side
+                tx, ty = hx + nx * side * standoff, hy + ny * side * standoff
             else:
-                t, face = behind, math.atan2(d[1], d[0])   # get behind it, turn to push
-            if not jit.pushing:
-                t = t + np.array(jit.offset)
+                tx, ty, face = hx, hy, push_angle             # get behind it, turn to push
+            if not st.pushing:
+                tx, ty = tx + st.offset[0], ty + st.offset[1]
             lim = rr + 0.005
-            ty = max(-f.half_width + lim, min(f.half_width - lim, float(t[1])))
+            ty = max(-f.half_width + lim, min(f.half_width - lim, ty))
             # Targets stay on the field, or in a goal when in line with its mouth.
             xlim = f.half_length - lim + (f.goal_depth if abs(ty) < f.goal_width / 2 - lim else 0.0)
-            tx = max(-xlim, min(xlim, float(t[0])))
+            tx = max(-xlim, min(xlim, tx))
             r.target = self._wheel_targets(r, tx, ty, vmax, face=face, tol=0.01)
