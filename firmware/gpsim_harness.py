@@ -85,12 +85,17 @@ class Result:
 
 
 class Session:
-    def __init__(self, cod: pathlib.Path = DEFAULT_COD, robot: int | None = None) -> None:
+    def __init__(self, cod: pathlib.Path = DEFAULT_COD, robot: int | None = None,
+                 drive_rx: bool = True) -> None:
         """robot: the DIP switch on RB0..RB1, both pins driven to its bits (RB0 = bit 0).
-        None drives both high: 3, the setting that accepts no frame."""
+        None drives both high: 3, the setting that accepts no frame.
+        drive_rx=False leaves RC7 to the test's own setup() (e.g. gpsim's usart module)."""
+        self.drive_rx = drive_rx
         self.cod = pathlib.Path(cod)
         self.robot = 3 if robot is None else robot
         self._switch_later: tuple[int, int] | None = None
+        self._setup: list[str] = []
+        self._commands: dict[int, list[str]] = {}   # sample index -> commands run before it
         self._edges: list[tuple[int, int]] = []   # (cycle, level) on RC7, idle high
         self._line_free = 0                       # first cycle after the last byte sent
         self._samples: list[tuple[int, tuple[str, ...]]] = []
@@ -141,6 +146,15 @@ class Session:
         self._samples.append((int(cycle), tuple(regs)))
         return len(self._samples) - 1
 
+    def setup(self, *commands: str) -> None:
+        """Extra gpsim commands after loading (e.g. modules and nodes of a test's own)."""
+        self._setup += commands
+
+    def command_at(self, cycle: int, *commands: str) -> None:
+        """Runs gpsim commands when the simulation reaches `cycle` (in time order with samples)."""
+        k = self.sample(cycle, ())
+        self._commands[k] = list(commands)
+
     def set_switch(self, cycle: int, robot: int) -> None:
         """Moves the DIP switch to `robot` at `cycle` (the firmware reads it only at reset)."""
         self._switch_later = (int(cycle), robot)
@@ -155,7 +169,10 @@ class Session:
     # ---- the gpsim script
     def script(self, workdir: pathlib.Path) -> str:
         lines = [f'load s {self.cod}', f'frequency {FOSC_HZ}', 'module library libgpsim_modules']
-        if self._edges:
+        if not self.drive_rx:
+            if self._edges:
+                raise ValueError('bytes queued but drive_rx is False')
+        elif self._edges:
             data = ',\n'.join(f'{c}, {v}' for c, v in self._edges)
             lines += ['stimulus asynchronous_stimulus', 'initial_state 1', 'start_cycle 0',
                       '{ ' + data + ' }', 'name rfdata', 'end',
@@ -178,11 +195,16 @@ class Session:
             lines += [f'module load FileRecorder rec{k}', f'rec{k}.file = "p{k}.txt"',
                       f'rec{k}.digital = true',
                       f'node pinnode{k}', f'attach pinnode{k} {pin} rec{k}.pin']
+        lines += self._setup
         if self._logs:
             lines.append('log on w.log')
             lines += [f'log w {r}' for r in self._logs]
-        for cycle, regs in self._samples:
-            lines += [f'break c {cycle}', 'run', *regs]
+        now = 0       # gpsim starts at cycle 0
+        for k, (cycle, regs) in enumerate(self._samples):
+            if cycle > now:   # a cycle break at the cycle it is already at would never fire
+                lines += [f'break c {cycle}', 'run']
+                now = cycle
+            lines += [*self._commands.get(k, []), *regs]
         # gpsim does not flush its files on quit: close them by switching the recorders to
         # spare files and turning the log off.
         lines += [f'rec{k}.file = "z{k}.txt"' for k in range(len(self._pins))]
@@ -191,7 +213,7 @@ class Session:
         lines += [f'symbol harness_end = "{END_MARKER}"', 'harness_end', 'quit', '']
         return '\n'.join(lines)
 
-    def run(self, timeout: float = 240.0) -> Result:
+    def run(self, timeout: float = 120.0) -> Result:
         with tempfile.TemporaryDirectory(prefix='gpsim-') as tmp:
             work = pathlib.Path(tmp)
             (work / 'run.stc').write_text(self.script(work))

@@ -326,3 +326,23 @@ def test_robot_number_is_read_at_start_only(cod):
     assert r.samples[0]['portb'] & 0x03 == 2          # the pins did change
     assert r.samples[1]['my_robot'] == 1 and r.samples[1]['frames_ok'] == 1
     assert gh.check_motors(r.samples[1], 6, 6) is None
+
+
+def test_bytes_from_gpsim_usart_module(cod):
+    """The same frames sent by gpsim's own USART model at 2400 baud (not the harness's
+    waveform): the firmware's baud rate agrees with an independent UART."""
+    s = gh.Session(cod, robot=2, drive_rx=False)
+    s.setup('module load usart sender', 'sender.txbaud = 2400', 'node uartline',
+            'attach uartline portc7 sender.TXPIN')
+    frames = [(2, 9, 3), (1, 8, 8), (2, 4, 10)]
+    t = START
+    for robot, way, power in frames:
+        s.command_at(t, *[f'sender.tx = {b}' for b in rf.encode(robot, way, power)])
+        t += ms(40)
+        s.sample(t)
+    r = s.run()
+    samples = [x for x in r.samples if x]
+    assert gh.check_motors(samples[0], 10, 3) is None
+    assert gh.check_motors(samples[1], 10, 3) is None     # robot 1's frame changed nothing
+    assert gh.check_motors(samples[2], -10, 10) is None
+    assert samples[2]['frames_ok'] == 2 and samples[2]['rx_errors'] == 0
