@@ -118,3 +118,18 @@ def test_on_the_simulators_images():
                     heads.append(abs(math.degrees(math.remainder(got.theta - t.theta, 2 * math.pi))))
         assert seen >= 0.995 * total
         assert np.median(errs) <= TARGETS[size][0] / 1000 and np.median(heads) <= TARGETS[size][1]
+
+
+def test_robot_0_with_blurred_twin_patches_at_low_resolution():
+    # At 320x240 robot 0's two yellow front patches are 2.9 px apart: blur joins them.
+    cam, ren, pipe = _pipe()
+    found = 0
+    for k, th in enumerate(np.linspace(-math.pi, math.pi, 24, endpoint=False)):
+        s = Scene(home={0: (-0.3 + 0.025 * k, 0.2 - 0.02 * k, float(th))}, balls=[(0.6, -0.5)])
+        res = pipe.process(ren.render(s, blur=1.0, noise=3.0, rng=np.random.default_rng(k)))
+        r = res.home[0]
+        if r.active and math.hypot(r.x - s.home[0][0], r.y - s.home[0][1]) < 0.003 and \
+                abs(math.remainder(r.theta - th, 2 * math.pi)) < math.radians(3):
+            found += 1
+        assert res.opponents == []
+    assert found == 24

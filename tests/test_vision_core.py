@@ -181,3 +181,23 @@ def test_parameters_round_trip_and_file(tmp_path):
     assert params_to_config(data['soccer_vision']['ros__parameters']) == cfg
     with pytest.raises(ValueError):
         VisionConfig(mode='nope')
+
+
+def test_split_pair_recovers_two_merged_discs():
+    from soccer_vision.blobs import split_pair
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        c = rng.uniform(20, 40, 2)
+        ang = rng.uniform(0, np.pi)
+        half = rng.uniform(2.0, 2.9)  # discs of radius 3 that touch or overlap
+        p, q = c + half * np.array([np.cos(ang), np.sin(ang)]), c - half * np.array([np.cos(ang), np.sin(ang)])
+        yy, xx = np.mgrid[0:60, 0:60]
+        mask = np.zeros((60, 60), np.uint8)
+        for z in (p, q):
+            mask[(xx - z[0]) ** 2 + (yy - z[1]) ** 2 <= 3.0 ** 2] = 3
+        runs, blobs = find_blobs(mask)
+        assert len(blobs) == 1
+        a, b = split_pair(runs, 0, blobs.run_blob)
+        got = sorted([tuple(a), tuple(b)])
+        want = sorted([tuple(p), tuple(q)])
+        assert np.allclose(got, want, atol=0.35)

@@ -146,3 +146,28 @@ def find_blobs(labels: np.ndarray, connectivity: int = 8) -> tuple[Runs, Blobs]:
     runs = run_length_encode(labels)
     a, b = neighbour_links(runs, connectivity)
     return runs, blob_stats(runs, join_runs(len(runs), a, b))
+
+
+def split_pair(runs: Runs, object_index: int, run_blob: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two equal discs merged into one blob (e.g. blurred twin patches): their two centres.
+
+    From the blob's second moments: along the major axis the variance is r^2/4 + (d/2)^2, across
+    it r^2/4, so the half distance between the centres is sqrt(var_major - var_minor).
+    """
+    k = run_blob == object_index
+    s = runs.start[k].astype(np.float64)
+    e = runs.end[k].astype(np.float64)
+    r = runs.row[k].astype(np.float64)
+    n = e - s + 1
+    sx = (s + e) * 0.5 * n
+    sxx = (e * (e + 1) * (2 * e + 1) - (s - 1) * s * (2 * s - 1)) / 6.0
+    a = n.sum()
+    mx, my = sx.sum() / a, (r * n).sum() / a
+    cxx = sxx.sum() / a - mx * mx
+    cyy = (r * r * n).sum() / a - my * my
+    cxy = (r * sx).sum() / a - mx * my
+    evals, evecs = np.linalg.eigh(np.array([[cxx, cxy], [cxy, cyy]]))
+    half = np.sqrt(max(evals[1] - evals[0], 0.0))
+    axis = evecs[:, 1]
+    c = np.array([mx, my])
+    return c + half * axis, c - half * axis

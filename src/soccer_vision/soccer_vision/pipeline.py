@@ -21,7 +21,7 @@ from soccer_msgs_py.colors import ColorId
 from soccer_msgs_py.geometry import BALL, COVER, FIELD, NUM_HOME_ROBOTS, NUM_OPPONENTS
 from soccer_msgs_py.types import Ball, RobotPose
 
-from .blobs import Blobs, find_blobs
+from .blobs import find_blobs, split_pair
 from .classify import Classifier
 from .config import VisionConfig
 from .identify import fit_pose, order_left_right, robot_id
@@ -151,6 +151,27 @@ class VisionPipeline:
         c, tot = weighted_centres(w, xs, ys, uv, radius_px + margin)
         return np.where((tot > 0)[:, None], c, uv)
 
+    def _merged_twins(self, rgb, labels, runs, blobs, kept, bi, cx, cy, xy, is_yel, r_front):
+        """Robot 0's two yellow front patches joined into one blob (blur, low resolution):
+        split it by its second moments and fit the halves as the pair."""
+        cfg = self.config
+        near = np.flatnonzero(is_yel & (r_front >= 1.3) & (r_front <= 2 * cfg.area_hi)
+                              & (np.hypot(xy[:, 0] - cx, xy[:, 1] - cy) <= cfg.window_m))
+        best = None
+        for yi in near.tolist():
+            p, q = split_pair(runs, int(kept[yi]), blobs.run_blob)
+            r_px = COVER.front_patch_diameter / 2 / self.camera.metres_per_pixel(COVER.top_height)
+            halves = self._refine(rgb, labels, np.stack([p, q]), np.full(2, ColorId.YELLOW),
+                                  np.full(2, r_px))
+            pa, pb = self.camera.pixel_to_plane(halves, COVER.top_height)
+            li, _ = order_left_right(math.degrees(math.atan2(pa[1] - cy, pa[0] - cx)),
+                                     math.degrees(math.atan2(pb[1] - cy, pb[0] - cx)))
+            left, right = (pa, pb) if li == 0 else (pb, pa)
+            _, _, th, rms = fit_pose((cx, cy), tuple(left), tuple(right), _FIT_WEIGHTS)
+            if rms <= cfg.layout_tol_m and (best is None or rms < best[0]):
+                best = (rms, RobotPose(cx, cy, th), yi, yi)
+        return best
+
     # --- the pipeline -------------------------------------------------------------------------
     def process(self, rgb: np.ndarray) -> VisionResult:
         t0 = time.perf_counter()
@@ -163,8 +184,9 @@ class VisionPipeline:
             flat = labels.reshape(-1)
             out = flat[self._outside]
             flat[self._outside] = np.where(out == ColorId.RED, out, 0)
-        _, blobs = find_blobs(labels, cfg.connectivity)
-        b = blobs.take(blobs.area >= cfg.min_blob_area)
+        runs, blobs = find_blobs(labels, cfg.connectivity)
+        kept = np.flatnonzero(blobs.area >= cfg.min_blob_area)
+        b = blobs.take(kept)
         errors: list[str] = []
 
         # where each blob is (binary centroid on its own plane) and how big it should be
@@ -258,6 +280,9 @@ class VisionPipeline:
                         # position: the blue disc's centre (INTERFACES.md), the best measured
                         # patch; heading: the rigid fit of all three patches
                         best = (rms, RobotPose(cx, cy, th), left, right)
+            if best is None:
+                best = self._merged_twins(rgb, labels, runs, blobs, kept, int(bi), cx, cy, xy,
+                                          is_yel, r_front)
             if best is None:
                 errors.append(UNKNOWN_PATTERN)
                 continue
