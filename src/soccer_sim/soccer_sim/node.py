@@ -15,12 +15,12 @@ import math
 import sys
 import time
 
+from geometry_msgs.msg import PoseArray, PoseStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
-from geometry_msgs.msg import PoseArray
 from sensor_msgs.msg import CameraInfo, Image
-from geometry_msgs.msg import PoseStamped
 from std_msgs.msg import UInt8MultiArray
 
 from soccer_msgs_py import topics
@@ -28,8 +28,6 @@ from soccer_msgs_py.camera import DEFAULT_HEIGHT, DEFAULT_RATE_HZ, CameraModel
 from soccer_msgs_py.convert import (camera_pose_msg, camera_to_info, header, image_to_msg,
                                     ns_to_stamp, pose_from_xy_yaw)
 from soccer_msgs_py.node_runner import StartupError, declare, run_node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
 from soccer_msgs_py.qos import LATCHED, SENSOR_PUB
 
 from .render import Renderer

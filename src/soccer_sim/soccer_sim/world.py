@@ -16,7 +16,7 @@ built-in policy (`idle` or `chasers`) that reads the simulator's own state.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import pymunk
