@@ -74,10 +74,11 @@ def test_front_patches_and_specks_are_not_opponents_and_half_robots_not_robots()
 
 def test_a_tilted_camera_and_another_resolution():
     # Not the default pose: 2 cm off centre, 3 degrees tilted, 800x600; still sub-mm.
-    q = (math.cos(math.radians(1.5)), math.sin(math.radians(1.5)), 0.0, 0.0)  # (x, y, z, w)
-    base = CameraModel.default(800, 600)
-    cam = base.with_pose((0.02, -0.01, 1.5), (q[0], q[1], 0.0, 0.0))
-    cam = base.with_pose((0.02, -0.01, 1.5), (0.99965732, 0.02617695, 0.0, 0.0))
+    # tilt about field y by 3 degrees, then the default looking-down orientation (1, 0, 0, 0)
+    c, sn = math.cos(math.radians(1.5)), math.sin(math.radians(1.5))
+    cam = CameraModel.default(800, 600).with_pose((0.02, -0.01, 1.5), (c, 0.0, -sn, 0.0))
+    axis = cam.rotation @ np.array([0.0, 0.0, 1.0])
+    assert math.degrees(math.acos(-axis[2])) == pytest.approx(3.0, abs=1e-6)
     ren, pipe = VisionRenderer(cam), VisionPipeline(cam)
     s = Scene(home={1: (0.3, -0.2, 0.7)}, opponents=[(-0.5, 0.3)], balls=[(0.1, 0.4)])
     res = pipe.process(ren.render(s, noise=3.0))

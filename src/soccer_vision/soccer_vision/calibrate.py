@@ -19,7 +19,6 @@ from dataclasses import replace
 import numpy as np
 
 from soccer_msgs_py.camera import CameraModel
-from soccer_msgs_py.colors import ColorId
 
 from .config import COLOR_NAMES, MODE_CHROMA, MODES, VisionConfig
 from .params import params_to_config, write_params_file
