@@ -192,34 +192,52 @@ def test_keeper_role_three_conditions():
     assert Ro.role_keeper(m.robots[0], m, {}).target[1] == pytest.approx(-FIELD.goal_width / 2)
 
 
-def test_take_corner_turns_the_ball_away_from_our_goal_then_forward_turns_when_stuck():
-    ball = (-0.6, 0.66)     # along our side wall: region 8
+@pytest.mark.parametrize('ball,push', [
+    ((-0.6, 0.66), (1.0, 0.0)),      # our side wall: up the field
+    ((0.3, -0.66), (1.0, 0.0)),      # their half, far from their corner: up the field
+    ((0.75, 0.66), (-1.0, 0.0)),     # near their corner: back out of it
+    ((0.87, 0.45), (0.0, -1.0)),     # their end wall: along it toward the goal mouth
+    ((-0.87, -0.45), (0.0, -1.0)),   # our end wall: away from our goal
+])
+def test_ball_in_corner_push_direction(ball, push):
+    m = model(ball=ball)
+    assert m.ball.region in (R.WALL_HOME, R.WALL_OPPONENT)
+    assert Ro.corner_push(m) == pytest.approx(push)
+
+
+def test_take_corner_goes_behind_faces_and_drives_along_the_wall():
+    ball = (-0.6, 0.66)
+    far = model(home=[(-0.83, 0, 0), (0.0, 0.0, 0.0), (0, 0.3, 0)], ball=ball)
+    req = Ro.role_take_corner(far.robots[1], far, {})
+    assert req.kind == B.GO_TO and req.target[0] < ball[0]            # behind it (our side)
+    assert abs(req.target[1]) <= FIELD.half_width - C.CORNER_WALL_MARGIN + 1e-9
+    behind = (ball[0] - C.CORNER_BEHIND, FIELD.half_width - C.CORNER_WALL_MARGIN)
+    side = model(home=[(-0.83, 0, 0), (behind[0], behind[1], -1.5), (0, 0.3, 0)], ball=ball)
+    assert Ro.role_take_corner(side.robots[1], side, {}).kind == B.DO_ANGLE
+    h = math.atan2(ball[1] - behind[1], ball[0] - behind[0])
+    facing = model(home=[(-0.83, 0, 0), (behind[0], behind[1], h), (0, 0.3, 0)], ball=ball)
+    req = Ro.role_take_corner(facing.robots[1], facing, {})
+    assert req.kind == B.GO_TO and req.direct and req.target[0] > ball[0] + 0.2
+
+
+def test_take_corner_turn_when_touching_then_forward_turn_when_stuck():
+    ball = (-0.6, 0.66)
     wt = WorldTracker()
-    m = wt.update(snap(home=[(-0.83, 0, 0), (-0.68, 0.64, 0.0), (0, 0.3, 0)], ball=ball))
-    assert m.ball.region == R.WALL_HOME
+    # Touching the ball from the far side (+x): Turn, sweeping it along +x.
+    m = wt.update(snap(home=[(-0.83, 0, 0), (-0.53, 0.63, 0.0), (0, 0.3, 0)], ball=ball))
     mem: dict = {}
     req = Ro.role_take_corner(m.robots[1], m, mem)
     assert req.kind == B.TURN
-    # Spinning that way moves the robot's near side along +x (away from our goal).
-    rel = (ball[0] - (-0.68), ball[1] - 0.64)
+    rel = (ball[0] - (-0.53), ball[1] - 0.63)
     tang = (-rel[1], rel[0]) if req.side == B.LEFT else (rel[1], -rel[0])
     assert tang[0] > 0
-    # Ball not moved for 2 s: face the ball, then Forward Turn.
-    m = wt.update(snap(t=C.BALL_STUCK_TIME + 0.1, home=[(-0.83, 0, 0), (-0.68, 0.64, -1.0), (0, 0.3, 0)], ball=ball))
+    # Ball not moved for 2 s: face the ball, then Forward Turn toward its side.
+    m = wt.update(snap(t=C.BALL_STUCK_TIME + 0.1, home=[(-0.83, 0, 0), (-0.53, 0.63, -1.0), (0, 0.3, 0)], ball=ball))
     assert m.ball.stuck
     assert Ro.role_take_corner(m.robots[1], m, mem).kind == B.DO_ANGLE
-    face = math.atan2(ball[1] - 0.64, ball[0] + 0.68)
-    m = wt.update(snap(t=C.BALL_STUCK_TIME + 0.2, home=[(-0.83, 0, 0), (-0.68, 0.64, face), (0, 0.3, 0)], ball=ball))
+    face = math.atan2(ball[1] - 0.63, ball[0] + 0.53)
+    m = wt.update(snap(t=C.BALL_STUCK_TIME + 0.2, home=[(-0.83, 0, 0), (-0.53, 0.63, face), (0, 0.3, 0)], ball=ball))
     assert Ro.role_take_corner(m.robots[1], m, mem).kind == B.FORWARD_TURN
-
-
-def test_take_corner_goes_behind_the_ball_first():
-    ball = (0.6, -0.66)
-    m = model(home=[(-0.83, 0, 0), (0.0, 0.0, 0.0), (0, 0.3, 0)], ball=ball)
-    req = Ro.role_take_corner(m.robots[1], m, {})
-    assert req.kind == B.GO_TO
-    # Behind means on the far side from their goal, inside the walls.
-    assert req.target[0] < ball[0] and abs(req.target[1]) <= FIELD.half_width - C.CORNER_WALL_MARGIN + 1e-9
 
 
 def test_take_enemy_target_clear_of_opponent_then_opponent_turn():

@@ -51,6 +51,8 @@ def play(seed: int, opponent: str, duration: float, keeper_id: int = 0,
         if trace is not None:
             for i, rs in out.status.robots.items():
                 trace[(rs.role, rs.behaviour)] += 1
+            if strategy.tracker.ball_tracker is not None and out.status.ball_region is not None:
+                trace[('ball region', str(out.status.ball_region))] += 3
         w.step(FRAME)
     home_goals = [g['time'] for g in w.goals if g['team'] == 'home']
     return {'seed': seed, 'opponent': opponent, 'score': list(w.score), 'goals': list(w.goals),

@@ -94,7 +94,10 @@ KEEP_AREA_HALF_WIDTH = 0.32   # ours: and this far either side of the goal's cen
 KEEPER_LINE = 0.07            # ours: the keeper moves on x = home goal line + this
 KEEPER_CLEAR_RANGE = 0.09    # ours: the keeper spins the ball away when it is this near
 KEEPER_PARALLEL = math.radians(20)  # ours: "parallel to the goal line" within this
-CORNER_WALL_MARGIN = 0.07     # ours: targets stay this far inside the walls (5.2.2.5)
+TURN_REACH = 0.12             # ours: a spinning robot hits a ball this near (centres)
+CORNER_WALL_MARGIN = 0.05     # ours: targets stay this far inside the walls (5.2.2.5)
+CORNER_BEHIND = 0.075         # ours: the Ball in Corner point this far behind the ball
+CORNER_PUSH_BACK = 0.30       # ours: within this of their end a side-wall ball goes back
 TAKE_ENEMY_BEHIND = 0.10      # ours: Take Ball target distance from the ball (5.2.2.7)
 LABEL_HYSTERESIS = 0.05      # ours: labels by side keep within this of y = 0 (5.3)
 OPPONENT_NEAR = 0.12          # ours: an opponent this near the ball (centres) takes it (5.3)

@@ -84,6 +84,8 @@ def approach_point(robot: RobotState, ball: Point, behind: Point, toward: Point)
     if dist(q, p) > 0.02:  # the side is blocked by a wall: pass on the other side
         p = (ball[0] - side * 0.14 * -u[1] - 0.04 * u[0], ball[1] - side * 0.14 * u[0] - 0.04 * u[1])
         q = clamp_inside(p)
+    if dist(q, robot.centre) < 2 * C.ARRIVE_DISTANCE or dist(q, ball) < 0.09:
+        return behind  # already there (or squeezed against a wall): go on behind the ball
     return q
 
 
@@ -229,27 +231,51 @@ def _stuck_sequence(robot: RobotState, world: WorldModel, mem: Memory, final: st
 
 
 def corner_push(world: WorldModel) -> Point:
-    """Ball in Corner (5.2.2.5): which way to send the ball: away from our goal in our half
-    (safe recovery), toward their goal in theirs (scoring)."""
-    ball = world.ball.centre
-    if world.ball.region == WALL_HOME:
-        # Along the wall up the field and a little off it, never back toward our goal.
-        return _unit((1.0, -0.4 * math.copysign(1.0, ball[1])))
-    return _unit((ENEMY_GOAL[0] - ball[0], ENEMY_GOAL[1] - ball[1]))
+    """Ball in Corner (5.2.2.5): which way to send a ball lying at a wall.
+
+    A round robot cannot get between a wall and a ball touching it, so the ball can only be
+    pushed along the wall (ours, from the geometry). Along an end wall: toward the goal mouth
+    at their end (scoring), toward the side wall at ours (safe recovery). Along a side wall:
+    up the field, unless it is near their corner, where it is pushed back toward midfield
+    (a ball pushed into a square corner cannot be got out again)."""
+    bx, by = world.ball.centre
+    hl, hw = FIELD.half_length, FIELD.half_width
+    end_gap = hl - abs(bx)
+    side_gap = hw - abs(by)
+    sy = math.copysign(1.0, by)
+    if end_gap < side_gap:  # at an end wall
+        if bx > 0:
+            return (0.0, -sy)                    # along their end wall toward the goal
+        return (0.0, sy)                          # along ours, away from our goal
+    if bx > hl - C.CORNER_PUSH_BACK:
+        return (-1.0, 0.0)
+    return (1.0, 0.0)
 
 
 def role_take_corner(robot: RobotState, world: WorldModel, mem: Memory) -> B.Request:
-    """5.2.2.5, Figures 5.16, 5.17."""
+    """5.2.2.5, Figures 5.16, 5.17: to the Ball in Corner point behind the ball, face it and
+    drive it along the wall (Go to Destination through the ball); Turn when close to the ball
+    but not placed; ball stuck for 2 s: Do Angle to face it, then Forward Turn."""
     ball = world.ball.centre
-    if world.ball.stuck and mem.get('turned'):
+    d = dist(robot.centre, ball)
+    if world.ball.stuck and (mem.get('turned') or d < C.TURN_REACH):
+        mem['turned'] = True
         return _stuck_sequence(robot, world, mem, B.FORWARD_TURN)
     mem.pop('faced', None)
     push = corner_push(world)
     toward = (ball[0] + push[0], ball[1] + push[1])
-    behind = behind_ball(ball, toward)
-    if dist(robot.centre, behind) < C.BEHIND_TOLERANCE * 1.5 or dist(robot.centre, ball) < 0.12:
+    behind = clamp_inside((ball[0] - C.CORNER_BEHIND * push[0], ball[1] - C.CORNER_BEHIND * push[1]),
+                          C.CORNER_WALL_MARGIN)
+    placed = dist(robot.centre, behind) < C.BEHIND_TOLERANCE
+    if placed or is_behind(robot, ball, toward):
+        if faces(robot, ball, C.SHOOT_ALIGN * 1.5):
+            through = clamp_inside((ball[0] + C.DRAG_AHEAD * push[0], ball[1] + C.DRAG_AHEAD * push[1]),
+                                   C.CORNER_WALL_MARGIN)
+            return B.Request(B.GO_TO, target=through, direct=True)
+        return B.Request(B.DO_ANGLE, face=B.FACE_BALL)
+    if d < C.TURN_REACH * 0.8:
+        # Touching it from the wrong side: spin so the robot's side sweeps it along `push`.
         mem['turned'] = True
-        # Spin so that the robot's side sweeps the ball along `push`.
         rel = (ball[0] - robot.centre[0], ball[1] - robot.centre[1])
         tangential_left = (-rel[1], rel[0])
         side = B.LEFT if tangential_left[0] * push[0] + tangential_left[1] * push[1] >= 0 else B.RIGHT
@@ -262,14 +288,14 @@ def role_take_enemy(robot: RobotState, world: WorldModel, mem: Memory) -> B.Requ
     opponent, clear of it), Opponent Turn; stuck: Do Angle then Forward Opponent Turn."""
     ball = world.ball.centre
     opp, _ = world.nearest_opponent_to_ball()
-    if world.ball.stuck and mem.get('turned'):
+    if world.ball.stuck and (mem.get('turned') or dist(robot.centre, ball) < C.TURN_REACH):
         return _stuck_sequence(robot, world, mem, B.FORWARD_OPPONENT_TURN)
     mem.pop('faced', None)
     if opp is None:
         opp = ENEMY_GOAL
     u = _unit((ball[0] - opp[0], ball[1] - opp[1]))
     target = clamp_inside((ball[0] + C.TAKE_ENEMY_BEHIND * u[0], ball[1] + C.TAKE_ENEMY_BEHIND * u[1]))
-    if dist(robot.centre, ball) < 0.13 or dist(robot.centre, target) < C.BEHIND_TOLERANCE:
+    if dist(robot.centre, ball) < C.TURN_REACH or dist(robot.centre, target) < C.BEHIND_TOLERANCE:
         mem['turned'] = True
         return B.Request(B.OPPONENT_TURN)
     return B.Request(B.GO_TO, target=target)
