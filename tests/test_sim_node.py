@@ -232,3 +232,18 @@ def test_soccer_sim_that_cannot_start_says_why_in_one_line(ros_domain, args, wha
     assert rc != 0
     lines = [l for l in err.splitlines() if l.strip()]
     assert len(lines) == 1 and 'cannot start' in lines[0] and what in lines[0], err
+
+
+def test_advance_to_ns_slices_a_frame_and_publishes_frames_it_reaches(lockstep):
+    sim, probe, ex = lockstep
+    sim.advance_to_ns(10_000_000)            # a slice: clock only
+    sim.advance_to_ns(30_000_000)
+    assert sim.world.time_ns == 30_000_000 and sim.frames == 0
+    sim.step_frame()                         # the rest of the frame, then the image
+    assert sim.world.time_ns == 40_000_000 and sim.frames == 1
+    sim.advance_to_ns(125_000_000)           # passes two frame times: both images published
+    assert sim.frames == 3 and sim.world.time_ns == 125_000_000
+    assert spin_until(ex, lambda: len(probe.got['truth']) >= 3 and len(probe.got['clock']) >= 25, 30.0)
+    assert [stamp_to_ns(m.header.stamp) for m in probe.got['truth']] == [40_000_000, 80_000_000, 120_000_000]
+    clocks = [stamp_to_ns(m.clock) for m in probe.got['clock']]
+    assert clocks == sorted(clocks) and clocks[-1] == 125_000_000

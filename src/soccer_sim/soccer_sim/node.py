@@ -139,6 +139,15 @@ class SimNode(Node):
         self._advance_to(self._next_frame_ns)
         self._publish_frame()
 
+    def advance_to_ns(self, t_ns: int) -> None:
+        """Advances sim time to t_ns (for a runner that slices frames): /clock every
+        clock_period, and a camera frame at every frame time reached on the way."""
+        while self.world.time_ns < t_ns:
+            if t_ns >= self._next_frame_ns:
+                self.step_frame()
+            else:
+                self._advance_to(t_ns)
+
     def _tick(self) -> None:
         """Wall-driven loop: catch sim time up with the wall clock times real_time_factor."""
         now = time.monotonic()
@@ -152,12 +161,7 @@ class SimNode(Node):
             target = self.world.time_ns + int(MAX_LAG_S * 1e9)
             self._wall0 = now
             self._sim0_ns = target
-        while self.world.time_ns < target:
-            if target >= self._next_frame_ns:
-                self._advance_to(self._next_frame_ns)
-                self._publish_frame()
-            else:
-                self._advance_to(target)
+        self.advance_to_ns(target)
 
     def _advance_to(self, t_ns: int) -> None:
         """Steps the world to t_ns in clock periods, applying RF frames at their arrival time."""
