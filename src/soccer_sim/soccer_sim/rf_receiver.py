@@ -15,6 +15,7 @@ bytes already received from a client that dropped are still played out (they wer
 """
 from __future__ import annotations
 
+import select
 import socket
 from collections import deque
 from dataclasses import dataclass
@@ -98,20 +99,26 @@ class RfServer:
     def poll(self, now: float) -> int:
         """Accepts new clients and reads every socket without blocking; returns bytes read."""
         n = 0
-        while True:
-            try:
-                sock, addr = self._listen.accept()
-            except (BlockingIOError, InterruptedError):
-                break
-            sock.setblocking(False)
-            try:
-                sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-            except OSError:
-                pass
-            self._clients.append(_Client(sock, f'{addr[0]}:{addr[1]}', VirtualLine(self.byte_time)))
-            self.connections_total += 1
+        # One select() finds what is ready: cheaper than failing accept()/recv() calls.
+        socks = [c.sock for c in self._clients if c.sock is not None]
+        ready, _, _ = select.select([self._listen] + socks, [], [], 0.0)
+        if self._listen in ready:
+            while True:
+                try:
+                    sock, addr = self._listen.accept()
+                except (BlockingIOError, InterruptedError):
+                    break
+                sock.setblocking(False)
+                try:
+                    sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+                except OSError:
+                    pass
+                client = _Client(sock, f'{addr[0]}:{addr[1]}', VirtualLine(self.byte_time))
+                self._clients.append(client)
+                self.connections_total += 1
+                ready.append(sock)   # it may have sent already
         for c in self._clients:
-            while c.sock is not None:
+            while c.sock is not None and c.sock in ready:
                 try:
                     data = c.sock.recv(65536)
                 except (BlockingIOError, InterruptedError):
