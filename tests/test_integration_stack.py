@@ -197,8 +197,7 @@ def _stop_delay_after_kill(m: LockstepMatch, name: str, max_frames: int = 25) ->
     m.remove_node(name)
     try:
         for _ in range(max_frames):
-            m.sim.step_frame()
-            m.spin_for(0.05)
+            m.step(wait=False)
             if stopped_at:
                 break
     finally:

@@ -166,8 +166,12 @@ class LockstepMatch:
     def sim_world(self) -> Any:
         return getattr(self.sim, 'world')
 
-    def step(self) -> bool:
-        """Simulates one frame and spins until the stack has answered it; False on timeout."""
+    def step(self, wait: bool = True) -> bool:
+        """Simulates one frame and spins until the stack has answered it; False on timeout.
+
+        wait=False: only until the frame's own messages are out (a stack missing a node
+        would never answer).
+        """
         n_truth = len(self.observer.truth_stamps)
         t0 = time.perf_counter()
         self._play_slices()
@@ -178,6 +182,9 @@ class LockstepMatch:
         # The image's stamp, from the ground truth published with it.
         obs = self.observer
         answered = self._spin_until(lambda: len(obs.truth_stamps) > n_truth)
+        if not wait:
+            self.spin_for(0.02)
+            return answered
         if answered:
             stamp_ns = obs.truth_stamps[-1]
             answered = self._spin_until(lambda: obs.strategy_answered(stamp_ns))
