@@ -215,7 +215,9 @@ def run(quick: bool = False, seconds: float | None = None, compression: str = 'z
         {'benchmark': name, 'figure': 'messages dropped (published - recorded)',
          'value': n_pub - n_rec, 'unit': 'messages', 'reference': n_pub - n_ref,
          'ratio': None, 'published': n_pub, 'images': published['counts']['/camera/image_raw'],
-         'seconds': published['seconds']},
+         'seconds': published['seconds'],
+         'dropped': {t: c - recorded.get(t, 0) for t, c in published['counts'].items()
+                     if c != recorded.get(t, 0)}},
         {'benchmark': name, 'figure': 'recorder CPU (reference: raw subscriber only)',
          'value': round(cpu_rec, 1), 'unit': '% of one core', 'reference': round(cpu_ref, 1),
          'ratio': round(cpu_rec / cpu_ref, 2) if cpu_ref > 0 else None},
@@ -241,6 +243,7 @@ def main() -> None:
     for row in rows:
         print(f'{row["benchmark"]:<22} {row["figure"]:<50} {row["value"]!s:>9} {row["unit"]:<14} '
               f'{row["reference"]!s:>9} {row["ratio"]!s:>6}')
+    print(f'dropped per topic: {rows[0]["dropped"] or "none"}')
     print(f'published messages: {rows[0]["published"]} ({rows[0]["images"]} images, '
           f'{rows[0]["images"] / rows[0]["seconds"]:.2f} Hz); machine: {os.cpu_count()} cores')
 

@@ -212,8 +212,10 @@ def test_hard_kill_loses_only_the_open_chunk_and_recover_gets_the_rest(tmp_path)
     p.wait(timeout=30)
     with pytest.raises(RecordingError, match='recover'):
         BagReader(bag)
-    dst, n = recover(bag)
-    assert n == 500
+    rec = subprocess.run([str(Path(PY).parent / 'soccer-record'), '--recover', str(bag)],
+                         capture_output=True, text=True, timeout=60)
+    assert rec.returncode == 0 and 'recovered 500 messages' in rec.stderr, rec.stderr
+    dst = bag.with_name('bag-recovered')
     got = [int.from_bytes(deserialize_message(m.data, UInt8MultiArray).data, 'little')
            for m in BagReader(dst).messages()]
     assert got == list(range(500))
@@ -383,3 +385,27 @@ def test_render_image_source_one_frame_per_image(tmp_path):
     assert count_video_frames(out) == 7
     with pytest.raises(RecordingError, match='no topic /vision/debug_image'):
         render(bag, tmp_path / 'x.mp4', source='/vision/debug_image', progress=False)
+
+
+# --- regression comparison ------------------------------------------------------------------
+def test_regression_compare_finds_differences_and_missing(tmp_path):
+    from soccer_msgs_py.recording.regression import compare
+
+    def balls(values):
+        out = []
+        for k, x in values:
+            m = PointStamped()
+            m.header.stamp = sec_to_stamp(k * 0.04)
+            m.point.x, m.point.y = x, float('nan')
+            out.append(('/vision/ball', 10**9 + k * 40_000_000 + 7, m))
+        return out
+    write_bag(tmp_path / 'old', balls([(k, 0.1 * k) for k in range(10)]))
+    # Received at other times (pairing is by stamp), frame 3 missing, frame 6 different.
+    new = [(k, 0.1 * k + (0.5 if k == 6 else 0.0)) for k in range(10) if k != 3]
+    write_bag(tmp_path / 'new', [(t, ns + 12345, m) for t, ns, m in balls(new)])
+    write_bag(tmp_path / 'same', balls([(k, 0.1 * k) for k in range(10)]))
+    (d,) = compare(str(tmp_path / 'old'), str(tmp_path / 'new'), ['/vision/ball'])
+    assert (d.compared, d.only_old, d.only_new) == (9, 1, 0)
+    assert d.different == [pytest.approx(6 * 0.04)] and not d.ok
+    (same,) = compare(str(tmp_path / 'old'), str(tmp_path / 'same'), ['/vision/ball'])
+    assert same.ok and same.compared == 10  # NaN equals NaN

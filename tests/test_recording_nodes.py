@@ -233,6 +233,39 @@ def test_signal_mid_run_leaves_a_complete_readable_file(ros_context, ros_domain,
         assert sum(1 for _ in make_reader(f).iter_messages()) == r.message_count
 
 
+# --- full disk -------------------------------------------------------------------------------
+def _file_size_limit() -> None:
+    import resource
+    signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # stays ignored across exec
+    resource.setrlimit(resource.RLIMIT_FSIZE, (3 * 2**20, 3 * 2**20))
+
+
+def test_full_disk_stops_recorder_with_one_line_and_readable_file(ros_context, ros_domain,
+                                                                  tmp_path):
+    """The recorder may not grow a file past 3 MB (writes fail as on a full disk)."""
+    h = Harness(ros_context)
+    pub = h.node.create_publisher(Image, '/camera/image_raw', DEEP)
+    bag = tmp_path / 'bag'
+    rec = subprocess.Popen([str(BIN / 'soccer-record'), '-o', str(bag)], env=node_env(ros_domain),
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                           preexec_fn=_file_size_limit)
+    assert h.wait_subscribed([pub]), finish(rec)
+    k = 0
+    while rec.poll() is None and k < 3000:  # 57 kB of noise per image: 3 MB is ~55 images
+        pub.publish(image(k))
+        k += 1
+        h.spin_for(0.04)
+    rc, _, err = finish(rec, sig=None)
+    lines = [ln for ln in err.splitlines() if ln.startswith('soccer-record:')]
+    assert rc == 1 and 'Traceback' not in err, err
+    assert 'disk full' in lines[0] and 'readable' in lines[0], err
+    r = BagReader(bag)
+    seqs = [seq_of(deserialize_message(m.data, Image).header.stamp)
+            for m in r.messages(['/camera/image_raw'])]
+    assert len(seqs) >= 10 and seqs == list(range(len(seqs)))
+    assert r.message_count == len(list(r.messages()))
+
+
 # --- replay errors --------------------------------------------------------------------------
 def _one_line_error(p: subprocess.Popen) -> str:
     rc, _, err = finish(p, sig=None, timeout=60)

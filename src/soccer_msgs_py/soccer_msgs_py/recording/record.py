@@ -9,8 +9,11 @@ in its own process; `close()` ends the file.
 from __future__ import annotations
 
 import argparse
+import os
+import queue
 import signal
 import sys
+import threading
 import time
 from pathlib import Path
 from typing import Callable, Sequence
@@ -35,8 +38,11 @@ class Recorder:
 
     node: any rclpy node (its clock stamps the messages at reception, so use_sim_time gives
     simulated reception times). topics None = every topic on the graph, checked every
-    `discovery_period` s. `on_error(message)` is called once when writing fails (disk full);
-    the recording is then already closed and readable.
+    `discovery_period` s. `on_error(message)` is called once, from the writer thread, when
+    writing fails (disk full); the recording is then already closed and readable.
+
+    Callbacks only stamp and queue the bytes; one writer thread compresses and writes, so a
+    slow chunk never holds up the executor (and with it the DDS acknowledgements).
     """
 
     def __init__(self, node, out_dir: str | Path, topics: Sequence[str] | None = None,
@@ -67,6 +73,12 @@ class Recorder:
         self.received: dict[str, int] = {}
         self._subs: dict[str, object] = {}
         self._skipped: set[str] = set()
+        self._q: queue.SimpleQueue = queue.SimpleQueue()
+        self._stopped = False
+        self.max_backlog = 0  # most messages waiting for the writer thread at once
+        self._thread = threading.Thread(target=self._write_loop, name='soccer-record-writer',
+                                        daemon=True)
+        self._thread.start()
         # Discovery and chunk flushing are about the graph and the disk, not the match: they
         # run on the steady clock so they go on while simulated time stands still.
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -81,7 +93,7 @@ class Recorder:
     # --- graph ---------------------------------------------------------------------------
     def discover(self) -> None:
         """Subscribes to every wanted topic that now has a publisher."""
-        if self.writer.closed:
+        if self._stopped:
             return
         for topic, types in self.node.get_topic_names_and_types():
             if topic in self._subs or topic in self._skipped or topic in self.exclude:
@@ -107,8 +119,8 @@ class Recorder:
             return
         offered = [p.qos_profile for p in pubs]
         h = str(pubs[0].topic_type_hash)
-        self.writer.add_topic(topic, msgtype, [to_bag_qos(p) for p in offered], cls=cls,
-                              rihs01=h if h.startswith('RIHS01_') else None)
+        self._q.put(('add', topic, msgtype, [to_bag_qos(p) for p in offered], cls,
+                     h if h.startswith('RIHS01_') else None))
         self.received[topic] = 0
         every = self.image_every if msgtype in IMAGE_TYPES else 1
         self._subs[topic] = self.node.create_subscription(
@@ -132,27 +144,45 @@ class Recorder:
 
     # --- messages ------------------------------------------------------------------------
     def _on_message(self, topic: str, data: bytes, every: int) -> None:
-        if self.writer.closed:
+        if self._stopped:
             return
         n = self.received[topic]
         self.received[topic] = n + 1
         if n % every:
             return
-        try:
-            self.writer.write(topic, self.node.get_clock().now().nanoseconds, data)
-        except DiskFull as e:
-            self._stop_on_error(str(e))
+        self._q.put(('msg', topic, self.node.get_clock().now().nanoseconds, data))
+        self.max_backlog = max(self.max_backlog, self._q.qsize())
 
     def _flush(self) -> None:
-        try:
-            self.writer.flush()
-        except DiskFull as e:
-            self._stop_on_error(str(e))
+        if not self._stopped:
+            self._q.put(('flush',))
+
+    def _write_loop(self) -> None:
+        w = self.writer
+        while True:
+            item = self._q.get()
+            if item is None:
+                return
+            try:
+                if item[0] == 'msg':
+                    w.write(item[1], item[2], item[3])
+                elif item[0] == 'add':
+                    _, topic, msgtype, qos, cls, rihs01 = item
+                    w.add_topic(topic, msgtype, qos, cls=cls, rihs01=rihs01)
+                else:
+                    w.flush()
+            except DiskFull as e:
+                return self._stop_on_error(str(e))
+            except Exception as e:  # a bug or an odd type: end with a readable file anyway
+                try:
+                    w.close()
+                except Exception:
+                    pass
+                return self._stop_on_error(f'recording stopped: {type(e).__name__}: {e}')
 
     def _stop_on_error(self, message: str) -> None:
         self.error = message
-        self.publish_status()
-        self._drop_ros_entities()
+        self._stopped = True
         if self.on_error is not None:
             self.on_error(message)
         else:
@@ -173,7 +203,10 @@ class Recorder:
 
     def close(self) -> None:
         """Stops recording and writes the index and metadata.yaml (idempotent)."""
+        self._stopped = True
         self._drop_ros_entities()
+        self._q.put(None)
+        self._thread.join()
         if not self.writer.closed:
             try:
                 self.writer.close()
@@ -234,7 +267,7 @@ class RecordNode(Node):
         global _exit_status
         _exit_status = 1
         print(f'soccer-record: {message}', file=sys.stderr, flush=True)
-        signal.raise_signal(signal.SIGTERM)  # run_node's loop then ends as on a signal
+        os.kill(os.getpid(), signal.SIGTERM)  # (from the writer thread) run_node's loop ends
 
     def destroy_node(self) -> None:
         global _exit_status
@@ -247,7 +280,8 @@ class RecordNode(Node):
                 print(f'soccer-record: {e}', file=sys.stderr, flush=True)
             st = rec.writer.stats
             print(f'soccer-record: {st.messages} messages on {len(st.per_topic)} topics, '
-                  f'{st.bytes / 2**20:.1f} MB of messages, in {rec.path}',
+                  f'{st.bytes / 2**20:.1f} MB of messages, in {rec.path} (at most '
+                  f'{rec.max_backlog} waited for the disk)',
                   file=sys.stderr, flush=True)
         super().destroy_node()
 
