@@ -39,7 +39,7 @@ DEFAULT_RF_PORT = 7424      # INTERFACES.md: the simulator's receivers on 127.0.
 # best-effort depth-1 subscriber (rclpy's TimeSource) still matches and takes the latest.
 CLOCK_PUB = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST,
                        reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
-MAX_LAG_S = 0.25            # sim seconds of backlog before the wall-driven loop gives up catching up
+MAX_LAG_WALL_S = 0.25       # wall seconds of backlog before the wall-driven loop stops catching up
 
 
 class SimNode(Node):
@@ -121,7 +121,7 @@ class SimNode(Node):
 
         self.lockstep = bool(p['lockstep'])
         self._rtf = float(p['real_time_factor'])
-        self._wall0 = time.monotonic()
+        self._wall0: float | None = None   # set on the first tick (start-up is not lag)
         self._sim0_ns = 0
         self._behind_warned = 0.0
         if not self.lockstep:
@@ -151,14 +151,17 @@ class SimNode(Node):
     def _tick(self) -> None:
         """Wall-driven loop: catch sim time up with the wall clock times real_time_factor."""
         now = time.monotonic()
+        if self._wall0 is None:
+            self._wall0, self._sim0_ns = now, self.world.time_ns
         target = self._sim0_ns + int((now - self._wall0) * self._rtf * 1e9)
-        if target - self.world.time_ns > MAX_LAG_S * 1e9:
+        max_lag_ns = int(MAX_LAG_WALL_S * self._rtf * 1e9)
+        if target - self.world.time_ns > max_lag_ns:
             # The machine cannot keep up: run at the speed it can instead of piling up lag.
             if now - self._behind_warned > 10.0:
                 self._behind_warned = now
                 self.get_logger().warning(
                     f'cannot keep real_time_factor {self._rtf:g}: running slower than asked')
-            target = self.world.time_ns + int(MAX_LAG_S * 1e9)
+            target = self.world.time_ns + max_lag_ns
             self._wall0 = now
             self._sim0_ns = target
         self.advance_to_ns(target)
