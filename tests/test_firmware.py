@@ -276,7 +276,7 @@ def test_stopped_from_reset_until_the_first_frame_and_the_led_blinks(cod):
     assert ms(200) < halves[0] < ms(1500)
 
 
-@pytest.mark.parametrize('way,power', [(8, 3), (4, 7), (9, 1), (2, 10), (7, 5)])
+@pytest.mark.parametrize('way,power', [(8, 3), (4, 7), (9, 1), (2, 10), (7, 5), (6, 0)])
 def test_pwm_pins_have_the_commanded_duty(cod, way, power):
     """Measured at the pins RC2 (CCP1, left) and RC1 (CCP2, right) with gpsim's recorder."""
     s = gh.Session(cod, robot=0)
@@ -290,8 +290,9 @@ def test_pwm_pins_have_the_commanded_duty(cod, way, power):
     assert gh.check_motors(regs, left, right, moving_dirs(way)) is None
     for pin, want in (('portc2', abs(left)), ('portc1', abs(right))):
         changes = [(c, v) for c, v in r.pins[pin] if end + ms(5) < c < end + ms(50)]
-        if want in (0, 10):      # 0 % and 100 %: the pin does not toggle at all
-            assert not changes, pin
+        if want in (0, 10):      # 0 % and 100 %: the pin rests low or high, no toggling
+            level = [v for c, v in r.pins[pin] if c <= end + ms(5)][-1]
+            assert not changes and level == (want == 10), (pin, level, changes[:3])
             continue
         rises = [c for c, v in changes if v == 1]
         falls = [c for c, v in changes if v == 0]
