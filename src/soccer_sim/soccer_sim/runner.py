@@ -48,6 +48,7 @@ class RunConfig:
     substeps: int = 4
     extra_parameters: dict[str, dict[str, Any]] = field(default_factory=dict)
     profile: bool = True             # time every node's callbacks
+    log_level: str = 'info'          # the nodes' log level when the runner makes the context
 
 
 class CallbackTimer:
@@ -94,7 +95,8 @@ class LockstepMatch:
         if context is None:
             context = Context()
             self.domain = cfg.domain if cfg.domain is not None else free_domain()
-            rclpy.init(context=context, domain_id=self.domain)
+            rclpy.init(args=['--ros-args', '--log-level', cfg.log_level], context=context,
+                       domain_id=self.domain)
         else:
             self.domain = context.get_domain_id()
         self.context = context

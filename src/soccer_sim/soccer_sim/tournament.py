@@ -24,15 +24,13 @@ _worker_domain: int | None = None
 def _init_worker(domains: Any) -> None:
     global _worker_domain
     _worker_domain = domains.get()
-    # Quiet workers: a node's log lines would break the progress bar.
-    os.environ.setdefault('RCUTILS_LOGGING_SEVERITY', 'WARN')
 
 
 def _play(job: dict) -> dict:
     from .runner import RunConfig, run_match
     cfg = RunConfig(duration=job['duration'], seed=job['seed'], opponent=job['opponent'],
                     width=job['width'], height=job['height'], domain=_worker_domain,
-                    profile=False)
+                    profile=False, log_level='warn')
     t0 = time.monotonic()
     try:
         s = run_match(cfg)
