@@ -17,7 +17,6 @@ from soccer_msgs_py.camera import CameraModel
 from soccer_msgs_py.colors import ID_PATTERN, PAINT, ColorId
 from soccer_msgs_py.geometry import BALL, COVER, FIELD
 
-COLOUR_OF = {ColorId.YELLOW: PAINT['yellow'], ColorId.MAGENTA: PAINT['magenta']}
 OUTSIDE = (70, 70, 75)
 
 
@@ -63,23 +62,26 @@ def random_scene(rng: np.random.Generator, n_home: int = 3, n_opp: int = 3, n_ba
 
 
 class VisionRenderer:
-    def __init__(self, camera: CameraModel, supersample: int = 4) -> None:
+    def __init__(self, camera: CameraModel, supersample: int = 4,
+                 paint: dict | None = None) -> None:
         self.cam = camera
         self.ss = supersample
+        self.paint = dict(PAINT, **(paint or {}))  # another renderer's colours, if given
+        PAINT_ = self.paint
         h, w = camera.height, camera.width
         u, v = np.meshgrid(np.arange(w, dtype=float), np.arange(h, dtype=float))
         floor = camera.pixel_to_plane(np.stack([u.ravel(), v.ravel()], 1), 0.0).reshape(h, w, 2)
         bg = np.empty((h, w, 3))
-        bg[:] = PAINT['floor']
+        bg[:] = PAINT_['floor']
         fx, fy = floor[..., 0], floor[..., 1]
         out = (np.abs(fx) > FIELD.half_length) | (np.abs(fy) > FIELD.half_width)
         wall = out & (np.abs(fx) <= FIELD.half_length + 0.02) & (np.abs(fy) <= FIELD.half_width + 0.02)
         bg[out] = OUTSIDE
-        bg[wall] = PAINT['wall']
+        bg[wall] = PAINT_['wall']
         goal = (np.abs(fy) < FIELD.goal_width / 2) & (np.abs(fx) > FIELD.half_length) & \
                (np.abs(fx) < FIELD.half_length + FIELD.goal_depth)
-        bg[goal & (fx < 0)] = PAINT['goal_home']
-        bg[goal & (fx > 0)] = PAINT['goal_opponent']
+        bg[goal & (fx < 0)] = PAINT_['goal_home']
+        bg[goal & (fx > 0)] = PAINT_['goal_opponent']
         self.background = bg
 
     # --- sample grids ---------------------------------------------------------------------
@@ -152,20 +154,20 @@ class VisionRenderer:
         for x, y, r, col in scene.specks:
             self.disc(img, x, y, 0.0, 2 * r, col)
         for x, y in scene.balls:
-            self.sphere(img, x, y, PAINT['red'])
+            self.sphere(img, x, y, self.paint['red'])
         for rid, (x, y, th) in scene.home.items():
-            self.disc(img, x, y, 0.0, COVER.body_size, PAINT['cover'])
-            self.disc(img, x, y, top, COVER.cover_diameter, PAINT['cover'])
-            self.disc(img, x, y, top, COVER.centre_patch_diameter, PAINT['blue'])
+            self.disc(img, x, y, 0.0, COVER.body_size, self.paint['cover'])
+            self.disc(img, x, y, top, COVER.cover_diameter, self.paint['cover'])
+            self.disc(img, x, y, top, COVER.centre_patch_diameter, self.paint['blue'])
             lc, rc = ID_PATTERN[rid]
             for (px, py), c in ((COVER.left_front, lc), (COVER.right_front, rc)):
                 gx = x + px * math.cos(th) - py * math.sin(th)
                 gy = y + px * math.sin(th) + py * math.cos(th)
-                self.disc(img, gx, gy, top, COVER.front_patch_diameter, COLOUR_OF[c])
+                self.disc(img, gx, gy, top, COVER.front_patch_diameter, self.paint['yellow' if c == ColorId.YELLOW else 'magenta'])
         for x, y in scene.opponents:
-            self.disc(img, x, y, 0.0, COVER.body_size, PAINT['cover'])
-            self.disc(img, x, y, top, COVER.cover_diameter, PAINT['cover'])
-            self.disc(img, x, y, top, COVER.opponent_patch_diameter, PAINT['yellow'])
+            self.disc(img, x, y, 0.0, COVER.body_size, self.paint['cover'])
+            self.disc(img, x, y, top, COVER.cover_diameter, self.paint['cover'])
+            self.disc(img, x, y, top, COVER.opponent_patch_diameter, self.paint['yellow'])
         img = img * gain * np.asarray(cast, dtype=float)
         if blur > 0:
             img = cv2.GaussianBlur(img, (0, 0), blur)

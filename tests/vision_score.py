@@ -13,13 +13,14 @@ MATCH_M = 0.02  # a report within 2 cm of a true object is that object; farther 
 
 
 def evaluate(width: int, height: int, disturbance: str, frames: int, seed: int = 0,
-             config: VisionConfig | None = None, overrides: dict | None = None) -> dict:
+             config: VisionConfig | None = None, overrides: dict | None = None,
+             paint: dict | None = None) -> dict:
     d = dict(DISTURBANCES[disturbance])
     d.update(overrides or {})
     dist = d.pop('distortion', (0.0,) * 5)
     n_specks = d.pop('specks', 0)
     cam = make_camera(width, height, dist)
-    ren = VisionRenderer(cam)
+    ren = VisionRenderer(cam, paint=paint)
     pipe = VisionPipeline(cam, config or VisionConfig())
     rng = np.random.default_rng(seed)
     present = ided = 0
