@@ -51,6 +51,7 @@ class Request:
     face: str | float | None = None      # Do Angle: FACE_BALL, FACE_GOAL or a heading
     side: int | None = None              # Turn, Forward Turn: LEFT or RIGHT
     direct: bool = False                 # Go to Destination straight, not round the ball
+    arrive: float = C.ARRIVE_DISTANCE    # Go to Destination is done this near its target
 
 
 def opponent_turn_region(robot: RobotState, ball: Point) -> str:
@@ -142,11 +143,11 @@ class BehaviourManager:
             return Command(C.SHOOT_WAY, C.SHOOT_POWER)
         if k == GO_TO:
             assert req.target is not None
-            if dist(robot.centre, req.target) < C.ARRIVE_DISTANCE:
+            if dist(robot.centre, req.target) < req.arrive:
                 run.finished = True
                 return STOP
             # The planner routes round the ball; dragging it (Defend) must go through it.
-            return go_to(robot, world, None if req.direct else path, req.target)
+            return go_to(robot, world, None if req.direct else path, req.target, req.arrive)
         if k == DO_ANGLE:
             bearing = self._bearing(req.face, robot, world)
             cmd = turn_on_spot(robot.heading, bearing)

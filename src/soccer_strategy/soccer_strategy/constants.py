@@ -85,6 +85,8 @@ BEHIND_BALL = 0.085           # ours: the Take Score point is this far behind th
 BEHIND_TOLERANCE = 0.045      # ours: "at" the point behind the ball
 SHOOT_ALIGN = math.radians(20)    # ours: the ball is "in front" for a shot within this
 SHOOT_RANGE = 0.16            # ours: and nearer than this (centre to centre)
+SHOT_MARGIN: float | None = None  # ours: shoot only when the line robot-ball enters the goal
+#                                   within this (None: no such check)
 PANIC_RANGE = 0.20            # ours: panic shoot when the ball is this near and in line
 PANIC_ALIGN = math.radians(25)    # ours
 GOAL_AIM_OFFSET = 0.13        # ours: G1, G2, G3 of Figure 5.11 at y = -0.13, 0, +0.13
@@ -101,6 +103,7 @@ CORNER_PUSH_BACK = 0.30       # ours: within this of their end a side-wall ball 
 TAKE_ENEMY_BEHIND = 0.10      # ours: Take Ball target distance from the ball (5.2.2.7)
 LABEL_HYSTERESIS = 0.05      # ours: labels by side keep within this of y = 0 (5.3)
 OPPONENT_NEAR = 0.12          # ours: an opponent this near the ball (centres) takes it (5.3)
+OPPONENT_MUST_BE_NEARER = True  # ours: ... and only when it is nearer than our robots
 WAIT_H1 = 0.30                # ours: Wait Ball target h1 ahead of the ball (5.2.2.8)
 WAIT_H2 = 0.30                # ours: Wait Ball target h2 behind the ball (5.2.2.8)
 WAIT_SAFE_AREA = 0.15         # ours: the waiting point holds while the ball stays this near

@@ -4,6 +4,7 @@ Regions are those of regions.py (Figure 5.26 as defined there).
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from . import constants as C
@@ -64,8 +65,11 @@ def opponent_at_ball(world: WorldModel) -> bool:
     if not world.ball.active:
         return False
     keeper = world.opponent_keeper
+    ours = min((dist(r.centre, world.ball.centre) for r in world.robots if r.active), default=math.inf)
     for o in world.opponents:
-        if dist(o, world.ball.centre) >= C.OPPONENT_NEAR:
+        d = dist(o, world.ball.centre)
+        # Ours: "near" is within OPPONENT_NEAR and nearer than any of our robots.
+        if d >= C.OPPONENT_NEAR or (C.OPPONENT_MUST_BE_NEARER and d >= ours):
             continue
         if o == keeper and world.ball.region in (R.OPP_UP, R.OPP_DOWN) and \
                 dist(o, ENEMY_GOAL) < C.KEEP_AREA_DEPTH:

@@ -81,9 +81,10 @@ def steer_point(robot: RobotState, path: Sequence[Point] | None, goal: Point) ->
     return path[-1] if len(path) > 1 else goal
 
 
-def go_to(robot: RobotState, world: WorldModel, path: Sequence[Point] | None, goal: Point) -> Command:
+def go_to(robot: RobotState, world: WorldModel, path: Sequence[Point] | None, goal: Point,
+          arrive: float = C.ARRIVE_DISTANCE) -> Command:
     """Go to Destination's command for this image."""
-    if dist(robot.centre, goal) < C.ARRIVE_DISTANCE:
+    if dist(robot.centre, goal) < arrive:
         return STOP
     p = steer_point(robot, path, goal)
     return way_for(robot.heading, angle_to(robot.centre, p), run_fast(robot, world))

@@ -167,6 +167,15 @@ def keeper_place(world: WorldModel) -> Point:
 
 
 # --- the roles -------------------------------------------------------------------------------
+def on_target(robot: RobotState, ball: Point, margin: float) -> bool:
+    """Whether the line from the robot through the ball enters their goal (within margin)."""
+    dx = ball[0] - robot.centre[0]
+    if dx <= 1e-6:
+        return False
+    y_hit = ball[1] + (FIELD.opponent_goal_x - ball[0]) * (ball[1] - robot.centre[1]) / dx
+    return abs(y_hit) < FIELD.goal_width / 2.0 + margin
+
+
 def role_forward(robot: RobotState, world: WorldModel, mem: Memory) -> B.Request:
     """5.2.2.2, Figure 5.12: behind the ball toward the emptiest part of the goal, face, shoot."""
     ball = world.ball.centre
@@ -178,9 +187,13 @@ def role_forward(robot: RobotState, world: WorldModel, mem: Memory) -> B.Request
         return B.Request(B.SHOOT)
     behind = behind_ball(ball, aim)
     if is_behind(robot, ball, aim) or dist(robot.centre, behind) < C.BEHIND_TOLERANCE:
-        if d < C.SHOOT_RANGE and faces(robot, ball, C.SHOOT_ALIGN):
+        aimed = C.SHOT_MARGIN is None or on_target(robot, ball, C.SHOT_MARGIN)
+        if d < C.SHOOT_RANGE and faces(robot, ball, C.SHOOT_ALIGN) and aimed:
             return B.Request(B.SHOOT)
-        return B.Request(B.DO_ANGLE, face=B.FACE_BALL)
+        if aimed or dist(robot.centre, behind) < C.ARRIVE_DISTANCE / 3:
+            return B.Request(B.DO_ANGLE, face=B.FACE_BALL)
+        # Ours: get in line before shooting (arrive closer than the usual cell).
+        return B.Request(B.GO_TO, target=behind, arrive=C.ARRIVE_DISTANCE / 4)
     return B.Request(B.GO_TO, target=approach_point(robot, ball, behind, aim))
 
 
