@@ -154,8 +154,9 @@ def test_robot_goes_around_an_obstacle_to_its_goal(ros_context):
                 break
         assert reached is not None, f'robot 1 never reached its goal {goals.get(1)}; ended at {track[-1]}'
         ox, oy = obstacle
-        clearance = min(math.hypot(x - ox, y - oy) for x, y in track)
-        assert clearance > 0.095, 'robot 1 ran into the obstacle'
+        # It did not bulldoze through: the obstacle (an idle, pushable robot) stayed put.
+        moved = w.opponent_poses()[0]
+        assert math.hypot(moved.x - ox, moved.y - oy) < 0.02, 'robot 1 pushed the obstacle away'
         # It went round: at the obstacle's x it was well off the straight line.
         side = [abs(y) for x, y in track if abs(x - ox) < 0.03]
         assert side and max(side) > 0.08

@@ -25,6 +25,7 @@ ROBOT_IDS = (0, 1, 2)
 # to 10 ms (its tick) to notice and 3 x 25 ms (three robots' stop frames at 2400 baud) to
 # stop all, so 150 - 10 - 75 = 65 ms; 60 ms still spans one late image at 25 Hz (40 ms).
 BRIDGE_MAX_AGE_S = 0.06
+CLOCK_PERIOD_S = 0.01
 
 
 @dataclass
@@ -87,7 +88,10 @@ def node_parameters(cfg: MatchConfig, rf_port: int) -> dict[str, dict[str, Any]]
     """Each node's parameters for this match (node name -> {parameter: value})."""
     sim = {'seed': int(cfg.seed), 'opponent': cfg.opponent, 'width': int(cfg.width),
            'height': int(cfg.height), 'real_time_factor': float(cfg.real_time_factor),
-           'rf_port': int(rf_port)}
+           'rf_port': int(rf_port),
+           # /clock at 100 Hz: the finest timer of the stack is the bridge's 10 ms tick, and
+           # every sim-time node takes every /clock message (200 Hz cost ~0.1 core each).
+           'clock_period': CLOCK_PERIOD_S}
     sim.update(cfg.disturbances.sim_parameters())
     port = cfg.serial_port if cfg.hardware else f'socket://127.0.0.1:{rf_port}'
     sim_time = not cfg.hardware

@@ -20,6 +20,8 @@ import time
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
+from rclpy.clock import ClockType
+
 from .match_config import (ROBOT_IDS, Disturbances, MatchConfig, free_domain, free_tcp_port,
                            node_parameters)
 from .match_stats import latency_figures, result_of
@@ -57,12 +59,17 @@ class CallbackTimer:
     def __init__(self) -> None:
         self.seconds: dict[str, float] = {}
         self.calls: dict[str, int] = {}
+        self.total_calls = 0
+        self._wrapped: set[int] = set()
 
     def wrap_node(self, label: str, node: Any) -> None:
+        """Wraps the node's callbacks not wrapped yet (call again for entities added later)."""
         self.seconds.setdefault(label, 0.0)
         self.calls.setdefault(label, 0)
         for ent in list(node.subscriptions) + list(node.timers):
-            ent.callback = self._wrap(label, ent.callback)
+            if id(ent) not in self._wrapped:
+                self._wrapped.add(id(ent))
+                ent.callback = self._wrap(label, ent.callback)
 
     def _wrap(self, label: str, fn: Callable) -> Callable:
         clock = time.perf_counter
@@ -74,6 +81,7 @@ class CallbackTimer:
             finally:
                 self.seconds[label] += clock() - t0
                 self.calls[label] += 1
+                self.total_calls += 1
         return timed
 
 
@@ -129,8 +137,8 @@ class LockstepMatch:
         node = ctor(context=self.context, parameter_overrides=_parameters(self.params[name]))
         self.nodes[name] = node
         self.executor.add_node(node)
-        if self.cfg.profile:
-            self.timer.wrap_node(name, node)
+        # Always wrapped: the runner knows the stack is idle when a spin runs no callback.
+        self.timer.wrap_node(name, node)
         return node
 
     def _build(self) -> None:
@@ -138,6 +146,7 @@ class LockstepMatch:
         self.executor = _executor(self.cfg.executor, self.context)
         self.observer = StackObserver(context=self.context, robot_ids=ROBOT_IDS)
         self.executor.add_node(self.observer)
+        self.timer.wrap_node('observer', self.observer)
         # The sim first: its RF receiver must listen before the bridge connects.
         self.sim = self._make('sim')
         for name in ('vision', 'planner', 'strategy', 'rf_bridge'):
@@ -175,8 +184,8 @@ class LockstepMatch:
         would never answer).
         """
         n_truth = len(self.observer.truth_stamps)
-        t0 = time.perf_counter()
         self._play_slices()
+        t0 = time.perf_counter()
         self.sim.step_frame()
         t1 = time.perf_counter()
         self.step_seconds += t1 - t0
@@ -185,7 +194,7 @@ class LockstepMatch:
         obs = self.observer
         answered = self._spin_until(lambda: len(obs.truth_stamps) > n_truth)
         if not wait:
-            self.spin_for(0.02)
+            self._settle(self.sim_world().time_ns)
             return answered
         if answered:
             stamp_ns = obs.truth_stamps[-1]
@@ -194,30 +203,57 @@ class LockstepMatch:
             self.compute.append(time.perf_counter() - t1)
         else:
             self.unanswered += 1
-        # Anything else already queued (paths, the bridge's timer on the new clock).
-        for _ in range(3):
-            self.executor.spin_once(timeout_sec=0.0)
+        # Everything else this frame caused (paths, commands into the bridge, its writes).
+        self._settle(self.sim_world().time_ns)
         return answered
 
     def _play_slices(self) -> None:
-        """All but the last slice of the next frame, spinning until the bridge saw each."""
+        """All but the last slice of the next frame, the stack settled after each."""
         n = max(1, self.cfg.substeps)
         if n == 1:
             return
         advance = getattr(self.sim, 'advance_to_ns', None) or getattr(self.sim, '_advance_to')
-        w = self.sim_world()
-        t0 = w.time_ns
+        t0 = self.sim_world().time_ns
         frame_ns = int(round(FRAME_S * 1e9))
-        bridge = self.nodes.get('rf_bridge')
         for j in range(1, n):
             t = t0 + frame_ns * j // n
             ts = time.perf_counter()
             advance(t)
             self.step_seconds += time.perf_counter() - ts
-            if bridge is not None:
-                self._spin_until(lambda: bridge.get_clock().now().nanoseconds >= t)
-            for _ in range(2):  # the timer that the new time made due
-                self.executor.spin_once(timeout_sec=0.0)
+            self._settle(t)
+
+    def _sim_time_timers(self) -> list:
+        out = []
+        for name, node in self.nodes.items():
+            if name == 'sim':
+                continue
+            for tm in node.timers:
+                if tm.clock.clock_type == ClockType.ROS_TIME:
+                    out.append(tm)
+        return out
+
+    def _settle(self, t_ns: int | None = None) -> None:
+        """Spins until every node has taken the clock up to t_ns, no sim-time timer is due and
+        a spin runs no callback: all that this moment of sim time causes has happened.
+
+        In-process delivery is synchronous (a message is queued when published), so this
+        makes the order of callbacks, and so a seeded run, repeat.
+        """
+        end = time.perf_counter() + self.cfg.frame_timeout
+        clocks = [node.get_clock() for name, node in self.nodes.items() if name != 'sim']
+        timers = self._sim_time_timers()
+        self.timer.wrap_node('observer', self.observer)  # the recorder's new subscriptions
+        while time.perf_counter() < end:
+            if t_ns is not None and any(c.now().nanoseconds < t_ns for c in clocks):
+                self.executor.spin_once(timeout_sec=0.05)
+                continue
+            if any(tm.is_ready() for tm in timers if not tm.is_canceled()):
+                self.executor.spin_once(timeout_sec=0.05)
+                continue
+            n = self.timer.total_calls
+            self.executor.spin_once(timeout_sec=0.0)
+            if self.timer.total_calls == n:
+                return
 
     def _spin_until(self, cond: Callable[[], bool]) -> bool:
         end = time.perf_counter() + self.cfg.frame_timeout
