@@ -14,6 +14,9 @@ from dataclasses import dataclass
 import numpy as np
 
 
+_BIG = np.iinfo(np.int64).max
+
+
 @dataclass
 class Runs:
     """Run length elements of an image, in row-major order (Figure 3.4)."""
@@ -124,14 +127,19 @@ def blob_stats(runs: Runs, object_id: np.ndarray) -> Blobs:
         z = np.zeros(0)
         zi = np.zeros(0, dtype=np.int64)
         return Blobs(np.zeros(0, dtype=np.uint8), z, z, z, zi, zi, zi, zi, zi)
-    roots, inv = np.unique(object_id, return_inverse=True)
+    # compact the ids: roots are the runs that are their own object id (Figure 3.10's trees)
+    n = object_id.size
+    roots = np.flatnonzero(object_id == np.arange(n))
+    slot = np.empty(n, dtype=np.intp)
+    slot[roots] = np.arange(roots.size)
+    inv = slot[object_id]
     ln = (runs.end - runs.start + 1).astype(np.float64)
     area = np.bincount(inv, weights=ln)
     sx = np.bincount(inv, weights=ln * (runs.start + runs.end) * 0.5)
     sy = np.bincount(inv, weights=ln * runs.row)
     k = roots.size
-    x0 = np.full(k, np.iinfo(np.int64).max)
-    y0 = np.full(k, np.iinfo(np.int64).max)
+    x0 = np.full(k, _BIG)
+    y0 = np.full(k, _BIG)
     x1 = np.full(k, -1)
     y1 = np.full(k, -1)
     np.minimum.at(x0, inv, runs.start)

@@ -49,12 +49,12 @@ def weighted_centres(weights: np.ndarray, xs: np.ndarray, ys: np.ndarray,
 
 
 def estimate_colour(vals: np.ndarray, mask: np.ndarray, fallback: np.ndarray) -> np.ndarray:
-    """The full colour of a class: mean of the brighter half of its classified pixels."""
+    """The full colour of a class: mean of its classified pixels brighter than their mean."""
     px = vals[mask]
     if px.shape[0] < 3:
         return np.asarray(fallback, dtype=np.float64)
     s = px.sum(axis=1)
-    return px[s >= np.median(s)].mean(axis=0)
+    return px[s >= s.mean()].mean(axis=0)
 
 
 def blend_weights(vals: np.ndarray, colour: np.ndarray, background: np.ndarray) -> np.ndarray:
