@@ -15,8 +15,9 @@ from sensor_msgs.msg import CameraInfo, Image
 
 from soccer_msgs_py import convert, qos, topics
 from soccer_msgs_py.camera import CameraModel
-from soccer_msgs_py.geometry import BALL
+from soccer_msgs_py.geometry import BALL, NUM_HOME_ROBOTS
 from soccer_msgs_py.node_runner import StartupError, declare, run_node
+from soccer_msgs_py.types import Ball, RobotPose
 
 from .config import VisionConfig
 from .params import config_to_params, params_to_config
@@ -100,6 +101,10 @@ class VisionNode(Node):
             rgb = convert.msg_to_image(msg)
         except ValueError as e:
             self.get_logger().warning(str(e), throttle_duration_sec=5.0)
+            # still one answer per image: nothing seen
+            self.pub_home.publish(convert.home_to_msg([RobotPose.lost()] * NUM_HOME_ROBOTS, stamp))
+            self.pub_opp.publish(convert.opponents_to_msg([], stamp))
+            self.pub_ball.publish(convert.ball_to_msg(Ball(), stamp))
             self._publish_status(stamp, None, [str(e)])
             return
         cam, notes = self._camera_for(msg)
