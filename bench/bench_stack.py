@@ -48,6 +48,7 @@ def core_loop(frames: int, seed: int = 1, opponent: str = 'chasers', width: int 
     t = {'render': 0.0, 'vision': 0.0, 'planner': 0.0, 'strategy': 0.0, 'physics': 0.0}
     clock = time.perf_counter
     t_all = clock()
+    cpu0 = time.process_time()
     for _ in range(frames):
         t0 = clock()
         w.step(FRAME)
@@ -75,7 +76,9 @@ def core_loop(frames: int, seed: int = 1, opponent: str = 'chasers', width: int 
         t['strategy'] += t4 - t3
         t['planner'] += t5 - t4
     wall = clock() - t_all
+    cpu = time.process_time() - cpu0
     return {'wall': wall, 'frames': frames, 'rtf': frames * FRAME / wall,
+            'rtf_cpu': frames * FRAME / cpu,
             'ms_per_frame': {k: 1000 * v / frames for k, v in t.items()}}
 
 
@@ -89,6 +92,7 @@ def runner_loop(frames: int, seed: int = 1, opponent: str = 'chasers', width: in
             m.step()
         m.timer.seconds = {k: 0.0 for k in m.timer.seconds}
         m.step_seconds, m.frames_stepped, m.compute = 0.0, 0, []
+        m.cpu0 = time.process_time()
         t0 = time.perf_counter()
         for _ in range(frames):
             m.step()
@@ -115,6 +119,9 @@ def run(quick: bool = False) -> list[dict]:
     rows.append({'benchmark': 'stack', 'figure': 'in-process runner 320x240, x real time (target >= 10)',
                  'value': rtf, 'unit': 'x', 'reference': core['rtf'],
                  'ratio': rtf / core['rtf']})
+    rows.append({'benchmark': 'stack', 'figure': 'in-process runner, x real time per CPU second of the process',
+                 'value': rn['real_time_factor_cpu'], 'unit': 'x', 'reference': core['rtf_cpu'],
+                 'ratio': rn['real_time_factor_cpu'] / core['rtf_cpu']})
     per = rn['profile_ms_per_frame']
     for k, v in sorted(per.items(), key=lambda kv: -kv[1]):
         rows.append({'benchmark': 'stack', 'figure': f'runner ms/frame: {k}', 'value': v,

@@ -20,7 +20,7 @@ from sensor_msgs.msg import Image
 from std_msgs.msg import UInt8MultiArray
 
 from soccer_msgs_py import topics
-from soccer_msgs_py.convert import stamp_to_ns, stamp_to_sec
+from soccer_msgs_py.convert import stamp_to_sec
 from soccer_msgs_py.qos import SENSOR_SUB
 
 from .match_stats import GoalLog, StampMatcher, dropped
@@ -63,20 +63,24 @@ class MatchMonitor(Node):
         self.compute_lat = StampMatcher()
         self.rf_status: dict[str, dict[str, str]] = {}
         self.rf_history: list[dict[str, dict[str, str]]] = []
-        self.strategy_status: dict[str, dict[str, str]] = {}
         self._keep = keep_stamps
         self.create_subscription(Clock, topics.CLOCK, self._on_clock, ANY_SUB)
         self.create_subscription(UInt8MultiArray, topics.GAME_SCORE, self._on_score, ANY_SUB)
         self.create_subscription(Image, topics.CAMERA_IMAGE, self._on_image, SENSOR_SUB, raw=True)
-        self.create_subscription(PoseArray, topics.SIM_GROUND_TRUTH, self._on_truth, ANY_SUB)
-        self.create_subscription(PoseArray, topics.VISION_HOME, self._on_vision, ANY_SUB)
+        # Raw where a stamp or a count is all the monitor needs (no deserialising: the
+        # monitor shares the machine with the nodes it measures).
+        self.create_subscription(PoseArray, topics.SIM_GROUND_TRUTH, self._on_truth, ANY_SUB,
+                                 raw=True)
+        self.create_subscription(PoseArray, topics.VISION_HOME, self._on_vision, ANY_SUB,
+                                 raw=True)
         self.create_subscription(DiagnosticArray, topics.STRATEGY_STATUS, self._on_strategy,
-                                 ANY_SUB)
+                                 ANY_SUB, raw=True)
         self.create_subscription(DiagnosticArray, topics.RF_STATUS, self._on_rf, ANY_SUB)
         for n in robot_ids:
-            self.create_subscription(Path, topics.robot_path(n), self._on_path, ANY_SUB)
+            self.create_subscription(Path, topics.robot_path(n), self._on_path, ANY_SUB,
+                                     raw=True)
             self.create_subscription(UInt8MultiArray, topics.robot_command(n), self._on_command,
-                                     ANY_SUB)
+                                     ANY_SUB, raw=True)
 
     # --- callbacks -----------------------------------------------------------------------
     def _on_clock(self, msg: Clock) -> None:
@@ -96,21 +100,20 @@ class MatchMonitor(Node):
         self.vision_lat.source(stamp, now)
         self.compute_lat.source(stamp, now)
 
-    def _on_truth(self, msg: PoseArray) -> None:
-        self._append(self.truth_stamps, stamp_to_ns(msg.header.stamp))
+    def _on_truth(self, data: bytes) -> None:
+        self._append(self.truth_stamps, cdr_header_stamp_ns(data))
 
-    def _on_vision(self, msg: PoseArray) -> None:
-        stamp = stamp_to_ns(msg.header.stamp)
+    def _on_vision(self, data: bytes) -> None:
+        stamp = cdr_header_stamp_ns(data)
         self._append(self.vision_stamps, stamp)
         self.counts['vision'] += 1
         self.vision_lat.answer(stamp, self.wall())
 
-    def _on_strategy(self, msg: DiagnosticArray) -> None:
-        stamp = stamp_to_ns(msg.header.stamp)
+    def _on_strategy(self, data: bytes) -> None:
+        stamp = cdr_header_stamp_ns(data)
         self._append(self.strategy_stamps, stamp)
         self.counts['strategy'] += 1
         self.compute_lat.answer(stamp, self.wall())
-        self.strategy_status = parse_diagnostics(msg)
 
     def _on_rf(self, msg: DiagnosticArray) -> None:
         self.counts['rf_status'] += 1
@@ -118,10 +121,10 @@ class MatchMonitor(Node):
         self.rf_history.append(self.rf_status)
         del self.rf_history[:-400]
 
-    def _on_path(self, _msg: Path) -> None:
+    def _on_path(self, _data: bytes) -> None:
         self.counts['planner'] += 1
 
-    def _on_command(self, _msg: UInt8MultiArray) -> None:
+    def _on_command(self, _data: bytes) -> None:
         self.counts['commands'] += 1
 
     def _append(self, lst: list[int], stamp: int) -> None:

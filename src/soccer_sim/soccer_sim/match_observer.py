@@ -14,9 +14,9 @@ from rclpy.node import Node
 from std_msgs.msg import UInt8MultiArray
 
 from soccer_msgs_py import topics
-from soccer_msgs_py.convert import msg_to_command, stamp_to_ns
+from soccer_msgs_py.convert import msg_to_command
 
-from .match_monitor import ANY_SUB, parse_diagnostics
+from .match_monitor import ANY_SUB, cdr_header_stamp_ns, parse_diagnostics
 from .match_stats import dropped
 
 
@@ -31,37 +31,40 @@ class StackObserver(Node):
         self.last_commands: dict[int, tuple[int, int]] = {}
         self.rf_status: dict[str, dict[str, str]] = {}
         self.rf_history: list[dict[str, dict[str, str]]] = []
-        self.strategy_status: dict[str, dict[str, str]] = {}
-        self.create_subscription(PoseArray, topics.SIM_GROUND_TRUTH, self._on_truth, ANY_SUB)
-        self.create_subscription(PoseArray, topics.VISION_HOME, self._on_vision, ANY_SUB)
+        # Raw (serialized) where only the stamp or a count is needed: deserialising a path
+        # of 30 poses into Python objects costs more than the planner's plan.
+        self.create_subscription(PoseArray, topics.SIM_GROUND_TRUTH, self._on_truth, ANY_SUB,
+                                 raw=True)
+        self.create_subscription(PoseArray, topics.VISION_HOME, self._on_vision, ANY_SUB,
+                                 raw=True)
         self.create_subscription(DiagnosticArray, topics.STRATEGY_STATUS, self._on_strategy,
-                                 ANY_SUB)
+                                 ANY_SUB, raw=True)
         self.create_subscription(DiagnosticArray, topics.RF_STATUS, self._on_rf, ANY_SUB)
         for n in robot_ids:
-            self.create_subscription(Path, topics.robot_path(n), self._on_path, ANY_SUB)
+            self.create_subscription(Path, topics.robot_path(n), self._on_path, ANY_SUB,
+                                     raw=True)
             self.create_subscription(UInt8MultiArray, topics.robot_command(n),
                                      lambda m, n=n: self._on_command(n, m), ANY_SUB)
 
-    def _on_truth(self, msg: PoseArray) -> None:
-        self.truth_stamps.append(stamp_to_ns(msg.header.stamp))
+    def _on_truth(self, data: bytes) -> None:
+        self.truth_stamps.append(cdr_header_stamp_ns(data))
 
-    def _on_vision(self, msg: PoseArray) -> None:
+    def _on_vision(self, data: bytes) -> None:
         self.counts['vision'] += 1
-        self.vision_stamps.append(stamp_to_ns(msg.header.stamp))
+        self.vision_stamps.append(cdr_header_stamp_ns(data))
 
-    def _on_strategy(self, msg: DiagnosticArray) -> None:
+    def _on_strategy(self, data: bytes) -> None:
         self.counts['strategy'] += 1
-        s = stamp_to_ns(msg.header.stamp)
+        s = cdr_header_stamp_ns(data)
         self.strategy_stamps.append(s)
         self._strategy_set.add(s)
-        self.strategy_status = parse_diagnostics(msg)
 
     def _on_rf(self, msg: DiagnosticArray) -> None:
         self.counts['rf_status'] += 1
         self.rf_status = parse_diagnostics(msg)
         self.rf_history.append(self.rf_status)
 
-    def _on_path(self, _msg: Path) -> None:
+    def _on_path(self, _data: bytes) -> None:
         self.counts['planner'] += 1
 
     def _on_command(self, robot: int, msg: UInt8MultiArray) -> None:

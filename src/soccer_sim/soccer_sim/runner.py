@@ -287,6 +287,7 @@ class LockstepMatch:
 
     def run(self, progress: Callable[[dict], None] | None = None,
             every_s: float = 1.0) -> dict:
+        self.cpu0 = time.process_time()
         wall0 = time.perf_counter()
         last = wall0
         n_frames = int(math.ceil(self.cfg.duration / FRAME_S - 1e-9))
@@ -305,6 +306,8 @@ class LockstepMatch:
 
     def summary(self, wall: float) -> dict:
         w = self.sim_world()
+        cpu = time.process_time() - getattr(self, 'cpu0', 0.0)
+        played = self.frames_stepped * FRAME_S
         score = [int(v) for v in w.score]
         obs = self.observer
         frames = {'sim': self.frames_stepped, 'vision': obs.counts['vision'],
@@ -335,6 +338,10 @@ class LockstepMatch:
             'air_latency_note': 'command age on simulated time (lockstep)',
             'wall_time': round(wall, 3),
             'real_time_factor': round(self.sim_time / wall, 3) if wall > 0 else None,
+            # This process's CPU time (all its threads): less disturbed than wall time when
+            # other programs share the machine.
+            'cpu_time': round(cpu, 3),
+            'real_time_factor_cpu': round(played / cpu, 3) if cpu > 0 else None,
             'profile_seconds': profile,
             'profile_ms_per_frame': per_frame_ms,
             'record': self.cfg.record,
