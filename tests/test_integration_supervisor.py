@@ -119,8 +119,9 @@ def test_stamp_matcher_pairs_answers_with_their_image():
     assert m.answers == 3 and len(m.latencies) == 2
 
 
-def test_dropped_counts_only_frames_older_than_the_last_answer():
+def test_dropped_counts_only_frames_between_the_first_and_last_answer():
     assert dropped([1, 2, 3, 4, 5], [1, 3]) == 1       # 2 lost; 4 and 5 in flight
+    assert dropped([1, 2, 3, 4, 5, 6], [3, 5]) == 1    # 1, 2 before the node was up
     assert dropped([1, 2, 3], []) == 0
     assert dropped(range(10), range(10)) == 0
 

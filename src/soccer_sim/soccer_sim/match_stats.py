@@ -64,15 +64,16 @@ class StampMatcher:
 
 
 def dropped(sources: Iterable[int], answers: Iterable[int]) -> int:
-    """Source stamps with no answer, among those not newer than the newest answer.
+    """Source stamps with no answer, between the first and the newest answer.
 
-    Frames still in flight when the match ended (newer than the last answer) are not drops.
+    Frames before the first answer (the node was still starting) and frames still in flight
+    when the match ended (newer than the last answer) are not drops.
     """
     ans = set(answers)
     if not ans:
         return 0
-    last = max(ans)
-    return sum(1 for s in set(sources) if s <= last and s not in ans)
+    first, last = min(ans), max(ans)
+    return sum(1 for s in set(sources) if first <= s <= last and s not in ans)
 
 
 @dataclass
