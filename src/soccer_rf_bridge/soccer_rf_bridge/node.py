@@ -37,7 +37,7 @@ class RfBridgeNode(Node):
         burst = int(declare(self, 'burst_frames', 2,
                             'most frames of saved wire time written at once (late ticks)'))
         tick = float(declare(self, 'tick_period', rf.FRAME_TIME_S, 'scheduler timer period (s), ROS clock'))
-        backoff = float(declare(self, 'reconnect_max', 0.5, 'longest wait between reopen tries (s)'))
+        backoff = float(declare(self, 'reconnect_max', 0.25, 'longest wait between reopen tries (s)'))
         status_period = float(declare(self, 'status_period', 1.0, '/rf/status period (s)'))
 
         if not self.port_name:

@@ -19,7 +19,7 @@ MIN_BACKOFF_S = 0.1
 
 
 class SerialLink:
-    def __init__(self, port: str, baud: int, max_backoff: float = 0.5,
+    def __init__(self, port: str, baud: int, max_backoff: float = 0.25,
                  log: Callable[[str, str], None] | None = None,
                  opener: Callable[[str, int], serial.SerialBase] | None = None) -> None:
         self.port = port
@@ -151,6 +151,17 @@ def _open_port(port: str, baud: int) -> serial.SerialBase:
         ser.fileno()
     except Exception:
         ser.write_timeout = None  # no descriptor to select() on (loop://): plain writes
+    sock = getattr(ser, '_socket', None)
+    if sock is not None:
+        try:
+            selfie = sock.getsockname() == sock.getpeername()
+        except OSError:
+            selfie = False
+        if selfie:
+            # Retrying a local port nobody listens on can connect a socket to itself (Linux
+            # TCP simultaneous open when the source port equals the port): not a receiver.
+            ser.close()
+            raise serial.SerialException(f'nothing listens on {port}')
     return ser
 
 
