@@ -258,6 +258,8 @@ class Match:
         cfg = self.cfg
         sim_time = monitor.sim_time if not cfg.hardware else wall
         frames = monitor.frames()
+        if cfg.hardware:  # the images came from the capture node
+            frames = {('capture' if k == 'sim' else k): v for k, v in frames.items()}
         rec_msgs = recorded_messages(cfg.record)
         if rec_msgs is not None:
             frames['recorder'] = rec_msgs

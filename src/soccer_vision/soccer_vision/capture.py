@@ -14,7 +14,6 @@ the node's clock at the grab.
 """
 from __future__ import annotations
 
-import os
 import sys
 import threading
 import time
@@ -60,6 +59,8 @@ def open_capture(device: str, width: int, height: int, fps: float):
 
 def to_rgb(frame: np.ndarray, width: int, height: int) -> np.ndarray:
     """A BGR capture frame as contiguous RGB at the published size."""
+    if frame.ndim == 3 and frame.shape[2] == 4:
+        frame = frame[:, :, :3]
     import cv2
     if frame.ndim == 2:
         frame = cv2.cvtColor(frame, cv2.COLOR_GRAY2BGR)
@@ -92,8 +93,9 @@ class CaptureNode(Node):
                                f'not {self.width}x{self.height}')
         self.camera = cam.with_pose(pos, quat)
         self.cap = open_capture(device, self.width, self.height, fps)
-        # A video file is read as fast as it decodes: pace it to fps like a camera.
-        self.pace_s = 1.0 / fps if os.path.isfile(device) else 0.0
+        # A video file or image sequence (frame_%03d.png) is read as fast as it decodes:
+        # pace it to fps like a camera. A camera index is paced by the camera itself.
+        self.pace_s = 0.0 if device.strip().isdigit() else 1.0 / fps
         self.loop = bool(declare(self, 'loop', True, 'play a video file again at its end'))
         self.pub_image = self.create_publisher(Image, topics.CAMERA_IMAGE, SENSOR_PUB)
         self.pub_info = self.create_publisher(CameraInfo, topics.CAMERA_INFO, SENSOR_PUB)
