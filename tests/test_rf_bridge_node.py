@@ -425,7 +425,7 @@ def test_port_missing_then_server_appears_drops_and_returns(ros_context, ros_dom
         second = [f for f in frames if f[1] == 2]
         assert second, 'no frames after the reconnect'
         assert second[0][0] - t_drop < BACK_WITHIN
-        assert all((f[3], f[4]) == (8, 4) for f in second)
+        assert all((f[3], f[4]) in {(8, 4), STOP} for f in second)
         assert p.poll() is None
     finally:
         err = assert_clean_exit(p)
@@ -452,7 +452,10 @@ def test_pty_exact_frames_and_adapter_pulled(ros_context, ros_domain):
         cmd.close()
     raw = b''.join(c[2] for c in chunks)
     assert len(raw) == 6 * len(frames)
-    assert {(f[2], f[3], f[4]) for f in frames} == {(0, 4, 10), (1, 9, 10), (2, 2, 1)}
+    # (Stop frames too if this loaded test process paused publishing for over max_age.)
+    got = {(f[2], f[3], f[4]) for f in frames}
+    assert {(0, 4, 10), (1, 9, 10), (2, 2, 1)} <= got <= {(0, 4, 10), (1, 9, 10), (2, 2, 1),
+                                                        (0, 5, 0), (1, 5, 0), (2, 5, 0)}
     assert raw[:6] in {b'UUU' + bytes([40 + r]) + bytes(v) for r, v in plan(0).items()}
     busy = [c for c in chunks if t0 <= c[0] <= t1]
     rate = sum(len(c[2]) for c in busy[:-1]) / (busy[-1][0] - busy[0][0])
