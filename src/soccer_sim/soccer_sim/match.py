@@ -150,6 +150,8 @@ class Match:
         self.end_reason = ''
         self.failed_child: str | None = None
         self.summary: dict[str, Any] = {}
+        self.hw_start: float | None = None
+        self.played = 0.0
 
     def say(self, text: str) -> None:
         print(f'{PROG}: {text}', file=self.out, flush=True)
@@ -235,7 +237,15 @@ class Match:
             if self.stop_requested.is_set():
                 self.end_reason = 'interrupted'
                 return 0
-            t = monitor.sim_time if not cfg.hardware else now - wall0
+            if cfg.hardware:
+                # Wall time, counted from the stack's first answer (starting takes seconds).
+                if self.hw_start is None and (monitor.counts['strategy'] > 0
+                                              or now - wall0 > STALL_TIMEOUT_S):
+                    self.hw_start = now
+                t = 0.0 if self.hw_start is None else now - self.hw_start
+            else:
+                t = monitor.sim_time
+            self.played = t
             if t >= cfg.duration:
                 self.end_reason = 'duration reached'
                 return 0
@@ -256,7 +266,7 @@ class Match:
     def _summary(self, monitor, wall: float, cpu: dict, stack_cpu: float, codes: dict,
                  domain: int, log_dir: Path, rf_port: int, own_cpu: float) -> dict:
         cfg = self.cfg
-        sim_time = monitor.sim_time if not cfg.hardware else wall
+        sim_time = monitor.sim_time if not cfg.hardware else self.played
         frames = monitor.frames()
         if cfg.hardware:  # the images came from the capture node
             frames = {('capture' if k == 'sim' else k): v for k, v in frames.items()}
