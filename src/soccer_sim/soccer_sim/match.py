@@ -159,7 +159,7 @@ class Match:
     def run(self) -> int:
         import rclpy
         from rclpy.context import Context
-        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.experimental import EventsExecutor
 
         from .match_monitor import MatchMonitor
 
@@ -180,16 +180,25 @@ class Match:
         ctx = Context()
         rclpy.init(context=ctx, domain_id=domain)
         monitor = MatchMonitor(context=ctx)
-        executor = SingleThreadedExecutor(context=ctx)
+        # The events executor: the monitor shares the 2 cores with the nodes it measures, and
+        # it rebuilds no wait set per message (a third of the CPU of the plain executor).
+        executor = EventsExecutor(context=ctx)
         executor.add_node(monitor)
         self.say(f'domain {domain}, logs in {log_dir}' + (f', recording to {cfg.record}' if cfg.record else ''))
         wall0 = time.monotonic()
         cpu0 = os.times()
         rc = 0
         try:
-            for spec in child_specs(cfg, rf_port):
-                sup.start(spec)
-            rc = self._watch(sup, monitor, executor, wall0)
+            try:
+                for spec in child_specs(cfg, rf_port):
+                    sup.start(spec)
+            except OSError as e:  # a console script missing: the install is broken
+                self.end_reason = f'cannot start {spec.name}: {e}'
+                self.failed_child = spec.name
+                self.say(self.end_reason)
+                rc = 2
+            else:
+                rc = self._watch(sup, monitor, executor, wall0)
             wall = time.monotonic() - wall0
         finally:
             self.say('stopping' + (f' ({self.end_reason})' if self.end_reason else ''))
