@@ -339,8 +339,9 @@ def format_summary(s: dict) -> str:
         'frames     ' + ', '.join(f'{k} {v}' for k, v in s.get('frames', {}).items()),
         'dropped    ' + ', '.join(f'{k} {v}' for k, v in s.get('dropped', {}).items()),
         f"compute    image -> strategy output: {lat(cl)}",
-        f"vision     image -> vision output:   {lat(vl)}",
     ]
+    if 'vision_latency' in s:
+        lines.append(f"vision     image -> vision output:   {lat(vl)}")
     air = s.get('air_latency') or {}
     if air:
         lines.append('air        ' + ', '.join(f'{k} {v}' for k, v in air.items()))

@@ -345,6 +345,7 @@ class LockstepMatch:
             'profile_seconds': profile,
             'profile_ms_per_frame': per_frame_ms,
             'record': self.cfg.record,
+            'end': 'duration reached' if self.sim_time >= self.cfg.duration - 1e-9 else 'stopped',
             'domain': self.domain,
         }
 
@@ -420,3 +421,43 @@ def run_match(cfg: RunConfig | None = None, progress: Callable[[dict], None] | N
         setattr(cfg, k, v)
     with LockstepMatch(cfg) as m:
         return m.run(progress)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """`python -m soccer_sim.runner`: one lockstep match, its summary printed (and as JSON)."""
+    import argparse
+    import json
+    import sys
+
+    from .match import format_summary
+    from .match_config import parse_resolution
+    p = argparse.ArgumentParser(prog='python -m soccer_sim.runner',
+                                description='One lockstep in-process match (faster than real time).')
+    p.add_argument('--duration', type=float, default=60.0)
+    p.add_argument('--seed', type=int, default=1)
+    p.add_argument('--opponent', choices=('idle', 'chasers'), default='chasers')
+    p.add_argument('--resolution', default='320x240')
+    p.add_argument('--record', metavar='DIR')
+    p.add_argument('--summary', metavar='FILE')
+    p.add_argument('--executor', choices=('events', 'single'), default='events')
+    a = p.parse_args(argv)
+    w, h = parse_resolution(a.resolution)
+    cfg = RunConfig(duration=a.duration, seed=a.seed, opponent=a.opponent, width=w, height=h,
+                    record=a.record, executor=a.executor, log_level='warn')
+
+    def progress(b: dict) -> None:
+        print(f"\rt {b['time']:6.1f}/{b['duration']:.0f} s  score {b['score'][0]}:{b['score'][1]}"
+              f"  x{b['time'] / max(b['wall'], 1e-9):.2f}", end='', file=sys.stderr, flush=True)
+    s = run_match(cfg, progress)
+    print(file=sys.stderr)
+    if a.summary:
+        with open(a.summary, 'w') as f:
+            json.dump(s, f, indent=2)
+    print(format_summary(s))
+    print('profile    ms per frame: ' + ', '.join(f'{k} {v:.2f}' for k, v in
+                                                 sorted(s['profile_ms_per_frame'].items(),
+                                                        key=lambda kv: -kv[1])))
+
+
+if __name__ == '__main__':
+    main()
