@@ -6,7 +6,8 @@
 
 Three processes on a private DDS domain: a publisher with the stack's traffic (320x240 rgb8
 images and camera_info at 25 Hz, like the simulator: a drawn field plus sensor noise; the
-three vision topics, ground truth and three robot commands at 25 Hz; /clock at 100 Hz), the
+three vision topics, ground truth and three robot commands at 25 Hz; /clock at 200 Hz with
+the simulator's QoS), the
 real `soccer-record`, and, as the reference measured in the same run, a subscriber that takes
 the same topics as raw bytes and throws them away (the cost of just receiving). Reported: the
 messages dropped (published minus recorded), the recorder's CPU against the reference's, and
@@ -27,6 +28,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 BIN = Path(sys.executable).parent
 IMAGE_W, IMAGE_H, FPS = 320, 240, 25.0  # thesis 1.3: 320x240 at 25 Hz
+CLOCK_HZ = 200.0  # the simulator's default clock_period, 5 ms
 TOPICS_25HZ = ['/camera/image_raw', '/camera/camera_info', '/vision/home_robots',
                '/vision/opponents', '/vision/ball', '/sim/ground_truth',
                '/robot_0/command', '/robot_1/command', '/robot_2/command']
@@ -43,6 +45,7 @@ def publisher(seconds: float) -> None:
     import numpy as np
     import rclpy
     from rclpy.node import Node
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
     from geometry_msgs.msg import PointStamped, PoseArray
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import CameraInfo, Image
@@ -65,8 +68,11 @@ def publisher(seconds: float) -> None:
              ('/vision/ball', PointStamped), ('/sim/ground_truth', PoseArray),
              ('/robot_0/command', UInt8MultiArray), ('/robot_1/command', UInt8MultiArray),
              ('/robot_2/command', UInt8MultiArray), ('/clock', Clock)]
+    # The simulator's /clock QoS (soccer_sim/node.py): reliable, keep the last 100.
+    clock_qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
     pubs = {t: node.create_publisher(cls, t, SENSOR_PUB if t.startswith(('/camera', '/vision'))
-                                     else RELIABLE) for t, cls in kinds}
+                                     else clock_qos if t == '/clock' else RELIABLE)
+            for t, cls in kinds}
     cam = CameraModel.default(IMAGE_W, IMAGE_H)
     drawer = TopDown(px_per_m=IMAGE_W / 2.4)
     rng = np.random.default_rng(1)
@@ -95,8 +101,8 @@ def publisher(seconds: float) -> None:
         now = time.monotonic()
         if now - t0 >= seconds:
             break
-        while clock_k / 100.0 <= now - t0:  # /clock at 100 Hz
-            pubs['/clock'].publish(Clock(clock=ns_to_stamp(int(clock_k * 1e7))))
+        while clock_k / CLOCK_HZ <= now - t0:  # /clock as often as the simulator's
+            pubs['/clock'].publish(Clock(clock=ns_to_stamp(int(clock_k * 1e9 / CLOCK_HZ))))
             counts['/clock'] += 1
             clock_k += 1
         if now < due:

@@ -5,7 +5,8 @@ Replay the inputs of a recording into a node, record its outputs again, then:
     python -m soccer_msgs_py.recording.regression OLD NEW --topics /vision/ball /vision/home_robots
 
 Messages are paired by their header stamp (the input image's stamp, for vision), so frames a
-best-effort subscriber dropped in one run are reported as missing, not as different.
+best-effort subscriber dropped in one run are reported as missing, not as different;
+messages without a header (commands) are paired by their order.
 No rclpy: decoded with rosbags' typestore.
 """
 from __future__ import annotations
@@ -53,11 +54,12 @@ class TopicDiff:
 
 
 def _by_stamp(bag: BagReader, topic: str) -> dict[int, Any]:
+    """Messages keyed by header stamp (ns); messages without a header by their position."""
     out = {}
-    for m in bag.messages([topic]):
+    for i, m in enumerate(bag.messages([topic])):
         msg = bag.deserialize(m)
         h = getattr(msg, 'header', None)
-        key = h.stamp.sec * 10**9 + h.stamp.nanosec if h is not None else m.t_ns
+        key = h.stamp.sec * 10**9 + h.stamp.nanosec if h is not None else i
         out[key] = _plain(msg)
     return out
 

@@ -238,9 +238,9 @@ def render(recording: str | Path, output: str | Path, source: str = 'topdown',
     try:
         for frame in frames:
             out.write(frame)
-            bar.update(out.count)
             if out.count >= n:
                 break
+            bar.update(out.count)
     finally:
         out.close()
         bar.update(out.count, final=True)

@@ -5,8 +5,9 @@
 
 Topics may be glob patterns (`'/camera/*'`). Messages go out as the recorded CDR bytes, with
 the recorded (offered) QoS, at their recorded reception times scaled by 1/rate. `/clock`: a
-recording that holds /clock (the simulator's) replays it like any topic; otherwise /clock is
-generated from the recording's time at --clock-hz, so nodes with use_sim_time follow it.
+recording that holds /clock (the simulator's) replays it with the chosen topics (unless it
+is excluded or --clock-hz is 0); otherwise /clock is generated from the recording's time at
+--clock-hz, so nodes with use_sim_time follow it.
 
 `Replayer(node, path, ...)` does the work for any node (`play()` blocks; `stop()` from another
 thread); this module's main() runs it as a console script.
@@ -80,6 +81,11 @@ class Replayer:
         self.rate = rate
         self.loop = loop
         self.topics = select_topics(list(self.bag.topics), topics, exclude)
+        # The recording's own /clock goes along with whatever is chosen (nodes on sim time
+        # need it), unless excluded or --clock-hz 0.
+        if (clock_hz > 0 and CLOCK in self.bag.topics and CLOCK not in self.topics
+                and not any(fnmatch.fnmatchcase(CLOCK, p) for p in exclude)):
+            self.topics.append(CLOCK)
         self.start_ns = self.bag.start_ns + int(start * 1e9)
         self.stop_ns = (self.bag.end_ns + 1 if duration is None
                         else self.start_ns + int(duration * 1e9))
@@ -104,7 +110,9 @@ class Replayer:
         self._stop = threading.Event()
 
     def subscribers_ready(self) -> bool:
-        return all(p.get_subscription_count() > 0 for p in self.publishers.values())
+        """Every chosen topic but /clock (which few nodes read) has a subscriber."""
+        return all(p.get_subscription_count() > 0 for t, p in self.publishers.items()
+                   if t != CLOCK)
 
     def wait(self, seconds: float, until: Callable[[], bool] | None = None) -> bool:
         """Waits (wall time) up to `seconds`, or until `until()` holds; False if stopped."""
