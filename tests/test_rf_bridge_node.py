@@ -408,7 +408,10 @@ def test_port_missing_then_server_appears_drops_and_returns(ros_context, ros_dom
     run = {r: [8, 4] for r in range(3)}
     try:
         # Nothing listens: the node keeps running and retrying, and says so once.
-        cmd.play(2.5, lambda t: run)
+        end = time.monotonic() + 30.0
+        while 'rf_bridge' not in cmd.node.get_node_names() and time.monotonic() < end:
+            cmd.idle(0.1)
+        cmd.play(1.5, lambda t: run)
         assert p.poll() is None
         server.listen()
         t_up = time.monotonic()

@@ -284,7 +284,7 @@ class LinkScheduler:
                     st.stops_left = self.stop_frames if st.on_air is not None else 0
             elif live and not st.live:
                 st.stops_left = 0
-                st.t_change = max(st.t_change, now if st.t_cmd < now else st.t_cmd)
+                st.t_change = max(st.t_change, st.t_cmd)  # live again: a change from then
             st.live = live
 
     def _target(self, st: RobotState) -> tuple[int, int] | None:
