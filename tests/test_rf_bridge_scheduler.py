@@ -161,6 +161,16 @@ def test_no_burst_after_idle_or_stall():
     assert n == 2
 
 
+def test_clock_going_back_drops_commands_from_the_future():
+    s = LinkScheduler(robot_ids=[0])
+    s.command(0, [8, 5], 100.0)
+    assert len(s.poll(100.0)) == 1
+    # The clock restarts at 0 with no new command: robot 0 gets stop frames, not motion.
+    frames = [f for _, f in run(s, 0.0, 1.0)]
+    assert frames and all((f.way, f.power) == (5, 0) for f in frames)
+    assert len(frames) == s.stop_frames
+
+
 def test_clock_going_back_resets_pacing():
     s = LinkScheduler()
     s.command(0, [8, 5], 5.0)

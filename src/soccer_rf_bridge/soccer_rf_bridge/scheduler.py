@@ -275,7 +275,10 @@ class LinkScheduler:
     # --- internals ---------------------------------------------------------------------------
     def _update(self, now: float) -> None:
         for st in self.robots.values():
-            live = (st.cmd is not None and not self.stopped and now - st.t_cmd <= self.max_age)
+            # A command "from the future" means the clock went back (a simulation restarted):
+            # it is not fresh.
+            live = (st.cmd is not None and not self.stopped
+                    and -_EPS <= now - st.t_cmd <= self.max_age)
             if st.live and not live:
                 st.chain = False
                 if not self.stopped:
