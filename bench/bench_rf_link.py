@@ -162,7 +162,8 @@ def scenario(policy: str, kind: str, seeds: int, duration: float, ticks: str = '
 
 def poll_cost(policy: str, n: int) -> float:
     """Wall microseconds per command+poll pair on this machine (3 robots, 25 ms ticks)."""
-    sched = RoundRobin(lead=FRAME_S / 2) if policy == 'round robin' else LinkScheduler(lead=FRAME_S / 2)
+    cls = RoundRobin if policy == 'round robin' else LinkScheduler
+    sched = cls(lead=FRAME_S / 2)
     t0 = time.perf_counter()
     for k in range(n):
         t = k * FRAME_S
@@ -179,12 +180,14 @@ def run(quick: bool = False) -> list[dict]:
         rr = scenario('round robin', kind, seeds, duration)
         br = scenario('bridge', kind, seeds, duration)
         table += [rr, br]
-        for fig, key, unit, scale in (('link use', 'use', '%', 100), ('longest refresh gap', 'gap', 'ms', 1000),
+        for fig, key, unit, scale in (('link use', 'use', '%', 100),
+                                      ('longest refresh gap', 'gap', 'ms', 1000),
                                       ('median command age', 'age50', 'ms', 1000),
                                       ('p95 command age', 'age95', 'ms', 1000),
                                       ('superseded commands', 'superseded', '%', 100)):
             v, ref = br[key] * scale, rr[key] * scale
-            rows.append({'benchmark': f'rf_link {kind} load', 'figure': f'{fig} (bridge vs round robin)',
+            rows.append({'benchmark': f'rf_link {kind} load',
+                         'figure': f'{fig} (bridge vs round robin)',
                          'value': round(v, 2), 'unit': unit, 'reference': round(ref, 2),
                          'ratio': round(v / ref, 3) if ref else math.nan})
     for kind in ('behaviour',):
@@ -203,7 +206,8 @@ def run(quick: bool = False) -> list[dict]:
     table.append(scenario('bridge, max_gap 0.075', 'behaviour', seeds, duration))
     n = 20000 if quick else 100000
     c_rr, c_br = poll_cost('round robin', n), poll_cost('bridge', n)
-    rows.append({'benchmark': 'rf_link scheduler cost', 'figure': 'command + poll (bridge vs round robin)',
+    rows.append({'benchmark': 'rf_link scheduler cost',
+                 'figure': 'command + poll (bridge vs round robin)',
                  'value': round(c_br, 2), 'unit': 'us', 'reference': round(c_rr, 2),
                  'ratio': round(c_br / c_rr, 3)})
     run.table = table  # for main()

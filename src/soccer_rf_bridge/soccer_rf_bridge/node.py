@@ -36,8 +36,10 @@ class RfBridgeNode(Node):
         stop_frames = int(declare(self, 'stop_frames', 3, 'stop frames sent before falling silent'))
         burst = int(declare(self, 'burst_frames', 2,
                             'most frames of saved wire time written at once (late ticks)'))
-        tick = float(declare(self, 'tick_period', rf.FRAME_TIME_S, 'scheduler timer period (s), ROS clock'))
-        backoff = float(declare(self, 'reconnect_max', 0.25, 'longest wait between reopen tries (s)'))
+        tick = float(declare(self, 'tick_period', rf.FRAME_TIME_S,
+                             'scheduler timer period (s), ROS clock: one frame per tick'))
+        backoff = float(declare(self, 'reconnect_max', 0.25,
+                                'longest wait between reopen tries (s)'))
         status_period = float(declare(self, 'status_period', 1.0, '/rf/status period (s)'))
 
         if not self.port_name:
@@ -46,6 +48,7 @@ class RfBridgeNode(Node):
             raise StartupError(f'parameter baud must be positive, got {baud}')
         if tick <= 0 or status_period <= 0:
             raise StartupError('tick_period and status_period must be positive')
+        # Ticks round a frame's slot to the nearest tick (half a tick early at most).
         lead = min(tick / 2.0, 0.5 * 10.0 / baud * rf.FRAME_BYTES)
         try:
             self.sched = LinkScheduler(robot_ids, baud=baud, max_age=max_age, max_gap=max_gap,
@@ -54,7 +57,6 @@ class RfBridgeNode(Node):
             raise StartupError(str(e)) from None
         self.link = SerialLink(self.port_name, baud, backoff, log=self._log)
         self.reconnects = 0
-        self._rejects_by_reason = 0
 
         # Every addressable robot's topic, so a command for a robot outside robot_ids is
         # rejected with a warning rather than ignored silently.
@@ -102,7 +104,8 @@ class RfBridgeNode(Node):
     def _on_stop(self, msg: Bool) -> None:
         now = self._now()
         if bool(msg.data) != self.sched.stopped:
-            self.get_logger().info(f'/soccer/stop {"on: stopping every robot" if msg.data else "off"}')
+            state = 'on: stopping every robot' if msg.data else 'off'
+            self.get_logger().info(f'/soccer/stop {state}')
         self.sched.set_stop(bool(msg.data), now)
 
     # --- output ------------------------------------------------------------------------------
