@@ -524,3 +524,53 @@ def test_bad_parameters_one_line_and_nonzero(ros_domain):
         assert rc != 0, args
         assert 'Traceback' not in err
         assert len([ln for ln in err.splitlines() if 'cannot start' in ln]) == 1, err
+
+
+def test_in_process_lockstep_steps_keep_every_robot_alive(ros_context, server):
+    """As the in-process lockstep runner uses it: RfBridgeNode(context=, parameter_overrides=)
+    on simulated time moving 40 ms a step; a frame takes effect when its step's bytes arrive.
+    The link stays full and no robot goes 100 ms of simulated time without a frame."""
+    from rclpy.parameter import Parameter
+    from rosgraph_msgs.msg import Clock
+    from soccer_msgs_py.convert import sec_to_stamp
+    from soccer_rf_bridge.node import RfBridgeNode
+    bridge = RfBridgeNode(context=ros_context, parameter_overrides=[
+        Parameter('port', value=f'socket://127.0.0.1:{server.port}'),
+        Parameter('use_sim_time', value=True)])
+    cmd = Commander(ros_context)
+    cmd.ex.add_node(bridge)
+    clock_pub = cmd.node.create_publisher(Clock, topics.CLOCK, 10)
+    sim = 10.0
+    arrivals: dict[int, list[float]] = {r: [] for r in range(3)}
+    rng = __import__('random').Random(4)
+    held = {r: [8, 5] for r in range(3)}
+    try:
+        assert wait_for(lambda: bridge.connected, 10.0)
+        seen = 0
+        for k in range(200):  # 8 s simulated
+            sim += 0.04
+            clock_pub.publish(Clock(clock=sec_to_stamp(sim)))
+            end = time.monotonic() + 5.0
+            while bridge._now() < sim - 1e-6 and time.monotonic() < end:
+                cmd.ex.spin_once(timeout_sec=0.01)
+            for r in range(3):  # the strategy answers the image: behaviour-like changes
+                if rng.random() < 0.13:
+                    held[r] = [rng.choice([7, 8, 9, 4, 6]), rng.randint(1, 10)]
+                cmd.send(r, held[r])
+            for _ in range(5):
+                cmd.ex.spin_once(timeout_sec=0.0)
+            assert wait_for(lambda: server.rx.nbytes() >= bridge.link.bytes_written, 5.0)
+            frames = server.rx.snapshot()[1]
+            for f in frames[seen:]:
+                arrivals[f[2]].append(sim)
+            seen = len(frames)
+    finally:
+        cmd.ex.remove_node(bridge)
+        bridge.destroy_node()
+        cmd.close()
+    steady = {r: [t for t in ts if t > 11.0] for r, ts in arrivals.items()}
+    n = sum(len(ts) for ts in steady.values())
+    span = sim - 11.0
+    assert n / span == pytest.approx(40.0, abs=1.5)
+    for r, ts in steady.items():
+        assert max(gaps(ts)) <= 0.1 + 1e-6, (r, max(gaps(ts)))
