@@ -178,7 +178,8 @@ def test_keeper_role_three_conditions():
     out = model(home=[(-0.5, 0.3, 0.0), (0, -0.3, 0), (0, 0.3, 0)], ball=(0.0, 0.0))
     assert Ro.role_keeper(out.robots[0], out, {}).kind == B.GO_TO
     skew = model(home=[(kx, 0.0, 0.3), (0, -0.3, 0), (0, 0.3, 0)], ball=(0.0, 0.0))
-    assert Ro.role_keeper(skew.robots[0], skew, {}) == B.Request(B.DO_ANGLE, face=math.pi / 2)
+    req = Ro.role_keeper(skew.robots[0], skew, {})
+    assert req.kind == B.DO_ANGLE and req.face == math.pi / 2
     there = model(home=[(kx, 0.0, math.pi / 2), (0, -0.3, 0), (0, 0.3, 0)], ball=(0.0, 0.0))
     assert Ro.role_keeper(there.robots[0], there, {}).kind == B.STOP_B
     # Ball up the field on the left: the point between goal centre and ball (line equations).

@@ -146,7 +146,7 @@ def test_turning_side_and_power_figure_4_14():
     # 90..120 deg gives power 4 (the text's example), on the spot when not running fast.
     assert way_for(0.0, D(100), fast=False) == Command(4, 4)     # target on the left
     assert way_for(0.0, D(-100), fast=False) == Command(6, 4)    # on the right
-    assert power_for_angle(D(30)) == 3                           # "30 deg, about 30 %"
+    assert power_for_angle(D(20)) < power_for_angle(D(100))      # "like a linear equation"
     # Power never decreases with the angle.
     powers = [power_for_angle(D(a)) for a in range(15, 166)]
     assert powers == sorted(powers)
@@ -187,3 +187,27 @@ def test_steer_point_follows_path_only_when_it_ends_at_goal():
     assert steer_point(r, path, (0.2, 0.2)) == (0.09, 0.045)   # first point >= lookahead
     assert steer_point(r, path, (-0.5, 0.5)) == (-0.5, 0.5)    # an old path: straight to goal
     assert steer_point(r, [], (0.3, 0.0)) == (0.3, 0.0)
+
+
+def test_poses_lead_by_the_latency_from_the_last_two_images():
+    wt = WorldTracker(lead=0.08)
+    wt.update(snap(t=0.0, home=[(-0.8, 0, 0), (0.0, 0.0, 0.1), (-0.2, 0.3, 0)]))
+    m = wt.update(snap(t=0.04, home=[(-0.8, 0, 0), (0.02, -0.01, 0.18), (-0.2, 0.3, 0)]))
+    r = m.robots[1]
+    # 0.5 m/s along x, -0.25 m/s along y, 2 rad/s: 80 ms further on.
+    assert r.centre == pytest.approx((0.02 + 0.5 * 0.08, -0.01 - 0.25 * 0.08))
+    assert r.heading == pytest.approx(0.18 + 2.0 * 0.08)
+    assert m.robots[0].centre == pytest.approx((-0.8, 0.0))   # standing still stays put
+    # No lead: the poses as seen.
+    wt = WorldTracker(lead=0.0)
+    wt.update(snap(t=0.0, home=[(-0.8, 0, 0), (0.0, 0.0, 0.1), (-0.2, 0.3, 0)]))
+    m = wt.update(snap(t=0.04, home=[(-0.8, 0, 0), (0.02, -0.01, 0.18), (-0.2, 0.3, 0)]))
+    assert m.robots[1].centre == pytest.approx((0.02, -0.01)) and m.robots[1].heading == pytest.approx(0.18)
+
+
+def test_lead_is_dropped_after_a_robot_was_lost():
+    wt = WorldTracker(lead=0.08)
+    wt.update(snap(t=0.0, home=[(-0.8, 0, 0), (0.0, 0.0, 0.0), (-0.2, 0.3, 0)]))
+    wt.update(snap(t=0.04, home=[(-0.8, 0, 0), None, (-0.2, 0.3, 0)]))
+    m = wt.update(snap(t=0.08, home=[(-0.8, 0, 0), (0.3, 0.0, 0.0), (-0.2, 0.3, 0)]))
+    assert m.robots[1].centre == pytest.approx((0.3, 0.0))   # no velocity across the loss

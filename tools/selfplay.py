@@ -15,7 +15,7 @@ import argparse
 import json
 import sys
 import time
-from collections import Counter
+from collections import Counter, deque
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -29,18 +29,26 @@ from soccer_strategy.strategy import Strategy  # noqa: E402
 FRAME = 0.04  # 25 Hz (thesis 1.3)
 
 
+# The full stack's image-to-air latency is about 75 ms at the median (soccer-match's summary,
+# 320x240, one machine): commands reach the robots two images after the image they answer.
+LATENCY_FRAMES = 2
+
+
 def play(seed: int, opponent: str, duration: float, keeper_id: int = 0,
-         trace: Counter | None = None) -> dict:
+         trace: Counter | None = None, latency_frames: int = LATENCY_FRAMES) -> dict:
     """One match; returns score, goals and the time of the first home goal."""
     w = SimWorld(SimConfig(seed=seed, opponent=opponent))
     planner = Planner()
     strategy = Strategy(keeper_id=keeper_id)
     paths: dict[int, list[tuple[float, float]]] = {}
+    in_flight: deque = deque()
     while w.time < duration - 1e-9:
         world = w.ground_truth()
         out = strategy.update(world, paths, w.time)
-        for i, cmd in out.commands.items():
-            w.receive_frame(i, cmd.way, cmd.power)
+        in_flight.append(out.commands)
+        if len(in_flight) > latency_frames:
+            for i, cmd in in_flight.popleft().items():
+                w.receive_frame(i, cmd.way, cmd.power)
         # The planner answers this image's goals; the strategy sees the paths next image.
         paths = {}
         for i, goal in out.goals.items():
@@ -67,6 +75,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument('--duration', type=float, default=120.0, help='simulated seconds per match')
     p.add_argument('--seed', type=int, default=1, help='first seed; match k uses seed + k')
     p.add_argument('--keeper-id', type=int, default=0)
+    p.add_argument('--latency-frames', type=int, default=LATENCY_FRAMES,
+                   help='images between a snapshot and its commands reaching the robots')
     p.add_argument('--json', help='write every match result here')
     p.add_argument('--trace', action='store_true', help='print how often each role/behaviour ran')
     a = p.parse_args(argv)
@@ -77,7 +87,7 @@ def main(argv: list[str] | None = None) -> int:
         trace: Counter | None = Counter() if a.trace else None
         for k in range(a.matches):
             t0 = time.perf_counter()
-            r = play(a.seed + k, opp, a.duration, a.keeper_id, trace)
+            r = play(a.seed + k, opp, a.duration, a.keeper_id, trace, a.latency_frames)
             r['wall_s'] = time.perf_counter() - t0
             results.append(r)
             fg = '-' if r['first_home_goal'] is None else f'{r["first_home_goal"]:.1f}'

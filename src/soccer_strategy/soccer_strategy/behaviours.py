@@ -52,6 +52,7 @@ class Request:
     side: int | None = None              # Turn, Forward Turn: LEFT or RIGHT
     direct: bool = False                 # Go to Destination straight, not round the ball
     arrive: float = C.ARRIVE_DISTANCE    # Go to Destination is done this near its target
+    tolerance: float | None = None       # Do Angle is done this near its heading (None: default)
 
 
 def opponent_turn_region(robot: RobotState, ball: Point) -> str:
@@ -150,7 +151,8 @@ class BehaviourManager:
             return go_to(robot, world, None if req.direct else path, req.target, req.arrive)
         if k == DO_ANGLE:
             bearing = self._bearing(req.face, robot, world)
-            cmd = turn_on_spot(robot.heading, bearing)
+            cmd = turn_on_spot(robot.heading, bearing,
+                               C.DO_ANGLE_TOLERANCE if req.tolerance is None else req.tolerance)
             if cmd == STOP:
                 run.finished = True
             return cmd

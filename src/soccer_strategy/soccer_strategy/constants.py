@@ -51,10 +51,12 @@ STALL_ANGLE = math.radians(8)  # ours
 FORWARD_ANGLE = math.radians(15)    # 4.3.2 part two: c under 15 deg -> 8 at full power
 BACKWARD_ANGLE = math.radians(165)  # 4.3.2 part two: c in 165..180 deg -> 2 at full power
 FULL_POWER = 10
-# Figure 4.14 (missing from the text): power by angle c for 4/6. The text gives "30 deg ->
-# about 30 %" and "90..120 deg -> 4"; the steps between are ours. Upper bounds in degrees.
+# Figure 4.14 (missing from the text): power by angle c for 4/6, "like a linear equation".
+# The text's example "90..120 deg -> 4" is kept; its "30 deg -> about 30 %" is lowered to 2:
+# the simulated motors have no dead band, so 3 turns a robot at 4.5 rad/s and, with the
+# stack's ~80 ms latency, overshoots (tuned in self-play). Upper bounds in degrees.
 POWER_BY_ANGLE: tuple[tuple[float, int], ...] = (
-    (30.0, 3), (60.0, 3), (90.0, 4), (120.0, 4), (150.0, 5), (180.0, 6))
+    (30.0, 2), (60.0, 2), (90.0, 3), (120.0, 4), (150.0, 5), (180.0, 6))
 # Part one, run-fast switch: fast (7/9) only when nothing is this near (ours).
 RUN_FAST_CLEAR_BALL = 0.25
 RUN_FAST_CLEAR_ROBOT = 0.22
@@ -104,8 +106,10 @@ TAKE_ENEMY_BEHIND = 0.10      # ours: Take Ball target distance from the ball (5
 LABEL_HYSTERESIS = 0.05      # ours: labels by side keep within this of y = 0 (5.3)
 OPPONENT_NEAR = 0.12          # ours: an opponent this near the ball (centres) takes it (5.3)
 OPPONENT_MUST_BE_NEARER = True  # ours: ... and only when it is nearer than our robots
+TAKE_ENEMY_OWN_HALF_ONLY = False  # ours: ... and only in our half
+TAKE_ENEMY_HELD_ONLY = False  # ours: ... and only when the ball is not moving
 WAIT_H1 = 0.30                # ours: Wait Ball target h1 ahead of the ball (5.2.2.8)
-WAIT_H2 = 0.30                # ours: Wait Ball target h2 behind the ball (5.2.2.8)
+WAIT_H2 = 0.15                # ours: Wait Ball target h2 behind the ball (5.2.2.8)
 WAIT_SAFE_AREA = 0.15         # ours: the waiting point holds while the ball stays this near
 WAIT_MIN_BALL_DISTANCE = 0.20  # ours: a waiting point keeps this far from the ball
 HIT_TOLERANCE = 0.500         # 5.2.2.9: "time tolerance of 500 ms for interception"
@@ -116,4 +120,8 @@ FORMATION_MID_Y = 0.35        # ours
 GOAL_JUMP = 0.40              # ours: a ball that jumps this far to the centre spot was reset
 
 # --- safety (thesis 3.3.3 and INTERFACES.md) ------------------------------------------------
+# Ours: our robots' poses are extrapolated this far before choosing their commands (node
+# parameter `lead`): the stack's image-to-air latency (soccer-match: ~75 ms at the median)
+# plus the motors' response (0.1 s time constant in the simulator); tuned in self-play.
+CONTROL_LEAD = 0.12
 MAX_AGE = 0.5                 # ours: nothing older than this is acted on (node parameter)

@@ -64,6 +64,10 @@ def opponent_at_ball(world: WorldModel) -> bool:
     not count in regions 5 and 6: the Forward role deals with it (Take Score aims past it)."""
     if not world.ball.active:
         return False
+    if C.TAKE_ENEMY_OWN_HALF_ONLY and world.ball.centre[0] >= 0:
+        return False
+    if C.TAKE_ENEMY_HELD_ONLY and world.ball.speed >= C.BALL_MOVING_SPEED:
+        return False  # ours: only a ball the opponent holds (not one rolling past it)
     keeper = world.opponent_keeper
     ours = min((dist(r.centre, world.ball.centre) for r in world.robots if r.active), default=math.inf)
     for o in world.opponents:

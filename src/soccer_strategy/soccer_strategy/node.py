@@ -30,11 +30,15 @@ class StrategyNode(Node):
         self.keeper_id = int(declare(self, 'keeper_id', 0, 'home robot that keeps goal (NK, thesis 5.3)'))
         self.max_age = float(declare(self, 'max_age', C.MAX_AGE,
                                      'seconds: older snapshots and paths are not acted on'))
+        self.lead = float(declare(self, 'lead', C.CONTROL_LEAD,
+                                  'seconds our robots poses are extrapolated (image-to-air latency)'))
+        if not 0.0 <= self.lead <= 0.5:
+            raise StartupError(f'lead must be 0..0.5 s, got {self.lead}')
         if not 0 <= self.keeper_id < NUM_HOME_ROBOTS:
             raise StartupError(f'keeper_id must be 0..{NUM_HOME_ROBOTS - 1}, got {self.keeper_id}')
         if not self.max_age > 0:
             raise StartupError(f'max_age must be positive, got {self.max_age}')
-        self.strategy = Strategy(keeper_id=self.keeper_id, max_age=self.max_age)
+        self.strategy = Strategy(keeper_id=self.keeper_id, max_age=self.max_age, lead=self.lead)
         self.assembler = WorldAssembler()
         self.paths: dict[int, tuple[float, list[tuple[float, float]]]] = {}
         self.snapshots = 0

@@ -227,7 +227,7 @@ def role_keeper(robot: RobotState, world: WorldModel, mem: Memory) -> B.Request:
         return B.Request(B.TURN, side=B.LEFT if -rel[1] >= 0 else B.RIGHT)
     up = math.pi / 2 if abs(normalize_angle(robot.heading - math.pi / 2)) <= math.pi / 2 else -math.pi / 2
     if abs(normalize_angle(robot.heading - up)) > C.KEEPER_PARALLEL:
-        return B.Request(B.DO_ANGLE, face=up)
+        return B.Request(B.DO_ANGLE, face=up, tolerance=C.KEEPER_PARALLEL / 2)
     if abs(target[1] - y) < C.KEEPER_DEADBAND:
         return B.Request(B.STOP_B)
     return B.Request(B.KEEPER_PATH, target=target)

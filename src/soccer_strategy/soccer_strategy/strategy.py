@@ -53,12 +53,12 @@ class StrategyOutput:
 
 class Strategy:
     def __init__(self, keeper_id: int = 0, max_age: float = C.MAX_AGE,
-                 robots: int = NUM_HOME_ROBOTS) -> None:
+                 robots: int = NUM_HOME_ROBOTS, lead: float | None = None) -> None:
         self.keeper_id = keeper_id
         self.max_age = max_age
         self.n = robots
         self.stopped = False
-        self.tracker = WorldTracker()
+        self.tracker = WorldTracker(C.CONTROL_LEAD if lead is None else lead)
         self.behaviours = [B.BehaviourManager() for _ in range(robots)]
         self.roles = [Ro.RoleManager() for _ in range(robots)]
         self.score = [0, 0]            # match score subroutine (5.3): [home, opponent]

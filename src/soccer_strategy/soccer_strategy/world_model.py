@@ -189,16 +189,43 @@ def robot_state(i: int, x: float, y: float, theta: float, active: bool, ball: Ba
 
 
 class WorldTracker:
-    """Turns snapshots into WorldModels, remembering what the ball did."""
+    """Turns snapshots into WorldModels, remembering what the ball did.
 
-    def __init__(self) -> None:
+    `lead` (ours, seconds): our robots' poses are extrapolated this far ahead from their last
+    two images, so that a command is chosen for where the robot will be when it runs (the
+    image-to-air latency of the stack); 0 uses the poses as seen.
+    """
+
+    def __init__(self, lead: float = 0.0) -> None:
         self.ball_tracker = BallTracker()
+        self.lead = lead
+        self._last: dict[int, tuple[float, float, float, float]] = {}
+
+    def _lead_pose(self, i: int, t: float, x: float, y: float, th: float) -> tuple[float, float, float]:
+        prev = self._last.get(i)
+        self._last[i] = (t, x, y, th)
+        if self.lead <= 0 or prev is None:
+            return x, y, th
+        dt = t - prev[0]
+        if not 1e-3 < dt <= 0.2:
+            return x, y, th
+        k = self.lead / dt
+        return (x + (x - prev[1]) * k, y + (y - prev[2]) * k,
+                normalize_angle(th + normalize_angle(th - prev[3]) * k))
 
     def update(self, world: WorldSnapshot) -> WorldModel:
         b = world.ball
         ball = self.ball_tracker.update(world.stamp, (b.x, b.y) if b.active else None)
-        robots = tuple(robot_state(i, r.x, r.y, r.theta, r.active, ball)
-                       for i, r in enumerate(world.home))
+        robots = []
+        for i, r in enumerate(world.home):
+            if r.active:
+                x, y, th = self._lead_pose(i, world.stamp, r.x, r.y, r.theta)
+                x, y = _clamp_field((x, y))
+            else:
+                self._last.pop(i, None)
+                x, y, th = r.x, r.y, r.theta
+            robots.append(robot_state(i, x, y, th, r.active, ball))
+        robots = tuple(robots)
         opps = tuple((float(x), float(y)) for x, y in world.opponents
                      if math.isfinite(x) and math.isfinite(y))
         return WorldModel(world.stamp, robots, opps, ball)
