@@ -146,6 +146,22 @@ class Recorder:
     def _on_message(self, topic: str, data: bytes, every: int) -> None:
         if self._stopped:
             return
+        self._queue_message(topic, data, every)
+        # rclpy's executors take one message per subscription per wait: a 200 Hz /clock then
+        # falls behind whenever a wait takes longer than 5 ms, and its publisher's history
+        # overflows. Take whatever else this subscription holds right now.
+        sub = self._subs.get(topic)
+        for _ in range(self.depth if sub is not None else 0):
+            try:
+                with sub.handle:
+                    got = sub.handle.take_message(sub.msg_type, sub.raw)
+            except Exception:  # destroyed meanwhile
+                return
+            if got is None:
+                return
+            self._queue_message(topic, got[0], every)
+
+    def _queue_message(self, topic: str, data: bytes, every: int) -> None:
         n = self.received[topic]
         self.received[topic] = n + 1
         if n % every:
