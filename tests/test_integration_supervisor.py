@@ -149,7 +149,8 @@ def test_cdr_header_stamp_of_a_real_serialized_image():
 def test_match_command_lines_carry_the_options():
     cfg = MatchConfig(seed=7, opponent='idle', width=640, height=480, record='/tmp/x')
     specs = {s.name: s.argv for s in child_specs(cfg, 7500)}
-    assert list(specs) == ['recorder', 'sim', 'vision', 'planner', 'strategy', 'rf_bridge']
+    # The camera source last: it starts the match once the others listen.
+    assert list(specs) == ['recorder', 'vision', 'planner', 'strategy', 'rf_bridge', 'sim']
     assert specs['recorder'][1:3] == ['-o', '/tmp/x']
     sim = ' '.join(specs['sim'])
     for p in ('seed:=7', 'opponent:=idle', 'width:=640', 'height:=480', 'rf_port:=7500'):

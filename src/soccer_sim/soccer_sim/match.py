@@ -28,6 +28,8 @@ from .match_supervisor import Supervisor
 PROG = 'soccer-match'
 # A stack that produces no sim time for this long (wall seconds) has hung.
 STALL_TIMEOUT_S = 60.0
+# Nodes starting on a loaded 2-core machine may take a while (imports, discovery).
+READY_TIMEOUT_S = 60.0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -152,6 +154,9 @@ class Match:
         self.summary: dict[str, Any] = {}
         self.hw_start: float | None = None
         self.played = 0.0
+        self.play_start: float | None = None
+        self.cpu_start: dict[str, float | None] = {}
+        self.startup_s: float | None = None
 
     def say(self, text: str) -> None:
         print(f'{PROG}: {text}', file=self.out, flush=True)
@@ -190,16 +195,25 @@ class Match:
         rc = 0
         try:
             try:
-                for spec in child_specs(cfg, rf_port):
+                specs = child_specs(cfg, rf_port)
+                for spec in specs[:-1]:
+                    sup.start(spec)
+                rc = self._wait_ready(sup, monitor, executor, len(specs) - 1)
+                if rc == 0:
+                    spec = specs[-1]
+                    # The match's wall time and CPU count from here (the camera source's
+                    # start, its own start-up included; the others' start-up not).
+                    self.cpu_start = {c.name: c.cpu_seconds() for c in sup.children}
+                    self.play_start = time.monotonic()
                     sup.start(spec)
             except OSError as e:  # a console script missing: the install is broken
                 self.end_reason = f'cannot start {spec.name}: {e}'
                 self.failed_child = spec.name
                 self.say(self.end_reason)
                 rc = 2
-            else:
+            if rc == 0 and not self.stop_requested.is_set():
                 rc = self._watch(sup, monitor, executor, wall0)
-            wall = time.monotonic() - wall0
+            t_end = time.monotonic()
         finally:
             self.say('stopping' + (f' ({self.end_reason})' if self.end_reason else ''))
             cpu_final = {c.name: c.cpu_seconds() for c in sup.children}
@@ -214,8 +228,15 @@ class Match:
             self.say('children that did not stop cleanly: '
                      + ', '.join(f'{c.name} ({c.why()})' for c in unclean))
             rc = 1
-        cpu = {n: round(v, 3) for n, v in cpu_final.items() if v is not None}
+        # CPU and wall time of the match itself: from its first image (the nodes' start-up,
+        # imports and discovery, is not the stack's running cost).
+        start = self.play_start if self.play_start is not None else wall0
+        wall = t_end - start
+        cpu = {n: round(v - (self.cpu_start.get(n) or 0.0), 3) for n, v in cpu_final.items()
+               if v is not None}
         stack_cpu = sum(v for n, v in cpu.items() if n != 'recorder')
+        if self.play_start is not None:
+            self.startup_s = self.play_start - wall0
         self.summary = self._summary(monitor, wall, cpu, stack_cpu, codes, domain, log_dir,
                                      rf_port, os.times().user - cpu0.user)
         executor.shutdown()
@@ -223,6 +244,31 @@ class Match:
         rclpy.try_shutdown(context=ctx)
         self._report()
         return rc
+
+    def _report_dead(self, dead) -> int:
+        self.failed_child = dead.name
+        self.end_reason = f'{dead.name} died ({dead.why()})'
+        self.say(f'{dead.name} died ({dead.why()}); its last output:')
+        for line in (dead.tail().splitlines() or ['(none)']):
+            print(f'  {dead.name}| {line}', file=self.out)
+        return 1
+
+    def _wait_ready(self, sup: Supervisor, monitor, executor, count: int) -> int:
+        """Waits until `count` nodes besides the monitor are on the graph (DDS discovery)."""
+        end = time.monotonic() + READY_TIMEOUT_S
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+            dead = sup.dead()
+            if dead is not None:
+                return self._report_dead(dead)
+            if self.stop_requested.is_set():
+                self.end_reason = 'interrupted'
+                return 0
+            others = [n for n in monitor.get_node_names() if n != monitor.get_name()]
+            if len(others) >= count:
+                return 0
+        self.say(f'nodes not all up after {READY_TIMEOUT_S:.0f} s: starting anyway')
+        return 0
 
     def _watch(self, sup: Supervisor, monitor, executor, wall0: float) -> int:
         cfg = self.cfg
@@ -234,15 +280,9 @@ class Match:
             now = time.monotonic()
             dead = sup.dead()
             if dead is not None:
-                self.failed_child = dead.name
-                self.end_reason = f'{dead.name} died ({dead.why()})'
                 if cfg.progress and tty:
                     print(file=self.out)
-                self.say(f'{dead.name} died ({dead.why()}); its last output:')
-                tail = dead.tail()
-                for line in (tail.splitlines() or ['(none)']):
-                    print(f'  {dead.name}| {line}', file=self.out)
-                return 1
+                return self._report_dead(dead)
             if self.stop_requested.is_set():
                 self.end_reason = 'interrupted'
                 return 0
@@ -266,7 +306,8 @@ class Match:
                 return 1
             if cfg.progress and now - last_progress >= (0.5 if tty else 10.0):
                 last_progress = now
-                rtf = t / (now - wall0) if now > wall0 else None
+                t0 = self.play_start or wall0
+                rtf = t / (now - t0) if now > t0 else None
                 line = progress_line(t, cfg.duration, monitor.goals.score, monitor.frames(), rtf)
                 print(('\r' + line + '   ') if tty else line, end='' if tty else '\n',
                       file=self.out, flush=True)
@@ -303,6 +344,7 @@ class Match:
             'cpu_cores': round(stack_cpu / wall, 3) if wall > 0 else None,
             'monitor_cpu_seconds': round(own_cpu, 3),
             'wall_time': round(wall, 3),
+            'startup_s': round(self.startup_s, 3) if self.startup_s is not None else None,
             'real_time_factor': round(sim_time / wall, 3) if wall > 0 else None,
             'record': str(Path(cfg.record).resolve()) if cfg.record else None,
             'end': self.end_reason,

@@ -133,13 +133,19 @@ def recorder_argv(out_dir: str, use_sim_time: bool) -> list[str]:
     return cmd
 
 
+CAMERA_SOURCES = ('sim', 'capture')
+
+
 def child_specs(cfg: MatchConfig, rf_port: int) -> list[ChildSpec]:
-    """The match's processes in start order (the recorder first, so it misses nothing)."""
+    """The match's processes in start order: the recorder first, so it misses nothing; the
+    camera source (simulator or capture) last, once the others listen, so that no frame of
+    the match goes unanswered while a node is still starting."""
     specs = []
     if cfg.record:
         specs.append(ChildSpec('recorder', recorder_argv(cfg.record, not cfg.hardware)))
-    for name, params in node_parameters(cfg, rf_port).items():
-        specs.append(ChildSpec(name, node_argv(name, params, cfg.params_files.get(name))))
+    params = node_parameters(cfg, rf_port)
+    for name in sorted(params, key=lambda n: n in CAMERA_SOURCES):
+        specs.append(ChildSpec(name, node_argv(name, params[name], cfg.params_files.get(name))))
     return specs
 
 
