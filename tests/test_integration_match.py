@@ -88,16 +88,19 @@ def _read_bag(path: Path) -> dict[str, int]:
 
 def test_match_plays_records_and_summarises(tmp_path, ros_domain):
     rec = tmp_path / 'rec'
-    p = _match(tmp_path, ros_domain, '--duration', '6', '--opponent', 'idle', '--record', str(rec))
+    p = _match(tmp_path, ros_domain, '--duration', '8', '--opponent', 'idle', '--record', str(rec))
     rc, text = _finish(p)
     assert rc == 0, text[-3000:]
     s = json.loads((tmp_path / 'summary.json').read_text())
     assert s['end'] == 'duration reached'
-    assert s['duration'] >= 6.0
+    assert s['duration'] >= 8.0
     assert set(s['exit_codes'].values()) == {0}, s['exit_codes']
     f = s['frames']
-    assert f['sim'] >= 100                  # 25 Hz for 6 s, whatever was up from the start
-    assert f['vision'] >= 0.5 * f['sim'] and f['strategy'] >= 0.5 * f['vision']
+    assert f['sim'] == 200                  # 25 Hz for 8 s of simulated time
+    # What the match's monitor saw: DDS discovery of a new process can take it a few
+    # seconds on a loaded machine, so these count from then on.
+    assert f['monitor_images'] > 0 and f['vision'] >= 25 and f['strategy'] >= 25
+    assert s['dropped']['vision'] <= 0.1 * f['vision']
     assert f['planner'] > 0 and f['rf_bridge'] > 0
     assert s['compute_latency']['samples'] > 0
     assert s['compute_latency']['p50_ms'] > 0

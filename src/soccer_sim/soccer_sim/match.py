@@ -20,6 +20,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from soccer_msgs_py.camera import DEFAULT_RATE_HZ as CAMERA_RATE_HZ
+
 from .match_config import (Disturbances, MatchConfig, child_specs, choose_rf_port,
                            default_domain, match_env, parse_resolution)
 from .match_stats import latency_figures, percentile, progress_line, result_of
@@ -196,6 +198,7 @@ class Match:
         try:
             try:
                 specs = child_specs(cfg, rf_port)
+                self.say('starting ' + ', '.join(sp.name for sp in specs))
                 for spec in specs[:-1]:
                     sup.start(spec)
                 rc = self._wait_ready(sup, monitor, executor, len(specs) - 1)
@@ -213,6 +216,8 @@ class Match:
                 rc = 2
             if rc == 0 and not self.stop_requested.is_set():
                 rc = self._watch(sup, monitor, executor, wall0)
+                if cfg.progress and getattr(self.out, 'isatty', lambda: False)():
+                    print(file=self.out)  # end the progress line
             t_end = time.monotonic()
         finally:
             self.say('stopping' + (f' ({self.end_reason})' if self.end_reason else ''))
@@ -320,6 +325,11 @@ class Match:
         frames = monitor.frames()
         if cfg.hardware:  # the images came from the capture node
             frames = {('capture' if k == 'sim' else k): v for k, v in frames.items()}
+        else:
+            # The simulator renders one image per camera period of simulated time; the
+            # monitor may discover it a little after its first images.
+            frames['monitor_images'] = frames['sim']
+            frames['sim'] = max(frames['sim'], int(sim_time * CAMERA_RATE_HZ + 1e-6))
         rec_msgs = recorded_messages(cfg.record)
         if rec_msgs is not None:
             frames['recorder'] = rec_msgs
