@@ -83,10 +83,10 @@ def core_loop(frames: int, seed: int = 1, opponent: str = 'chasers', width: int 
 
 
 def runner_loop(frames: int, seed: int = 1, opponent: str = 'chasers', width: int = 320,
-                height: int = 240, executor: str = 'single') -> dict:
+                height: int = 240, executor: str = 'events') -> dict:
     from soccer_sim.runner import LockstepMatch, RunConfig
     cfg = RunConfig(duration=frames * FRAME, seed=seed, opponent=opponent, width=width,
-                    height=height, executor=executor)
+                    height=height, executor=executor, log_level='warn')
     with LockstepMatch(cfg) as m:
         for _ in range(10):  # warm-up: first callbacks, discovery
             m.step()
@@ -119,6 +119,10 @@ def run(quick: bool = False) -> list[dict]:
     rows.append({'benchmark': 'stack', 'figure': 'in-process runner 320x240, x real time (target >= 10)',
                  'value': rtf, 'unit': 'x', 'reference': core['rtf'],
                  'ratio': rtf / core['rtf']})
+    single = runner_loop(frames // 3, executor='single')
+    rows.append({'benchmark': 'stack', 'figure': 'in-process runner: EventsExecutor vs SingleThreadedExecutor, x real time',
+                 'value': rtf, 'unit': 'x', 'reference': single['real_time_factor'],
+                 'ratio': rtf / single['real_time_factor']})
     rows.append({'benchmark': 'stack', 'figure': 'in-process runner, x real time per CPU second of the process',
                  'value': rn['real_time_factor_cpu'], 'unit': 'x', 'reference': core['rtf_cpu'],
                  'ratio': rn['real_time_factor_cpu'] / core['rtf_cpu']})
