@@ -23,12 +23,26 @@ def declare(node: Any, name: str, default: Any, description: str = '') -> Any:
     return node.declare_parameter(name, default, ParameterDescriptor(description=description)).value
 
 
+def make_executor(context=None):
+    """The executor every node spins on.
+
+    rclpy's EventsExecutor by default: the SingleThreadedExecutor rebuilds its wait set on
+    every spin, which in a full match cost twice the CPU and 3.8x the p95 latency (measured,
+    docs/match.md). SOCCER_EXECUTOR=single selects the classic one.
+    """
+    if os.environ.get('SOCCER_EXECUTOR', 'events') == 'single':
+        from rclpy.executors import SingleThreadedExecutor
+        return SingleThreadedExecutor(context=context)
+    from rclpy.experimental import EventsExecutor
+    return EventsExecutor(context=context)
+
+
 def run_node(make_node: Callable[..., Any], argv: Sequence[str] | None = None,
              prog: str | None = None) -> int:
     use_project_profile()
     import rclpy
     from rclpy.exceptions import ParameterException
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.executors import ExternalShutdownException
     from rclpy.signals import SignalHandlerOptions
 
     prog = prog or os.path.basename(sys.argv[0])
@@ -52,7 +66,7 @@ def run_node(make_node: Callable[..., Any], argv: Sequence[str] | None = None,
         except (StartupError, ParameterException, ValueError, TypeError, OSError) as e:
             print(f'{prog}: cannot start: {e}'.splitlines()[0], file=sys.stderr)
             return 2
-        executor = SingleThreadedExecutor()
+        executor = make_executor()
         executor.add_node(node)
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
