@@ -346,8 +346,6 @@ def test_labels_nearest_in_regions_8_and_9(ball):
     ((0.4, -0.3), [], Ro.FORWARD, Ro.WAIT_BALL),                # 6
     ((-0.5, 0.67), [], Ro.TAKE_CORNER, Ro.WAIT_BALL),           # 8
     ((0.5, 0.67), [], Ro.TAKE_CORNER, Ro.WAIT_BALL),            # 9
-    ((0.4, 0.3), [(0.45, 0.3)], Ro.TAKE_ENEMY, Ro.WAIT_BALL),   # an opponent at the ball
-    ((-0.4, -0.3), [(-0.5, -0.3)], Ro.TAKE_ENEMY, Ro.WAIT_BALL),
 ])
 def test_director_roles_by_region(ball, opps, r1, r2):
     m = model(home=[(-0.83, 0, math.pi / 2), (0.0, -0.2, 0.0), (0.0, 0.2, 0.0)], opponents=opps, ball=ball)
@@ -355,6 +353,34 @@ def test_director_roles_by_region(ball, opps, r1, r2):
     by = {lab: i for i, lab in d.labels.items()}
     assert d.roles[by[Dr.NK]] == Ro.KEEPER
     assert d.roles[by[Dr.N1]] == r1 and d.roles[by[Dr.N2]] == r2
+
+
+@pytest.mark.parametrize('ball,opp', [((0.4, 0.3), (0.46, 0.3)), ((-0.4, -0.3), (-0.46, -0.3)),
+                                      ((0.5, 0.67), (0.56, 0.64))])
+def test_director_take_enemy_when_an_opponent_holds_the_ball(ball, opp):
+    home = [(-0.83, 0, math.pi / 2), (0.0, -0.2, 0.0), (0.0, 0.2, 0.0)]
+    wt = WorldTracker()
+    t = 0.0
+    m = wt.update(snap(t=t, home=home, opponents=[opp], ball=ball))
+    # Not yet: an opponent at a ball that has not been held for BALL_STUCK_TIME (ours, 5.4.1).
+    d = Dr.decide(m)
+    by = {lab: i for i, lab in d.labels.items()}
+    assert d.roles[by[Dr.N1]] != Ro.TAKE_ENEMY
+    while t < C.BALL_STUCK_TIME + 0.05:
+        t += DT
+        m = wt.update(snap(t=t, home=home, opponents=[opp], ball=ball))
+    assert m.ball.stuck
+    d = Dr.decide(m)
+    by = {lab: i for i, lab in d.labels.items()}
+    assert d.roles[by[Dr.N1]] == Ro.TAKE_ENEMY and d.roles[by[Dr.N2]] == Ro.WAIT_BALL
+    assert d.roles[by[Dr.NK]] == Ro.KEEPER
+    # An opponent farther than OPPONENT_NEAR, or farther than one of ours, does not count.
+    far = (ball[0] + C.OPPONENT_NEAR + 0.02, ball[1])
+    m2 = wt.update(snap(t=t + DT, home=home, opponents=[far], ball=ball))
+    assert not Dr.opponent_at_ball(m2)
+    home2 = [home[0], (ball[0] - 0.05, ball[1], 0.0), home[2]]
+    m3 = wt.update(snap(t=t + 2 * DT, home=home2, opponents=[opp], ball=ball))
+    assert not Dr.opponent_at_ball(m3)
 
 
 @pytest.mark.parametrize('ball,team', [((-0.95, 0.0), 'opponent'), ((0.95, 0.05), 'home')])

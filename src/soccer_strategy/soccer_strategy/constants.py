@@ -58,8 +58,8 @@ FULL_POWER = 10
 POWER_BY_ANGLE: tuple[tuple[float, int], ...] = (
     (30.0, 2), (60.0, 2), (90.0, 3), (120.0, 4), (150.0, 5), (180.0, 6))
 # Part one, run-fast switch: fast (7/9) only when nothing is this near (ours).
-RUN_FAST_CLEAR_BALL = 0.25
-RUN_FAST_CLEAR_ROBOT = 0.22
+RUN_FAST_CLEAR_BALL = 0.12
+RUN_FAST_CLEAR_ROBOT = 0.12
 RUN_FAST_CLEAR_WALL = 0.14
 # 7/9 turn only while the path cell is within this of the heading; beyond it the robot turns
 # on the spot even when running fast (ours: a 7/9 curve cannot reach a cell behind it).
@@ -96,7 +96,6 @@ DRAG_AHEAD = 0.30             # ours: Defend drags the ball toward a point this 
 KEEP_AREA_DEPTH = 0.22        # ours: the keep area reaches this far out of the goal line
 KEEP_AREA_HALF_WIDTH = 0.32   # ours: and this far either side of the goal's centre
 KEEPER_LINE = 0.07            # ours: the keeper moves on x = home goal line + this
-KEEPER_CLEAR_RANGE = 0.09    # ours: the keeper spins the ball away when it is this near
 KEEPER_PARALLEL = math.radians(20)  # ours: "parallel to the goal line" within this
 TURN_REACH = 0.12             # ours: a spinning robot hits a ball this near (centres)
 CORNER_WALL_MARGIN = 0.05     # ours: targets stay this far inside the walls (5.2.2.5)
@@ -104,10 +103,11 @@ CORNER_BEHIND = 0.075         # ours: the Ball in Corner point this far behind t
 CORNER_PUSH_BACK = 0.30       # ours: within this of their end a side-wall ball goes back
 TAKE_ENEMY_BEHIND = 0.10      # ours: Take Ball target distance from the ball (5.2.2.7)
 LABEL_HYSTERESIS = 0.05      # ours: labels by side keep within this of y = 0 (5.3)
-OPPONENT_NEAR = 0.12          # ours: an opponent this near the ball (centres) takes it (5.3)
+OPPONENT_NEAR = 0.08          # ours: an opponent this near the ball (centres) takes it (5.3)
 OPPONENT_MUST_BE_NEARER = True  # ours: ... and only when it is nearer than our robots
 TAKE_ENEMY_OWN_HALF_ONLY = False  # ours: ... and only in our half
 TAKE_ENEMY_HELD_ONLY = False  # ours: ... and only when the ball is not moving
+TAKE_ENEMY_STUCK_ONLY = True   # ours: ... and only when the ball is stuck (5.4.1)
 WAIT_H1 = 0.30                # ours: Wait Ball target h1 ahead of the ball (5.2.2.8)
 WAIT_H2 = 0.15                # ours: Wait Ball target h2 behind the ball (5.2.2.8)
 WAIT_SAFE_AREA = 0.15         # ours: the waiting point holds while the ball stays this near

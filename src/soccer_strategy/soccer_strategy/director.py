@@ -68,6 +68,8 @@ def opponent_at_ball(world: WorldModel) -> bool:
         return False
     if C.TAKE_ENEMY_HELD_ONLY and world.ball.speed >= C.BALL_MOVING_SPEED:
         return False  # ours: only a ball the opponent holds (not one rolling past it)
+    if C.TAKE_ENEMY_STUCK_ONLY and not world.ball.stuck:
+        return False  # ours: only a ball held still for BALL_STUCK_TIME
     keeper = world.opponent_keeper
     ours = min((dist(r.centre, world.ball.centre) for r in world.robots if r.active), default=math.inf)
     for o in world.opponents:

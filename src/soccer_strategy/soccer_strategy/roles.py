@@ -220,11 +220,6 @@ def role_keeper(robot: RobotState, world: WorldModel, mem: Memory) -> B.Request:
     in_area = abs(x - kx) < 0.05 and abs(y) < FIELD.goal_width / 2.0 + 0.06
     if not in_area:
         return B.Request(B.GO_TO, target=(kx, min(max(y, -FIELD.goal_width / 2), FIELD.goal_width / 2)))
-    ball = world.ball.centre
-    if dist(robot.centre, ball) < C.KEEPER_CLEAR_RANGE and ball[0] > x - 0.02:
-        # Ours: the ball at the keeper: spin (Turn) so that its side sweeps the ball upfield.
-        rel = (ball[0] - x, ball[1] - y)
-        return B.Request(B.TURN, side=B.LEFT if -rel[1] >= 0 else B.RIGHT)
     up = math.pi / 2 if abs(normalize_angle(robot.heading - math.pi / 2)) <= math.pi / 2 else -math.pi / 2
     if abs(normalize_angle(robot.heading - up)) > C.KEEPER_PARALLEL:
         return B.Request(B.DO_ANGLE, face=up, tolerance=C.KEEPER_PARALLEL / 2)
