@@ -49,7 +49,7 @@ class RunConfig:
     # to 40 ms). 1 = one slice per frame.
     substeps: int = 4
     extra_parameters: dict[str, dict[str, Any]] = field(default_factory=dict)
-    profile: bool = True             # time every node's callbacks
+    profile: bool = True             # put the per-node callback times in the summary
     log_level: str = 'info'          # the nodes' log level when the runner makes the context
 
 
@@ -342,8 +342,8 @@ class LockstepMatch:
             # other programs share the machine.
             'cpu_time': round(cpu, 3),
             'real_time_factor_cpu': round(played / cpu, 3) if cpu > 0 else None,
-            'profile_seconds': profile,
-            'profile_ms_per_frame': per_frame_ms,
+            **({'profile_seconds': profile, 'profile_ms_per_frame': per_frame_ms}
+               if self.cfg.profile else {}),
             'record': self.cfg.record,
             'end': 'duration reached' if self.sim_time >= self.cfg.duration - 1e-9 else 'stopped',
             'domain': self.domain,
@@ -455,7 +455,7 @@ def main(argv: list[str] | None = None) -> None:
             json.dump(s, f, indent=2)
     print(format_summary(s))
     print('profile    ms per frame: ' + ', '.join(f'{k} {v:.2f}' for k, v in
-                                                 sorted(s['profile_ms_per_frame'].items(),
+                                                 sorted(s.get('profile_ms_per_frame', {}).items(),
                                                         key=lambda kv: -kv[1])))
 
 
