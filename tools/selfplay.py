@@ -3,9 +3,10 @@
 
 Every 40 ms of simulated time (25 Hz, the camera rate) the strategy gets the simulator's ground
 truth and the paths planned for the goals it asked for on the previous image (one image of
-planner latency, as in the running stack), and its commands go straight to the robots' radios
-(`receive_frame`, each runs 100 ms). Vision and the RF link's pacing are left out: this tunes
-the strategy, the full-stack table comes from `soccer-match`.
+planner latency, as in the running stack), and its commands reach the robots' radios
+(`receive_frame`, each runs 100 ms) `--latency-frames` images later. Vision errors and the RF
+link's pacing are left out: this tunes the strategy, the full-stack table comes from
+`soccer-match`.
 
     .venv/bin/python tools/selfplay.py --opponent both --matches 10 --duration 120
 """
