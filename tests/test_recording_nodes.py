@@ -383,3 +383,36 @@ def test_replay_into_a_node_reproduces_its_recorded_outputs(ros_context, ros_dom
     assert finish(node)[0] == 0
     (d,) = compare(str(first), str(second), ['/vision/ball'])
     assert d.compared == 25 and d.ok and d.only_old == d.only_new == 0
+
+
+# --- replay window, rate, loop ------------------------------------------------------------------
+def test_replay_window_and_loop(ros_context, ros_domain, tmp_path):
+    """--start/--duration choose the messages by recorded time; --loop plays them again."""
+    from test_recording_core import image_msg, write_bag
+    bag = tmp_path / 'bag'
+    t0 = 7_000_000_000_000
+    # Image i recorded at t0 + i * 0.1 s: a 0.5 s window from 0.25 s holds images 3..7.
+    write_bag(bag, [('/camera/image_raw', t0 + i * 100_000_000, image_msg(i, 32, 24))
+                    for i in range(20)])
+    node = Node('window_listener', context=ros_context)
+    ex = SingleThreadedExecutor(context=ros_context)
+    ex.add_node(node)
+    seen: list[int] = []
+    node.create_subscription(Image, '/camera/image_raw',
+                             lambda m: seen.append(seq_of(m.header.stamp)), DEEP)
+    rep = run('soccer-replay', ros_domain, str(bag), '--start', '0.25', '--duration', '0.5',
+              '--rate', '4', '--wait-for-subscribers', '--clock-hz', '0')
+    spin_until(ex, lambda: rep.poll() is not None, 120)
+    spin_until(ex, lambda: len(seen) >= 5, 10)
+    rc, _, err = finish(rep, sig=None)
+    assert rc == 0, err
+    assert seen == [3, 4, 5, 6, 7]
+
+    seen.clear()
+    rep = run('soccer-replay', ros_domain, str(bag), '--start', '1.5', '--loop', '--rate', '2',
+              '--wait-for-subscribers', '--clock-hz', '0')
+    assert spin_until(ex, lambda: len(seen) >= 12, 120), seen
+    rc, _, err = finish(rep, sig=signal.SIGINT)
+    assert rc == 0 and 'Traceback' not in err, err
+    # Images 15..19, again and again.
+    assert seen[:12] == [15, 16, 17, 18, 19] * 2 + [15, 16]

@@ -38,7 +38,9 @@ class Recorder:
 
     node: any rclpy node (its clock stamps the messages at reception, so use_sim_time gives
     simulated reception times). topics None = every topic on the graph, checked every
-    `discovery_period` s. `on_error(message)` is called once, from the writer thread, when
+    `discovery_period` s. Subscription depth: `depth` for images, 10 x depth for the small
+    messages (a 200 Hz /clock fills 100 in half a second of a starved process).
+    `on_error(message)` is called once, from the writer thread, when
     writing fails (disk full); the recording is then already closed and readable.
 
     Callbacks only stamp and queue the bytes; one writer thread compresses and writes, so a
@@ -125,7 +127,8 @@ class Recorder:
         every = self.image_every if msgtype in IMAGE_TYPES else 1
         self._subs[topic] = self.node.create_subscription(
             cls, topic, lambda data, t=topic, n=every: self._on_message(t, data, n),
-            subscription_qos(offered, self.depth), raw=True)
+            subscription_qos(offered, self.depth if msgtype in IMAGE_TYPES else 10 * self.depth),
+            raw=True)
 
     def publish_status(self) -> None:
         """/record/status: level OK (ERROR after a write error); values = topic: count."""
@@ -137,7 +140,8 @@ class Recorder:
                              level=DiagnosticStatus.ERROR if self.error else DiagnosticStatus.OK,
                              message=self.error or f'{st.messages} messages, '
                                                    f'{st.bytes / 2**20:.1f} MB')
-        d.values = [KeyValue(key=t, value=str(n)) for t, n in sorted(st.per_topic.items())]
+        counts = dict(st.per_topic)  # one C-level copy: the writer thread adds topics
+        d.values = [KeyValue(key=t, value=str(n)) for t, n in sorted(counts.items())]
         arr = DiagnosticArray(status=[d])
         arr.header.stamp = self.node.get_clock().now().to_msg()
         self._status_pub.publish(arr)
@@ -151,7 +155,7 @@ class Recorder:
         # falls behind whenever a wait takes longer than 5 ms, and its publisher's history
         # overflows. Take whatever else this subscription holds right now.
         sub = self._subs.get(topic)
-        for _ in range(self.depth if sub is not None else 0):
+        for _ in range(10 * self.depth if sub is not None else 0):
             try:
                 with sub.handle:
                     got = sub.handle.take_message(sub.msg_type, sub.raw)
