@@ -34,6 +34,9 @@ TOPICS_25HZ = ['/camera/image_raw', '/camera/camera_info', '/vision/home_robots'
                '/robot_0/command', '/robot_1/command', '/robot_2/command']
 
 
+LAST_DETAILS: dict = {}  # run()'s extra figures (counts, per-topic drops) for main()'s table
+
+
 def _cpu_seconds(pid: int) -> float:
     with open(f'/proc/{pid}/stat') as f:
         fields = f.read().rsplit(')', 1)[1].split()
@@ -217,13 +220,14 @@ def run(quick: bool = False, seconds: float | None = None, compression: str = 'z
     bag.rmdir()
     tmp.rmdir()
     name = f'record {seconds:.0f} s, {compression}'
+    LAST_DETAILS.update(published=n_pub, images=published['counts']['/camera/image_raw'],
+                        seconds=published['seconds'],
+                        dropped={t: c - recorded.get(t, 0) for t, c in published['counts'].items()
+                                 if c != recorded.get(t, 0)})
     return [
         {'benchmark': name, 'figure': 'messages dropped (published - recorded)',
          'value': n_pub - n_rec, 'unit': 'messages', 'reference': n_pub - n_ref,
-         'ratio': None, 'published': n_pub, 'images': published['counts']['/camera/image_raw'],
-         'seconds': published['seconds'],
-         'dropped': {t: c - recorded.get(t, 0) for t, c in published['counts'].items()
-                     if c != recorded.get(t, 0)}},
+         'ratio': None},
         {'benchmark': name, 'figure': 'recorder CPU (reference: raw subscriber only)',
          'value': round(cpu_rec, 1), 'unit': '% of one core', 'reference': round(cpu_ref, 1),
          'ratio': round(cpu_rec / cpu_ref, 2) if cpu_ref > 0 else None},
@@ -249,9 +253,10 @@ def main() -> None:
     for row in rows:
         print(f'{row["benchmark"]:<22} {row["figure"]:<50} {row["value"]!s:>9} {row["unit"]:<14} '
               f'{row["reference"]!s:>9} {row["ratio"]!s:>6}')
-    print(f'dropped per topic: {rows[0]["dropped"] or "none"}')
-    print(f'published messages: {rows[0]["published"]} ({rows[0]["images"]} images, '
-          f'{rows[0]["images"] / rows[0]["seconds"]:.2f} Hz); machine: {os.cpu_count()} cores')
+    d = LAST_DETAILS
+    print(f'dropped per topic: {d["dropped"] or "none"}')
+    print(f'published messages: {d["published"]} ({d["images"]} images, '
+          f'{d["images"] / d["seconds"]:.2f} Hz); machine: {os.cpu_count()} cores')
 
 
 if __name__ == '__main__':
