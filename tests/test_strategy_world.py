@@ -12,7 +12,7 @@ from soccer_strategy import constants as C
 from soccer_strategy import regions as R
 from soccer_strategy.movement import (fast_power, power_for_angle, run_fast, steer_point, turn_on_spot,
                                       way_for)
-from soccer_strategy.world_model import (BallTracker, Line, WorldTracker, intersection, robot_state)
+from soccer_strategy.world_model import BallTracker, Line, WorldTracker, intersection
 
 D = math.radians
 

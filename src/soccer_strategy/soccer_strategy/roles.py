@@ -13,7 +13,6 @@ from soccer_msgs_py.geometry import FIELD, normalize_angle
 
 from . import behaviours as B
 from . import constants as C
-from .regions import WALL_HOME
 from .world_model import (ENEMY_GOAL, HOME_GOAL, Line, Point, RobotState, WorldModel, angle_to,
                           dist, intersection)
 
