@@ -25,6 +25,8 @@ def lone_robot(x=-0.5, y=0.3, th=0.0) -> SimWorld:
     """Robot 0 alone in a clear spot: the others and the ball are far away."""
     w = SimWorld(CFG)
     w.place_robot('home', 0, x, y, th)
+    for i, (px, py) in ((1, (0.45, 0.5)), (2, (0.45, -0.5))):  # park the others far away
+        w.place_robot('home', i, px, py, 0.0)
     return w
 
 

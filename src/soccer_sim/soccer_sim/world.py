@@ -71,9 +71,10 @@ class SimConfig:
             raise ValueError(f'opponent_speed must be in 0..1, got {self.opponent_speed}')
 
 
-# Kickoff formation (our choice): a keeper on the goal line and two forwards in the own half,
-# facing the opponent; opponents mirrored. (x, y, heading) for the home team.
-KICKOFF_HOME = ((-0.30, 0.20, 0.0), (-0.30, -0.20, 0.0), (-0.78, 0.0, 0.0))
+# Kickoff formation (our choice): robot 0, the thesis's keeper NK (5.3), on the goal line and
+# two forwards in the own half, facing the opponent; opponents mirrored, so opponent 0 keeps
+# their goal. (x, y, heading) for the home team.
+KICKOFF_HOME = ((-0.78, 0.0, 0.0), (-0.30, 0.20, 0.0), (-0.30, -0.20, 0.0))
 
 
 # Walls are 2 cm thick (our choice), standing just outside the field lines so their inner faces
@@ -179,8 +180,7 @@ class SimWorld:
             dx, dy = self._rng.uniform(-j, j, 2) if j > 0 else (0.0, 0.0)
             self.place_robot(HOME, i, x + dx, y + dy, th)
             dx, dy = self._rng.uniform(-j, j, 2) if j > 0 else (0.0, 0.0)
-            # Opponent i mirrors home robot (i + 2) % 3 so opponent 0 is the keeper.
-            mx, my, _ = KICKOFF_HOME[(i + 2) % 3]
+            mx, my, _ = KICKOFF_HOME[i]
             self.place_robot(OPPONENT, i, -mx + dx, -my + dy, math.pi)
         self.place_ball(0.0, 0.0)
 
