@@ -76,6 +76,14 @@ class Harness:
         return spin_until(self.ex, lambda: all(p.get_subscription_count() >= n for p in pubs),
                           timeout)
 
+    def wait_graph(self, topic: str, subscribers: int = 1, timeout: float = WAIT) -> bool:
+        """Until `topic` has a publisher and `subscribers` subscriptions on the graph, then a
+        settle so that the peers, not only this test's node, have matched each other."""
+        ok = spin_until(self.ex, lambda: self.node.count_publishers(topic) >= 1
+                        and self.node.count_subscribers(topic) >= subscribers, timeout)
+        self.spin_for(1.0)
+        return ok
+
     def spin_for(self, seconds: float) -> None:
         end = time.monotonic() + seconds
         while time.monotonic() < end:
@@ -371,6 +379,8 @@ def test_replay_into_a_node_reproduces_its_recorded_outputs(ros_context, ros_dom
     first, second = tmp_path / 'first', tmp_path / 'second'
     rec = run('soccer-record', ros_domain, '-o', str(first), '/camera/image_raw', '/vision/ball')
     assert h.wait_subscribed([pub], 2), (finish(rec), finish(node))
+    # The recorder subscribes to /vision/ball only once the stand-in's publisher is on the graph.
+    assert h.wait_graph('/vision/ball'), (finish(rec), finish(node))
     for k in range(25):
         pub.publish(image(k))
         h.spin_for(0.04)
@@ -379,6 +389,7 @@ def test_replay_into_a_node_reproduces_its_recorded_outputs(ros_context, ros_dom
     h.node.destroy_publisher(pub)
 
     rec = run('soccer-record', ros_domain, '-o', str(second), '/vision/ball')
+    assert h.wait_graph('/vision/ball'), (finish(rec), finish(node))
     rep = run('soccer-replay', ros_domain, str(first), '--topics', '/camera/*',
               '--wait-for-subscribers', '--clock-hz', '0')
     assert finish(rep, sig=None, timeout=120)[0] == 0
