@@ -14,8 +14,7 @@ ring 100, free cells it never reached 0 (as the thesis leaves them).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -30,18 +29,41 @@ from .wave import BitBoard, spread
 Cell = tuple[int, int]
 
 
-@dataclass
 class PlanResult:
-    cells: list[Cell] = field(default_factory=list)
-    points: list[tuple[float, float]] = field(default_factory=list)
-    potential: np.ndarray = field(default_factory=lambda: np.zeros((0, 0), dtype=np.int32))
-    status: str = ''
-    robot_cell: Cell | None = None
-    goal_cell: Cell | None = None
+    """One plan. `potential` is built on first access (most callers only need the path: the
+    node publishes one robot's potentials per image), from `potential_fn` when given."""
+
+    __slots__ = ('cells', 'points', 'status', 'robot_cell', 'goal_cell', '_potential',
+                 '_potential_fn')
+
+    def __init__(self, cells: list[Cell] | None = None,
+                 points: list[tuple[float, float]] | None = None,
+                 potential: np.ndarray | None = None, status: str = '',
+                 robot_cell: Cell | None = None, goal_cell: Cell | None = None,
+                 potential_fn: Callable[[], np.ndarray] | None = None) -> None:
+        self.cells: list[Cell] = [] if cells is None else cells
+        self.points: list[tuple[float, float]] = [] if points is None else points
+        self.status = status
+        self.robot_cell = robot_cell
+        self.goal_cell = goal_cell
+        self._potential = potential
+        self._potential_fn = potential_fn
+
+    @property
+    def potential(self) -> np.ndarray:
+        if self._potential is None:
+            fn, self._potential_fn = self._potential_fn, None
+            self._potential = (fn() if fn is not None
+                               else np.zeros((0, 0), dtype=np.int32))
+        return self._potential
 
     @property
     def ok(self) -> bool:
         return bool(self.cells)
+
+    def __repr__(self) -> str:
+        return (f'PlanResult(cells={self.cells!r}, status={self.status!r}, '
+                f'robot_cell={self.robot_cell!r}, goal_cell={self.goal_cell!r})')
 
 
 class Planner:
@@ -117,14 +139,20 @@ class Planner:
         levels.flat[rp] = 0
         wave = spread(self.board, levels, gp, rp, self.escape_thresholds, WALL)
         levels.flat[rp] = robot_level
-        values = wave.values
-        potential = np.where(values > 0, values, levels)[:, :cols]
-        result = PlanResult(potential=potential, robot_cell=rcell, goal_cell=gcell)
+
+        def potential() -> np.ndarray:
+            values = wave.values
+            return np.where(values > 0, values, levels)[:, :cols]
+
+        result = PlanResult(robot_cell=rcell, goal_cell=gcell, potential_fn=potential)
         if not wave.robot_reached:
             result.status = '; '.join(['unreachable: no way to the goal cell'] + notes)
             return result
-        flat = self._pad + values.ravel().tolist() + self._pad
-        cells = self.descent.walk(flat, rcell, gcell)
+        if wave.stage == 'wave':
+            cells = self.descent.walk_layers(wave.layers, rcell, gcell)
+        else:
+            flat = self._pad + wave.values.ravel().tolist() + self._pad
+            cells = self.descent.walk(flat, rcell, gcell)
         result.cells = cells
         xs, ys = self._xs, self._ys
         result.points = [(xs[i], ys[j]) for i, j in cells]

@@ -49,6 +49,7 @@ class Descent:
         self.dx, self.dy = dx, dy
         self.moves = [(dj * width + di, di, dj, di * dx / math.hypot(di * dx, dj * dy),
                        dj * dy / math.hypot(di * dx, dj * dy)) for di, dj in MOORE]
+        self._table: list[tuple] | None = None
 
     def walk(self, flat: list[int], start: tuple[int, int],
              goal: tuple[int, int]) -> list[tuple[int, int]]:
@@ -88,4 +89,67 @@ class Descent:
             p += m[0]
             v = best
             cells.append((i, j))
+        return cells
+
+    def _neighbour_table(self) -> list[tuple]:
+        """For each 9-bit 3x3 neighbourhood code (bit (dj + 1) * 3 + di + 1), the moves into its
+        set cells, in MOORE order (the order walk() meets ties in)."""
+        table = []
+        for code in range(512):
+            table.append(tuple(m for m in self.moves
+                               if code >> ((m[2] + 1) * 3 + m[1] + 1) & 1))
+        return table
+
+    def walk_layers(self, layers: Sequence[int], start: tuple[int, int],
+                    goal: tuple[int, int]) -> list[tuple[int, int]]:
+        """walk() on a plain breadth-first wave given as layers (layers[v - 1]: the bit-board,
+        bit j * W + i, of the cells of value v), without building the potential.
+
+        In such a wave a reached neighbour of a cell of value v has a value >= v - 1 (else the
+        cell would have been reached earlier), and the cell was reached from one of value
+        v - 1: so the lowest reached neighbours are exactly the cell's neighbours in layer
+        v - 2, and the walk and its tie-break are walk()'s. Not for approach/escape waves,
+        whose later waves start next to cells of much lower value.
+        """
+        w = self.width
+        dx, dy = self.dx, self.dy
+        i, j = start
+        gi, gj = goal
+        p = j * w + i
+        rbit = 1 << p
+        v = 0
+        for k, layer in enumerate(layers):
+            if layer & rbit:
+                v = k + 1
+                break
+        if not v:
+            return []
+        table = self._table
+        if table is None:
+            table = self._table = self._neighbour_table()
+        mask = 7 | 7 << w | 7 << 2 * w
+        s1, s2 = w - 3, 2 * w - 6
+        cells = [start]
+        while v > 1:
+            layer = layers[v - 2]
+            o = p - w - 1
+            x = (layer >> o if o >= 0 else layer << -o) & mask
+            ties = table[(x & 7) | (x >> s1 & 0x38) | (x >> s2 & 0x1C0)]
+            if not ties:  # cannot happen in a breadth-first wave (see above)
+                raise RuntimeError(f'potential has no descent at cell {(i, j)}')
+            m = ties[0]
+            if len(ties) > 1:
+                tx, ty = (gi - i) * dx, (gj - j) * dy
+                score = m[3] * tx + m[4] * ty
+                for c in ties[1:]:
+                    sc = c[3] * tx + c[4] * ty
+                    if sc > score + 1e-12:
+                        m, score = c, sc
+            i += m[1]
+            j += m[2]
+            p += m[0]
+            v -= 1
+            cells.append((i, j))
+        if (i, j) != (gi, gj):
+            raise RuntimeError(f'descent ended at {(i, j)}, not at the goal cell {goal}')
         return cells

@@ -6,9 +6,9 @@ k + 1; this repeats until no new cell is reached. Done cell by cell in Python th
 cell (i, j), W = columns + 1 with a zero padding column so sideways shifts never wrap), and one
 wave step for all cells at once is a handful of shifts, ORs and ANDs on that integer.
 
-Values are kept as bit-planes (plane b holds bit b of every cell's value): each wave step ORs
-its new cells into the planes of the step's value, and numpy turns the planes into an array
-once at the end.
+Each wave step's new cells are kept as one integer (layers[v - 1]: the cells of value v), so
+the wave loop only appends; numpy turns the layers into an array only when someone asks for
+`values` (the descent reads the layers directly, see descent.py).
 
 Cases the thesis leaves open (documented in docs/planner.md):
 - Approach: when the goal cell lies in an obstacle band, the wave may leave it only "downhill"
@@ -24,7 +24,6 @@ Cases the thesis leaves open (documented in docs/planner.md):
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
@@ -47,44 +46,38 @@ class BitBoard:
         w = self.width
         return h | (h << w) | (h >> w)
 
-    def planes_to_array(self, planes: Sequence[int]) -> np.ndarray:
-        """Sum of plane b << b, as an int32 `rows x W` array."""
-        if not planes:
+    def layers_to_array(self, layers: Sequence[int]) -> np.ndarray:
+        """Cell value v where bit set in layers[v - 1], else 0, as an int32 `rows x W` array."""
+        if not layers:
             return np.zeros((self.rows, self.width), dtype=np.int32)
         nb = self.nbytes
-        raw = b''.join(p.to_bytes(nb, 'little') for p in planes)
+        raw = b''.join(p.to_bytes(nb, 'little') for p in layers)
         bits = np.unpackbits(np.frombuffer(raw, dtype=np.uint8), bitorder='little')
-        bits = bits.reshape(len(planes), nb * 8)[:, :self.size]
-        weights = (1 << np.arange(len(planes), dtype=np.int32)).astype(np.int32)
+        bits = bits.reshape(len(layers), nb * 8)[:, :self.size]
+        # Every cell is in at most one layer, so the weighted sum is that layer's value.
+        weights = np.arange(1, len(layers) + 1, dtype=np.int32)
         return (weights @ bits.astype(np.int32)).reshape(self.rows, self.width)
 
 
-@dataclass
 class WaveResult:
-    values: np.ndarray      # rows x W, int32: the potential of every reached cell, 0 elsewhere
-    robot_reached: bool
-    stage: str              # 'wave', 'approach', 'escape<=T' (the last stage that ran)
+    """The wave's outcome; `values` (rows x W int32, the potential of every reached cell, 0
+    elsewhere) is built from the layers on first use only."""
 
+    __slots__ = ('layers', 'robot_reached', 'stage', '_board', '_values')
 
-class _Planes:
-    """Values as bit-planes; every cell gets one value and never another, so OR is exact."""
+    def __init__(self, board: BitBoard, layers: list[int], robot_reached: bool,
+                 stage: str) -> None:
+        self.layers = layers            # layers[v - 1]: bit-board of the cells of value v
+        self.robot_reached = robot_reached
+        self.stage = stage              # 'wave', 'approach', 'escape<=T' (the last that ran)
+        self._board = board
+        self._values: np.ndarray | None = None
 
-    def __init__(self, max_value: int) -> None:
-        self.planes = [0] * max(1, max_value.bit_length())
-        # BITS[v]: the planes that value v sets (a table: this runs once per wave step).
-        self.bits = _bits_table(max_value)
-
-
-_BITS_CACHE: dict[int, list[tuple[int, ...]]] = {}
-
-
-def _bits_table(max_value: int) -> list[tuple[int, ...]]:
-    t = _BITS_CACHE.get(max_value)
-    if t is None:
-        t = [tuple(b for b in range(max_value.bit_length()) if v >> b & 1)
-             for v in range(max_value + 1)]
-        _BITS_CACHE[max_value] = t
-    return t
+    @property
+    def values(self) -> np.ndarray:
+        if self._values is None:
+            self._values = self._board.layers_to_array(self.layers)
+        return self._values
 
 
 def spread(board: BitBoard, levels: np.ndarray, goal: int, robot: int,
@@ -94,13 +87,10 @@ def spread(board: BitBoard, levels: np.ndarray, goal: int, robot: int,
     goal, robot: bit indices (j * W + i). escape_thresholds: ascending obstacle values the
     escape waves may pass, each below `wall`.
     """
-    # A value never exceeds the number of cells + 1: each wave step reaches a new cell.
-    pv = _Planes(board.size + 1)
-    planes, bits = pv.planes, pv.bits
     w = board.width
     gbit, rbit = 1 << goal, 1 << robot
-    planes[0] = gbit  # the goal cell gets 1
-    value = 1
+    layers = [gbit]  # the goal cell gets 1
+    add = layers.append
     reached = frontier = gbit
     goal_level = int(levels.flat[goal])
     stage = 'wave'
@@ -114,9 +104,7 @@ def spread(board: BitBoard, levels: np.ndarray, goal: int, robot: int,
             if not new:
                 break
             allow ^= new
-            value += 1
-            for b in bits[value]:
-                planes[b] |= new
+            add(new)
             frontier = new
         reached = (free & ~allow) | gbit
     else:
@@ -137,9 +125,7 @@ def spread(board: BitBoard, levels: np.ndarray, goal: int, robot: int,
                 break
             unreached ^= new
             reached |= new
-            value += 1
-            for b in bits[value]:
-                planes[b] |= new
+            add(new)
             frontier = new
     if not reached & rbit:
         for t in escape_thresholds:
@@ -153,15 +139,10 @@ def spread(board: BitBoard, levels: np.ndarray, goal: int, robot: int,
                     break
                 allow ^= new
                 reached |= new
-                value += 1
-                for b in bits[value]:
-                    planes[b] |= new
+                add(new)
                 frontier = new
                 if new & rbit:
                     break
             if reached & rbit:
                 break
-    used = [p for p in planes]
-    while len(used) > 1 and not used[-1]:
-        used.pop()
-    return WaveResult(board.planes_to_array(used), bool(reached & rbit), stage)
+    return WaveResult(board, layers, bool(reached & rbit), stage)
