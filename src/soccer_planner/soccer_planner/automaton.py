@@ -24,7 +24,7 @@ from soccer_msgs_py.types import WorldSnapshot
 from .descent import Descent
 from .obstacles import (THESIS_OBSTACLE_VALUES, WALL, Stamper, base_grid, default_band_widths,
                         make_template, obstacle_points)
-from .wave import BitBoard, spread
+from .wave import BitBoard, WaveResult, free_wave, spread
 
 Cell = tuple[int, int]
 
@@ -114,35 +114,56 @@ class Planner:
         g = self.grid
         if not 0 <= robot < len(world.home):
             raise ValueError(f'robot {robot} is not a home robot (0..{len(world.home) - 1})')
-        levels = self.stamper.grid_with(obstacle_points(world, robot, self.ball_is_obstacle))
+        stamper = self.stamper
+        points = obstacle_points(world, robot, self.ball_is_obstacle)
         cols = g.columns
         me = world.home[robot]
         if goal is None or not (math.isfinite(goal[0]) and math.isfinite(goal[1])):
-            return PlanResult(potential=levels[:, :cols].astype(np.int32), status='no goal')
+            return PlanResult(potential=stamper.grid_with(points)[:, :cols].astype(np.int32),
+                              status='no goal')
         if not me.active:
-            return PlanResult(potential=levels[:, :cols].astype(np.int32),
+            return PlanResult(potential=stamper.grid_with(points)[:, :cols].astype(np.int32),
                               status=f'robot {robot} not seen')
         gcell, moved = self.goal_cell(goal)
-        rcell = self.stamper.cell_of(me.x, me.y)
+        rcell = stamper.cell_of(me.x, me.y)
         notes = []
         if moved:
             notes.append(f'goal moved into the field to cell {gcell}')
         rp = rcell[1] * self.width + rcell[0]
         gp = gcell[1] * self.width + gcell[0]
-        robot_level = int(levels.flat[rp])
+        ocells = [stamper.cell_of(x, y) for x, y in points]
+        robot_level = stamper.level_at(ocells, *rcell)
         if robot_level and rcell != gcell:
             notes.append(f'robot starts on obstacle value {robot_level}')
-        goal_level = int(levels.flat[gp])
+        goal_level = stamper.level_at(ocells, *gcell)
         if goal_level:
             notes.append(f'goal on obstacle value {goal_level}')
-        # The robot is where it is: its own cell never blocks its wave.
-        levels.flat[rp] = 0
-        wave = spread(self.board, levels, gp, rp, self.escape_thresholds, WALL)
-        levels.flat[rp] = robot_level
+        wave = None
+        if goal_level == 0:
+            # The common case, on bit-boards only: the free cells are the phase-one free cells
+            # minus every obstacle's footprint, plus the robot's own cell (it never blocks its
+            # wave). If this wave reaches the robot it is all spread() would do.
+            blocked = 0
+            footprint = stamper.footprint
+            for oi, oj in ocells:
+                blocked |= footprint(oi, oj)
+            layers = [1 << gp]
+            reached = free_wave(self.width, (stamper.free_base & ~blocked) | (1 << rp), gp,
+                                layers)
+            if reached >> rp & 1:
+                wave = WaveResult(self.board, layers, True, 'wave')
+        levels = None
+        if wave is None:
+            # Approach and escape waves need the obstacle values themselves.
+            levels = stamper.grid_with(points)
+            levels.flat[rp] = 0
+            wave = spread(self.board, levels, gp, rp, self.escape_thresholds, WALL)
+            levels.flat[rp] = robot_level
 
         def potential() -> np.ndarray:
+            lv = levels if levels is not None else stamper.grid_with(points)
             values = wave.values
-            return np.where(values > 0, values, levels)[:, :cols]
+            return np.where(values > 0, values, lv)[:, :cols]
 
         result = PlanResult(robot_cell=rcell, goal_cell=gcell, potential_fn=potential)
         if not wave.robot_reached:

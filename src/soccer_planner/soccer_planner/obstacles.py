@@ -81,6 +81,38 @@ class Stamper:
         self.hx, self.hy = grid.field.half_length, grid.field.half_width
         self.dx, self.dy = grid.cell_dx, grid.cell_dy
         self.cols = grid.columns
+        # The bit-board form (wave.py: bit j * W + i): the phase-one free cells, and per
+        # obstacle cell the template's footprint (filled on first use), so the plain wave's
+        # free cells are one OR per obstacle and no array is needed unless asked for.
+        self.n = template.shape[0]
+        self.free_base = int.from_bytes(
+            np.packbits((base == 0).ravel(), bitorder='little').tobytes(), 'little')
+        self._footprints: list[int | None] = [None] * (rows * width)
+        self._base_rows = base.tolist()
+        self._template_rows = template.tolist()
+
+    def footprint(self, i: int, j: int) -> int:
+        """Bit-board of the cells the template of an obstacle in cell (i, j) covers."""
+        p = j * self.width + i
+        f = self._footprints[p]
+        if f is None:
+            r = self.r
+            mask = np.zeros((self.rows, self.width), dtype=bool)
+            mask[max(0, j - r):j + r + 1, max(0, i - r):i + r + 1] = True
+            f = self._footprints[p] = int.from_bytes(
+                np.packbits(mask.ravel(), bitorder='little').tobytes(), 'little')
+        return f
+
+    def level_at(self, obstacle_cells: Iterable[tuple[int, int]], i: int, j: int) -> int:
+        """grid_with(...)[j, i] for obstacles in these cells, without building the grid."""
+        v = self._base_rows[j][i]
+        t = self._template_rows
+        n, r = self.n, self.r
+        for oi, oj in obstacle_cells:
+            a, b = j - oj + r, i - oi + r
+            if 0 <= a < n and 0 <= b < n and t[a][b] > v:
+                v = t[a][b]
+        return v
 
     def cell_of(self, x: float, y: float) -> tuple[int, int]:
         """GridGeometry.cell_of (same arithmetic) without its property look-ups."""

@@ -80,6 +80,26 @@ class WaveResult:
         return self._values
 
 
+def free_wave(width: int, free: int, goal: int, layers: list[int]) -> int:
+    """The thesis's wave from the goal (bit index) through the `free` cells (bit-board, the
+    cells at 0): appends each step's new cells to `layers` (which holds the goal's cell) and
+    returns the bit-board of every reached cell."""
+    w = width
+    gbit = 1 << goal
+    allow = free & ~gbit
+    frontier = gbit
+    add = layers.append
+    while True:  # the grow step inlined: the hot loop
+        h = frontier | (frontier << 1) | (frontier >> 1)
+        new = (h | (h << w) | (h >> w)) & allow
+        if not new:
+            break
+        allow ^= new
+        add(new)
+        frontier = new
+    return (free & ~allow) | gbit
+
+
 def spread(board: BitBoard, levels: np.ndarray, goal: int, robot: int,
            escape_thresholds: Sequence[int], wall: int) -> WaveResult:
     """Runs the wave on `levels` (rows x W obstacle values, the robot's cell already 0).
@@ -95,18 +115,7 @@ def spread(board: BitBoard, levels: np.ndarray, goal: int, robot: int,
     goal_level = int(levels.flat[goal])
     stage = 'wave'
     if goal_level == 0:
-        # The thesis's wave: through the cells still at 0 (the grow step inlined: hot loop).
-        free = board.pack(levels == 0)
-        allow = free & ~gbit
-        while True:
-            h = frontier | (frontier << 1) | (frontier >> 1)
-            new = (h | (h << w) | (h >> w)) & allow
-            if not new:
-                break
-            allow ^= new
-            add(new)
-            frontier = new
-        reached = (free & ~allow) | gbit
+        reached = free_wave(w, board.pack(levels == 0), goal, layers)
     else:
         # Approach: from a cell of obstacle value L the wave enters cells of value <= L only.
         stage = 'approach'
