@@ -54,9 +54,12 @@ class BitBoard:
         raw = b''.join(p.to_bytes(nb, 'little') for p in layers)
         bits = np.unpackbits(np.frombuffer(raw, dtype=np.uint8), bitorder='little')
         bits = bits.reshape(len(layers), nb * 8)[:, :self.size]
-        # Every cell is in at most one layer, so the weighted sum is that layer's value.
-        weights = np.arange(1, len(layers) + 1, dtype=np.int32)
-        return (weights @ bits.astype(np.int32)).reshape(self.rows, self.width)
+        # Every cell is in at most one layer, so the weighted sum is that layer's value: one
+        # term per sum, exact in float32 below 2**24, and float (BLAS) is ~3x numpy's int @.
+        ftype = np.float32 if len(layers) < 1 << 24 else np.float64
+        weights = np.arange(1, len(layers) + 1, dtype=ftype)
+        values = weights @ bits.astype(ftype)
+        return values.astype(np.int32).reshape(self.rows, self.width)
 
 
 class WaveResult:
