@@ -7,7 +7,9 @@ mates, three opponents, the ball; seeded), each with a robot and a goal on free 
 method solves the same problems on the same obstacle grid (the automaton's phase-two grid:
 any cell of value > 0 is blocked for the references):
 - automaton: `Planner.plan(world, robot, goal)`, everything from the world snapshot to the path
-  and the full potential array (phases one to three and the descent);
+  (phases one to three and the descent); the potential array is built only when `.potential`
+  is read, so it is timed separately ("+ potential": plan and `.potential`, what the node
+  does for the one robot whose potentials it publishes);
 - pathfinding A*: `AStarFinder(diagonal_movement=always).find_path`, timed twice: with the
   `Grid` built from the obstacle grid in the timing (what a new world per image costs it, as
   the automaton's time includes its own grid), and on a `Grid` built beforehand (only
@@ -96,6 +98,7 @@ def measure(cols: int, rows: int, n: int, seed: int = 1) -> dict:
     for w, goal, *_ in probs[:5]:  # warm caches (bit tables, numpy)
         planner.plan(w, 0, goal)
     t_ca = median_time(lambda p: planner.plan(p[0], 0, p[1]), probs)
+    t_ca_pot = median_time(lambda p: planner.plan(p[0], 0, p[1]).potential, probs)
     lengths = [len(planner.plan(p[0], 0, p[1]).cells) for p in probs]
 
     finder = AStarFinder(diagonal_movement=DiagonalMovement.always)
@@ -125,7 +128,7 @@ def measure(cols: int, rows: int, n: int, seed: int = 1) -> dict:
         assert len(path) == lengths[k], 'networkx and the automaton disagree on length'
 
     t_nx = median_time(bfs, range(len(probs)))
-    return dict(cols=cols, rows=rows, n=len(probs), ca=t_ca, astar=t_astar, nx=t_nx,
+    return dict(cols=cols, rows=rows, n=len(probs), ca=t_ca, ca_pot=t_ca_pot, astar=t_astar, nx=t_nx,
                 astar_built=t_astar_built,
                 path=statistics.mean(lengths))
 
@@ -140,6 +143,9 @@ def run(quick: bool = False) -> list[dict]:
         rows.append(dict(benchmark='planner', figure=f'automaton vs A* + its grid build {size}',
                          value=ms, unit='ms', reference=m['astar_built'] * 1e3,
                          ratio=m['astar_built'] / m['ca']))
+        rows.append(dict(benchmark='planner', figure=f'  + potential vs A* + its grid build {size}',
+                         value=m['ca_pot'] * 1e3, unit='ms', reference=m['astar_built'] * 1e3,
+                         ratio=m['astar_built'] / m['ca_pot']))
         rows.append(dict(benchmark='planner', figure=f'  vs A* search only {size}', value=ms,
                          unit='ms', reference=m['astar'] * 1e3, ratio=m['astar'] / m['ca']))
         rows.append(dict(benchmark='planner', figure=f'  vs networkx shortest_path {size}', value=ms,

@@ -50,15 +50,27 @@ class BitBoard:
         """Cell value v where bit set in layers[v - 1], else 0, as an int32 `rows x W` array."""
         if not layers:
             return np.zeros((self.rows, self.width), dtype=np.int32)
+        if len(layers) * self.size > 1 << 16:
+            # Many layers (big grids): unpack the values' bit-planes instead, ~log2 as many.
+            nbits = len(layers).bit_length()
+            planes = [0] * nbits
+            for v, layer in enumerate(layers, 1):
+                for b in range(nbits):
+                    if v >> b & 1:
+                        planes[b] |= layer
+            return self._weighted(planes, [1 << b for b in range(nbits)])
+        return self._weighted(layers, range(1, len(layers) + 1))
+
+    def _weighted(self, boards: Sequence[int], weights) -> np.ndarray:
+        """sum(weights[k] * bit of boards[k]) per cell, as an int32 `rows x W` array."""
         nb = self.nbytes
-        raw = b''.join(p.to_bytes(nb, 'little') for p in layers)
+        raw = b''.join(p.to_bytes(nb, 'little') for p in boards)
         bits = np.unpackbits(np.frombuffer(raw, dtype=np.uint8), bitorder='little')
-        bits = bits.reshape(len(layers), nb * 8)[:, :self.size]
-        # Every cell is in at most one layer, so the weighted sum is that layer's value: one
-        # term per sum, exact in float32 below 2**24, and float (BLAS) is ~3x numpy's int @.
-        ftype = np.float32 if len(layers) < 1 << 24 else np.float64
-        weights = np.arange(1, len(layers) + 1, dtype=ftype)
-        values = weights @ bits.astype(ftype)
+        bits = bits.reshape(len(boards), nb * 8)[:, :self.size]
+        # Each cell's sum is exact in float64 (< 2**53), and float @ (BLAS) beats numpy's int @
+        # by ~3x; float32 is exact too below 2**24.
+        ftype = np.float32 if self.size < 1 << 23 else np.float64
+        values = np.asarray(weights, dtype=ftype) @ bits.astype(ftype)
         return values.astype(np.int32).reshape(self.rows, self.width)
 
 
