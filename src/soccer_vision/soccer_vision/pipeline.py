@@ -25,8 +25,8 @@ from .blobs import find_blobs, split_pair
 from .classify import Classifier
 from .config import VisionConfig
 from .identify import fit_pose, order_left_right, robot_id
-from .refine import (blend_weights, estimate_colour, gather, ring_median,
-                     weighted_centres)
+from .refine import (blend_weights, estimate_colours, gather_flat, median_axis1,
+                     ring_median, weighted_centres)
 
 # Errors reported in /vision/status (INTERFACES.md: ball lost, two balls, more than three
 # opponents, robot lost).
@@ -42,6 +42,7 @@ _FIT_WEIGHTS = (COVER.centre_patch_diameter ** 2, COVER.front_patch_diameter ** 
                 COVER.front_patch_diameter ** 2)
 _PATCH_COLOURS = (ColorId.BLUE, ColorId.YELLOW, ColorId.MAGENTA)
 _PATCH_IDS = np.array([int(c) for c in _PATCH_COLOURS])
+_RED_OWN = max(int(c) for c in ColorId) + 1  # estimate key: red pixels of the ball's windows
 # Object areas seen from above (m^2): the patches, and the ball's silhouette.
 _A_BALL = math.pi * BALL.radius ** 2
 _A_CENTRE = math.pi * (COVER.centre_patch_diameter / 2) ** 2
@@ -77,6 +78,12 @@ class VisionPipeline:
         self._patch_fallback = np.array([config.patch_rgb[n] for n in ('blue', 'yellow', 'magenta')],
                                         dtype=np.float64).T  # columns: blue, yellow, magenta
         self._red_fallback = np.asarray(config.patch_rgb['red'], dtype=np.float64)
+        self._patch_fallback_norm = float(np.linalg.norm(self._patch_fallback, axis=0).sum())
+        self._cover_rgb = np.asarray(config.cover_rgb, dtype=np.float64)
+        # fallback colour per estimate key (rows: ColorId, then _RED_OWN)
+        self._colour_fallback = np.zeros((_RED_OWN + 1, 3))
+        self._colour_fallback[_PATCH_IDS] = self._patch_fallback.T
+        self._colour_fallback[_RED_OWN] = self._red_fallback
 
     def set_camera(self, camera: CameraModel) -> None:
         self.camera = camera
@@ -109,7 +116,7 @@ class VisionPipeline:
         h, w = rgb.shape[:2]
         pu = np.clip(np.rint(uv[:, 0:1] + ring_px[:, None] * _RING_COS), 0, w - 1).astype(np.intp)
         pv = np.clip(np.rint(uv[:, 1:2] + ring_px[:, None] * _RING_SIN), 0, h - 1).astype(np.intp)
-        ring_v = np.median(rgb[pv, pu].max(axis=2), axis=1)
+        ring_v = median_axis1(rgb[pv, pu].max(axis=2))
         cu = np.clip(np.rint(uv[:, 0]), 0, w - 1).astype(np.intp)
         cv = np.clip(np.rint(uv[:, 1]), 0, h - 1).astype(np.intp)
         centre_v = rgb[cv, cu].max(axis=1).astype(np.float64)
@@ -124,29 +131,29 @@ class VisionPipeline:
             return uv
         margin = self.config.refine_margin_px
         k = int(math.ceil(float(radius_px.max()) + margin + 1.0))
-        vals, xs, ys, inside = gather(rgb, uv, k)
-        labs = labels[np.clip(ys, 0, labels.shape[0] - 1), np.clip(xs, 0, labels.shape[1] - 1)]
+        vals, labs, xs, ys, inside = gather_flat(rgb, labels, uv, k)
         labs = np.where(inside, labs, 0)
         valsf = vals.astype(np.float64)
-        w = np.zeros(xs.shape)
         red = colour == ColorId.RED
         patch = ~red
+        # every class colour of this frame in one pass (light, cast included): the patch
+        # colours from all windows, the ball's from its own windows only (key _RED_OWN)
+        keys = labs.copy()
+        keys[red] = np.where(keys[red] == ColorId.RED, _RED_OWN, keys[red])
+        est = estimate_colours(valsf, keys, _RED_OWN + 1, self._colour_fallback)
+        w = np.zeros(inside.shape)
         if patch.any():
-            basis = self._patch_fallback.copy()
-            for i, c in enumerate(_PATCH_COLOURS):  # this frame's colours: light, cast included
-                basis[:, i] = estimate_colour(valsf, labs == c, basis[:, i])
-            gain = (np.linalg.norm(basis, axis=0).sum()
-                    / np.linalg.norm(self._patch_fallback, axis=0).sum())
-            dark = np.asarray(self.config.cover_rgb, dtype=np.float64) * gain
+            basis = est[_PATCH_IDS].T                         # columns: blue, yellow, magenta
+            gain = (np.linalg.norm(basis, axis=0).sum() / self._patch_fallback_norm)
+            dark = self._cover_rgb * gain
             inv = np.linalg.inv(basis - dark[:, None])
             which = np.searchsorted(_PATCH_IDS, colour[patch])
             rows = inv[which]                                   # (M, 3)
             w[patch] = np.einsum('nijc,nc->nij', valsf[patch] - dark, rows)
         if red.any():
             rv = valsf[red]
-            col = estimate_colour(rv, labs[red] == ColorId.RED, self._red_fallback)
             bg = ring_median(rv)
-            w[red] = blend_weights(rv, np.broadcast_to(col, bg.shape), bg)
+            w[red] = blend_weights(rv, np.broadcast_to(est[_RED_OWN], bg.shape), bg)
         w = np.where(inside, w, 0.0)
         c, tot = weighted_centres(w, xs, ys, uv, radius_px + margin)
         return np.where((tot > 0)[:, None], c, uv)

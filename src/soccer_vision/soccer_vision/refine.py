@@ -27,6 +27,49 @@ def gather(img: np.ndarray, centres: np.ndarray, k: int) -> tuple[np.ndarray, np
     return vals, xs, ys, inside
 
 
+def gather_flat(img: np.ndarray, labels: np.ndarray, centres: np.ndarray, k: int
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """gather() of an image and its labels with one flat index: (values, labels, xs, ys, inside).
+
+    xs is (N, 1, n) and ys (N, n, 1): they broadcast to the window, so the window stack of
+    coordinates is never built. Outside pixels read the clipped edge, as in gather().
+    """
+    h, w = img.shape[:2]
+    off = np.arange(-k, k + 1)
+    cx = np.rint(centres[:, 0]).astype(np.int64)
+    cy = np.rint(centres[:, 1]).astype(np.int64)
+    x = cx[:, None] + off            # (N, n)
+    y = cy[:, None] + off
+    flat = np.clip(y, 0, h - 1)[:, :, None] * w + np.clip(x, 0, w - 1)[:, None, :]
+    inside = ((x >= 0) & (x < w))[:, None, :] & ((y >= 0) & (y < h))[:, :, None]
+    vals = img.reshape(-1, img.shape[2])[flat]
+    labs = labels.reshape(-1)[flat]
+    return vals, labs, x[:, None, :], y[:, :, None], inside
+
+
+def estimate_colours(vals: np.ndarray, keys: np.ndarray, n_keys: int,
+                     fallback: np.ndarray) -> np.ndarray:
+    """estimate_colour() for every key at once: (n_keys, 3), row k from the pixels of key k.
+
+    vals (..., 3) hold integer values (as float), so the sums are exact and the result is
+    the same as the masked means; keys with fewer than 3 pixels take fallback's row.
+    """
+    v = vals.reshape(-1, 3)
+    key = keys.reshape(-1)
+    s = v.sum(axis=1)
+    cnt = np.bincount(key, minlength=n_keys)
+    mean_s = np.bincount(key, weights=s, minlength=n_keys) / np.maximum(cnt, 1)
+    # the dim pixels go to an extra key that is dropped
+    kb = np.where(s >= mean_s[key], key, n_keys)
+    nb = np.maximum(np.bincount(kb, minlength=n_keys + 1)[:n_keys], 1)
+    out = np.asarray(fallback, dtype=np.float64).copy()
+    ok = cnt >= 3
+    for ch in range(3):
+        m = np.bincount(kb, weights=v[:, ch], minlength=n_keys + 1)[:n_keys] / nb
+        out[ok, ch] = m[ok]
+    return out
+
+
 def weighted_centres(weights: np.ndarray, xs: np.ndarray, ys: np.ndarray,
                      centres: np.ndarray, radius: np.ndarray, floor: float = 0.12,
                      iterations: int = 2) -> tuple[np.ndarray, np.ndarray]:
@@ -71,4 +114,10 @@ def ring_median(vals: np.ndarray) -> np.ndarray:
     lef = vals[:, 1:-1, 0, :]
     rig = vals[:, 1:-1, -1, :]
     ring = np.concatenate([top, bot, lef, rig], axis=1)
-    return np.median(ring, axis=1)
+    return median_axis1(ring)
+
+
+def median_axis1(a: np.ndarray) -> np.ndarray:
+    """np.median(a, axis=1), the same values, without np.median's per-call overhead."""
+    n = a.shape[1]
+    return np.sort(a, axis=1)[:, (n - 1) // 2:n // 2 + 1].mean(axis=1)
