@@ -34,6 +34,10 @@ TABLE_3_2: tuple[ColorReference, ...] = (
 PAINT = {
     'floor': (40, 70, 45),
     'wall': (225, 225, 225),
+    # Goal floors as the camera sees them: the carpet, a little darker in the goal's shadow.
+    # (Team-coloured goal floors read as a blue or yellow patch next to a robot at the line.)
+    'goal_floor': (32, 56, 36),
+    # Goal colours of the top-down drawings only (soccer-render): which side is whose.
     'goal_home': (60, 60, 150),
     'goal_opponent': (150, 140, 50),
     'cover': (15, 15, 15),

@@ -187,9 +187,9 @@ class Renderer:
 
         hl, hw, gw, gd = f.half_length, f.half_width, f.goal_width / 2, f.goal_depth
         poly([(-hl, -hw, 0), (hl, -hw, 0), (hl, hw, 0), (-hl, hw, 0)], PAINT['floor'])
-        for sgn, name in ((-1, 'goal_home'), (1, 'goal_opponent')):
+        for sgn in (-1, 1):
             x0, x1 = sgn * hl, sgn * (hl + gd)
-            poly([(x0, -gw, 0), (x1, -gw, 0), (x1, gw, 0), (x0, gw, 0)], PAINT[name])
+            poly([(x0, -gw, 0), (x1, -gw, 0), (x1, gw, 0), (x0, gw, 0)], PAINT['goal_floor'])
         t, h = WALL_HALF_THICKNESS, f.wall_height
         boxes = []
         for (ax, ay), (bx, by) in wall_segments(f):
