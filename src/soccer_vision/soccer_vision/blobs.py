@@ -55,7 +55,7 @@ def run_length_encode(labels: np.ndarray) -> Runs:
     """HxW colour ids (0 = background) -> the runs of every row."""
     h, w = labels.shape
     flat = labels.reshape(-1)
-    nz = np.flatnonzero(flat)
+    nz = np.flatnonzero(flat != 0)  # nonzero() of a bool array is many times faster
     if nz.size == 0:
         e = np.zeros(0, dtype=np.int64)
         return Runs(e, e, e, np.zeros(0, dtype=np.uint8), w)

@@ -74,7 +74,7 @@ class VisionPipeline:
         self.config = config
         self.classifier = Classifier(config)
         self.camera = camera
-        self._outside = self._outside_pixels(camera)
+        self._outside = self._outside_mask(camera)
         self._patch_fallback = np.array([config.patch_rgb[n] for n in ('blue', 'yellow', 'magenta')],
                                         dtype=np.float64).T  # columns: blue, yellow, magenta
         self._red_fallback = np.asarray(config.patch_rgb['red'], dtype=np.float64)
@@ -87,7 +87,7 @@ class VisionPipeline:
 
     def set_camera(self, camera: CameraModel) -> None:
         self.camera = camera
-        self._outside = self._outside_pixels(camera)
+        self._outside = self._outside_mask(camera)
 
     def _outside_pixels(self, cam: CameraModel) -> np.ndarray:
         """Flat indices of the pixels whose floor point is beyond the field's lines."""
@@ -98,6 +98,15 @@ class VisionPipeline:
         with np.errstate(invalid='ignore'):
             out = ~((np.abs(p[:, 0]) <= FIELD.half_length) & (np.abs(p[:, 1]) <= FIELD.half_width))
         return np.flatnonzero(out)
+
+    def _outside_mask(self, cam: CameraModel) -> np.ndarray | None:
+        """The outside pixels as an HxW boolean image (None when not masking)."""
+        idx = self._outside_pixels(cam)
+        if idx.size == 0:
+            return None
+        m = np.zeros(cam.height * cam.width, dtype=bool)
+        m[idx] = True
+        return m.reshape(cam.height, cam.width)
 
     # --- geometry ---------------------------------------------------------------------
     def _plane(self, uv: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -187,10 +196,8 @@ class VisionPipeline:
             raise ValueError(f'image {rgb.shape[1]}x{rgb.shape[0]} does not match the camera '
                              f'{self.camera.width}x{self.camera.height}')
         labels = self.classifier.classify(rgb)
-        if self._outside.size:
-            flat = labels.reshape(-1)
-            out = flat[self._outside]
-            flat[self._outside] = np.where(out == ColorId.RED, out, 0)
+        if self._outside is not None:  # beyond the lines only the ball may be seen
+            labels[self._outside & (labels != ColorId.RED)] = 0
         runs, blobs = find_blobs(labels, cfg.connectivity)
         kept = np.flatnonzero(blobs.area >= cfg.min_blob_area)
         b = blobs.take(kept)
