@@ -24,7 +24,7 @@ from soccer_msgs_py.types import WorldSnapshot
 from .descent import Descent
 from .obstacles import (THESIS_OBSTACLE_VALUES, WALL, Stamper, base_grid, default_band_widths,
                         make_template, obstacle_points)
-from .wave import BitBoard, WaveResult, free_wave, spread
+from .wave import BitBoard, WaveResult, continue_wave, free_wave, spread
 
 Cell = tuple[int, int]
 
@@ -139,6 +139,7 @@ class Planner:
         if goal_level:
             notes.append(f'goal on obstacle value {goal_level}')
         wave = None
+        paused = None
         if goal_level == 0:
             # The common case, on bit-boards only: the free cells are the phase-one free cells
             # minus every obstacle's footprint, plus the robot's own cell (it never blocks its
@@ -147,11 +148,14 @@ class Planner:
             footprint = stamper.footprint
             for oi, oj in ocells:
                 blocked |= footprint(oi, oj)
+            # The plan needs the wave only up to the robot's cell: it pauses there, and the
+            # potential (if read) finishes it.
             layers = [1 << gp]
-            reached = free_wave(self.width, (stamper.free_base & ~blocked) | (1 << rp), gp,
-                                layers)
-            if reached >> rp & 1:
+            allow, frontier = free_wave(self.width, (stamper.free_base & ~blocked) | (1 << rp),
+                                        gp, layers, stop=1 << rp)
+            if frontier:  # paused: the robot's cell was reached, in the last layer
                 wave = WaveResult(self.board, layers, True, 'wave')
+                paused = (allow, frontier)
         levels = None
         if wave is None:
             # Approach and escape waves need the obstacle values themselves.
@@ -162,6 +166,8 @@ class Planner:
 
         def potential() -> np.ndarray:
             lv = levels if levels is not None else stamper.grid_with(points)
+            if paused is not None:
+                continue_wave(self.width, paused[0], paused[1], wave.layers)
             values = wave.values
             return np.where(values > 0, values, lv)[:, :cols]
 
@@ -170,7 +176,7 @@ class Planner:
             result.status = '; '.join(['unreachable: no way to the goal cell'] + notes)
             return result
         if wave.stage == 'wave':
-            cells = self.descent.walk_layers(wave.layers, rcell, gcell)
+            cells = self.descent.walk_layers(wave.layers, rcell, gcell, len(wave.layers))
         else:
             flat = self._pad + wave.values.ravel().tolist() + self._pad
             cells = self.descent.walk(flat, rcell, gcell)

@@ -101,7 +101,7 @@ class Descent:
         return table
 
     def walk_layers(self, layers: Sequence[int], start: tuple[int, int],
-                    goal: tuple[int, int]) -> list[tuple[int, int]]:
+                    goal: tuple[int, int], value: int = 0) -> list[tuple[int, int]]:
         """walk() on a plain breadth-first wave given as layers (layers[v - 1]: the bit-board,
         bit j * W + i, of the cells of value v), without building the potential.
 
@@ -117,11 +117,14 @@ class Descent:
         gi, gj = goal
         p = j * w + i
         rbit = 1 << p
-        v = 0
-        for k, layer in enumerate(layers):
-            if layer & rbit:
-                v = k + 1
-                break
+        v = value  # the start's value, when the caller knows it (else found here)
+        if not v:
+            for k, layer in enumerate(layers):
+                if layer & rbit:
+                    v = k + 1
+                    break
+        elif not layers[v - 1] & rbit:
+            raise ValueError(f'cell {start} does not have value {v}')
         if not v:
             return []
         table = self._table

@@ -95,24 +95,36 @@ class WaveResult:
         return self._values
 
 
-def free_wave(width: int, free: int, goal: int, layers: list[int]) -> int:
+def free_wave(width: int, free: int, goal: int, layers: list[int],
+              stop: int = 0) -> tuple[int, int]:
     """The thesis's wave from the goal (bit index) through the `free` cells (bit-board, the
-    cells at 0): appends each step's new cells to `layers` (which holds the goal's cell) and
-    returns the bit-board of every reached cell."""
-    w = width
+    cells at 0): appends each step's new cells to `layers` (which holds the goal's cell).
+
+    With `stop` (a bit-board) it pauses after the step that reaches one of its cells (at once
+    if the goal is one). Returns (allow, frontier): the free cells not reached yet and the last
+    step's cells; frontier is 0 when the wave is finished, else continue_wave() finishes it.
+    """
     gbit = 1 << goal
-    allow = free & ~gbit
-    frontier = gbit
+    if gbit & stop:
+        return free & ~gbit, gbit
+    return continue_wave(width, free & ~gbit, gbit, layers, stop)
+
+
+def continue_wave(width: int, allow: int, frontier: int, layers: list[int],
+                  stop: int = 0) -> tuple[int, int]:
+    """free_wave()'s loop from a paused state (see there)."""
+    w = width
     add = layers.append
     while True:  # the grow step inlined: the hot loop
         h = frontier | (frontier << 1) | (frontier >> 1)
         new = (h | (h << w) | (h >> w)) & allow
         if not new:
-            break
+            return allow, 0
         allow ^= new
         add(new)
         frontier = new
-    return (free & ~allow) | gbit
+        if new & stop:
+            return allow, frontier
 
 
 def spread(board: BitBoard, levels: np.ndarray, goal: int, robot: int,
@@ -130,7 +142,8 @@ def spread(board: BitBoard, levels: np.ndarray, goal: int, robot: int,
     goal_level = int(levels.flat[goal])
     stage = 'wave'
     if goal_level == 0:
-        reached = free_wave(w, board.pack(levels == 0), goal, layers)
+        free = board.pack(levels == 0)
+        reached = (free & ~free_wave(w, free, goal, layers)[0]) | gbit
     else:
         # Approach: from a cell of obstacle value L the wave enters cells of value <= L only.
         stage = 'approach'
