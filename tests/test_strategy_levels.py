@@ -193,6 +193,29 @@ def test_keeper_role_three_conditions():
     assert Ro.role_keeper(m.robots[0], m, {}).target[1] == pytest.approx(-FIELD.goal_width / 2)
 
 
+def test_keeper_clears_a_ball_lying_behind_its_line_from_inside_the_goal():
+    """A ball on our goal line in the mouth: the keeper passes it on the goal-centre side,
+    gets behind it (inside the goal) and drives it out up the field."""
+    kx = FIELD.home_goal_x + C.KEEPER_LINE
+    ball = (FIELD.home_goal_x + 0.01, 0.17)
+    inner = model(home=[(kx, 0.09, math.pi / 2), (0, -0.3, 0), (0, 0.3, 0)], ball=ball)
+    req = Ro.role_keeper(inner.robots[0], inner, {})
+    assert req.kind == B.GO_TO and req.direct
+    tx, ty = req.target
+    assert tx < ball[0] - 0.05                      # into the goal, deeper than the ball
+    assert ty < ball[1] - 0.059                     # beside it, clear (robot + ball radii)
+    assert abs(ty) < FIELD.goal_width / 2           # and inside the mouth
+    deep = model(home=[(tx, ty, math.pi / 2), (0, -0.3, 0), (0, 0.3, 0)], ball=ball)
+    req = Ro.role_keeper(deep.robots[0], deep, {})
+    assert req.kind == B.GO_TO and req.target[0] < ball[0] and req.target[1] > ty
+    behind = model(home=[(req.target[0], req.target[1], 0.0), (0, -0.3, 0), (0, 0.3, 0)], ball=ball)
+    req = Ro.role_keeper(behind.robots[0], behind, {})
+    assert req.kind == B.GO_TO and req.direct and req.target[0] > ball[0] + 0.2
+    # A ball in front of the keeper's line is the usual Keeper Place.
+    m = model(home=[(kx, 0.09, math.pi / 2), (0, -0.3, 0), (0, 0.3, 0)], ball=(kx + 0.05, 0.17))
+    assert Ro.role_keeper(m.robots[0], m, {}).kind in (B.KEEPER_PATH, B.STOP_B)
+
+
 @pytest.mark.parametrize('ball,push', [
     ((-0.6, 0.66), (1.0, 0.0)),      # our side wall: up the field
     ((0.3, -0.66), (1.0, 0.0)),      # their half, far from their corner: up the field

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-from soccer_msgs_py.geometry import FIELD
+from soccer_msgs_py.geometry import BALL, FIELD
 
 # Thesis 4.2: the 320 px image width holds the 40 cells of 8 px across the field's length.
 METRES_PER_PIXEL = FIELD.length / 320.0
@@ -97,6 +97,15 @@ KEEP_AREA_DEPTH = 0.22        # ours: the keep area reaches this far out of the 
 KEEP_AREA_HALF_WIDTH = 0.32   # ours: and this far either side of the goal's centre
 KEEPER_LINE = 0.07            # ours: the keeper moves on x = home goal line + this
 KEEPER_PARALLEL = math.radians(20)  # ours: "parallel to the goal line" within this
+# Keeper clearance (ours): a ball this far behind the keeper's line, in the goal mouth, is
+# cleared by the keeper from inside the goal (see roles.keeper_clearance).
+KEEPER_CLEAR_BEHIND_LINE = 0.02
+KEEPER_CLEAR_BEHIND = 0.065     # the keeper's point this far behind the ball (centres)
+KEEPER_CLEAR_DEPTH_MIN = 0.04   # and at least this deep in the goal
+KEEPER_CLEAR_SIDE_MARGIN = 0.045  # keeper centre this far inside the goal's side walls
+KEEPER_CLEAR_PASS = 0.075       # passing the ball this far to its side (centres)
+KEEPER_CLEAR_LATERAL = 0.03     # "behind the ball" within this sideways
+BALL_RADIUS = BALL.diameter / 2.0   # the shared geometry (43 mm ball)
 TURN_REACH = 0.12             # ours: a spinning robot hits a ball this near (centres)
 CORNER_WALL_MARGIN = 0.05     # ours: targets stay this far inside the walls (5.2.2.5)
 CORNER_BEHIND = 0.075         # ours: the Ball in Corner point this far behind the ball

@@ -210,12 +210,42 @@ def role_defend(robot: RobotState, world: WorldModel, mem: Memory) -> B.Request:
     return B.Request(B.GO_TO, target=approach_point(robot, ball, behind, aim))
 
 
+def keeper_clearance(robot: RobotState, world: WorldModel, kx: float) -> B.Request | None:
+    """Ours (5.2.2.4 gives the keeper no answer to it): a ball lying behind the keeper's line in
+    the goal mouth cannot be reached from the field (the point behind it is in the goal) and
+    is pushed in by the opponents. The keeper, on the inner side of it, goes into the goal
+    past it, behind it, and drives it out straight up the field."""
+    ball = world.ball
+    if not ball.active:
+        return None
+    bx, by = ball.centre
+    half = FIELD.goal_width / 2.0
+    if bx > kx - C.KEEPER_CLEAR_BEHIND_LINE or abs(by) > half + C.BALL_RADIUS:
+        return None
+    x, y = robot.centre
+    deep = min(bx - C.KEEPER_CLEAR_BEHIND, FIELD.home_goal_x - C.KEEPER_CLEAR_DEPTH_MIN)
+    lim = half - C.KEEPER_CLEAR_SIDE_MARGIN
+    by_c = min(max(by, -lim), lim)
+    if x < bx - 0.03 and abs(y - by_c) < C.KEEPER_CLEAR_LATERAL:
+        # Behind the ball: out through it.
+        return B.Request(B.GO_TO, target=(bx + C.DRAG_AHEAD, by_c), direct=True)
+    if x < bx - 0.03:
+        return B.Request(B.GO_TO, target=(deep, by_c), direct=True, arrive=C.ARRIVE_DISTANCE / 2)
+    # Into the goal beside the ball, on the side toward the goal's centre.
+    side = -1.0 if by >= 0 else 1.0
+    beside = (deep, min(max(by + side * C.KEEPER_CLEAR_PASS, -lim), lim))
+    return B.Request(B.GO_TO, target=beside, direct=True, arrive=C.ARRIVE_DISTANCE / 2)
+
+
 def role_keeper(robot: RobotState, world: WorldModel, mem: Memory) -> B.Request:
     """5.2.2.4, Figures 5.14, 5.15: back to the keep area, parallel to the goal line, then to
     the Keeper Place point: Stop when there, Keeper Path when not."""
     target = keeper_place(world)
     kx = target[0]
     x, y = robot.centre
+    clear = keeper_clearance(robot, world, kx)
+    if clear is not None:
+        return clear
     in_area = abs(x - kx) < 0.05 and abs(y) < FIELD.goal_width / 2.0 + 0.06
     if not in_area:
         return B.Request(B.GO_TO, target=(kx, min(max(y, -FIELD.goal_width / 2), FIELD.goal_width / 2)))

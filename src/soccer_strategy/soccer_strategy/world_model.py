@@ -125,6 +125,16 @@ class WorldModel:
         return o, dist(o, self.ball.centre)
 
 
+def _clamp_robot(p: Point) -> Point:
+    """A robot's place on the field or inside a goal (in line with its mouth): the keeper
+    clears a ball from inside our goal (roles.keeper_clearance)."""
+    x, y = _clamp_field(p)
+    if abs(p[1]) < FIELD.goal_width / 2.0:
+        lim = FIELD.half_length + FIELD.goal_depth
+        x = min(max(p[0], -lim), lim)
+    return (x, y)
+
+
 def _clamp_field(p: Point) -> Point:
     hl, hw = FIELD.half_length, FIELD.half_width
     return (min(max(p[0], -hl), hl), min(max(p[1], -hw), hw))
@@ -220,7 +230,7 @@ class WorldTracker:
         for i, r in enumerate(world.home):
             if r.active:
                 x, y, th = self._lead_pose(i, world.stamp, r.x, r.y, r.theta)
-                x, y = _clamp_field((x, y))
+                x, y = _clamp_robot((x, y))
             else:
                 self._last.pop(i, None)
                 x, y, th = r.x, r.y, r.theta
