@@ -42,6 +42,9 @@ _FIT_WEIGHTS = (COVER.centre_patch_diameter ** 2, COVER.front_patch_diameter ** 
                 COVER.front_patch_diameter ** 2)
 _PATCH_COLOURS = (ColorId.BLUE, ColorId.YELLOW, ColorId.MAGENTA)
 _PATCH_IDS = np.array([int(c) for c in _PATCH_COLOURS])
+# plain ints of the classes for the per-frame comparisons (an IntEnum member lookup costs more)
+_RED, _BLUE, _YELLOW, _MAGENTA = (int(c) for c in (ColorId.RED, ColorId.BLUE, ColorId.YELLOW,
+                                                   ColorId.MAGENTA))
 _RED_OWN = max(int(c) for c in ColorId) + 1  # estimate key: red pixels of the ball's windows
 # Object areas seen from above (m^2): the patches, and the ball's silhouette.
 _A_BALL = math.pi * BALL.radius ** 2
@@ -143,12 +146,12 @@ class VisionPipeline:
         vals, labs, xs, ys, inside = gather_flat(rgb, labels, uv, k)
         labs = np.where(inside, labs, 0)
         valsf = vals.astype(np.float64)
-        red = colour == ColorId.RED
+        red = colour == _RED
         patch = ~red
         # every class colour of this frame in one pass (light, cast included): the patch
         # colours from all windows, the ball's from its own windows only (key _RED_OWN)
         keys = labs.copy()
-        keys[red] = np.where(keys[red] == ColorId.RED, _RED_OWN, keys[red])
+        keys[red] = np.where(keys[red] == _RED, _RED_OWN, keys[red])
         est = estimate_colours(valsf, keys, _RED_OWN + 1, self._colour_fallback)
         w = np.zeros(inside.shape)
         if patch.any():
@@ -197,7 +200,7 @@ class VisionPipeline:
                              f'{self.camera.width}x{self.camera.height}')
         labels = self.classifier.classify(rgb)
         if self._outside is not None:  # beyond the lines only the ball may be seen
-            labels[self._outside & (labels != ColorId.RED)] = 0
+            labels[self._outside & (labels != _RED)] = 0
         runs, blobs = find_blobs(labels, cfg.connectivity)
         kept = np.flatnonzero(blobs.area >= cfg.min_blob_area)
         b = blobs.take(kept)
@@ -206,7 +209,7 @@ class VisionPipeline:
         # where each blob is (binary centroid on its own plane) and how big it should be
         uv = np.stack([b.cx, b.cy], axis=1)
         col = b.color
-        is_red = col == ColorId.RED
+        is_red = col == _RED
         z = np.where(is_red, BALL.centre_height, COVER.top_height)
         xy, pix_area = self._plane(uv, z)
         finite = np.all(np.isfinite(xy), axis=1)
@@ -218,9 +221,9 @@ class VisionPipeline:
         r_front = area_m2 / _A_FRONT
         r_opp = area_m2 / _A_OPP
         lo, hi = cfg.area_lo, cfg.area_hi
-        is_blue = col == ColorId.BLUE
-        is_yel = col == ColorId.YELLOW
-        is_mag = col == ColorId.MAGENTA
+        is_blue = col == _BLUE
+        is_yel = col == _YELLOW
+        is_mag = col == _MAGENTA
         ball_like = is_red & (r_ball >= lo) & (r_ball <= hi)
         blue_like = is_blue & (r_centre >= lo) & (r_centre <= hi)
         front_like = (is_yel | is_mag) & (r_front >= lo) & (r_front <= hi)
@@ -275,21 +278,22 @@ class VisionPipeline:
         blue_idx = np.flatnonzero(blue_like)
         front_idx = np.flatnonzero(front_like)
         fxy = rxy[front_idx]
+        rl = rxy.tolist()  # Python floats for the scalar work below: same values, no numpy scalars
         candidates: dict[int, list] = {}
         for bi in blue_idx:
-            cx, cy = float(rxy[bi, 0]), float(rxy[bi, 1])
+            cx, cy = rl[bi]
             near = front_idx[np.hypot(fxy[:, 0] - cx, fxy[:, 1] - cy) <= cfg.window_m].tolist()
             best = None
             for ka in range(len(near)):
                 for kb in range(ka + 1, len(near)):
                     fa, fb = near[ka], near[kb]
-                    ax, ay = rxy[fa, 0] - cx, rxy[fa, 1] - cy
-                    bx, by = rxy[fb, 0] - cx, rxy[fb, 1] - cy
+                    ax, ay = rl[fa][0] - cx, rl[fa][1] - cy
+                    bx, by = rl[fb][0] - cx, rl[fb][1] - cy
                     li, _ = order_left_right(math.degrees(math.atan2(ay, ax)),
                                              math.degrees(math.atan2(by, bx)))
                     left, right = (fa, fb) if li == 0 else (fb, fa)
-                    _, _, th, rms = fit_pose((cx, cy), (rxy[left, 0], rxy[left, 1]),
-                                             (rxy[right, 0], rxy[right, 1]), _FIT_WEIGHTS)
+                    _, _, th, rms = fit_pose((cx, cy), tuple(rl[left]), tuple(rl[right]),
+                                             _FIT_WEIGHTS)
                     if rms <= cfg.layout_tol_m and (best is None or rms < best[0]):
                         # position: the blue disc's centre (INTERFACES.md), the best measured
                         # patch; heading: the rigid fit of all three patches
@@ -328,7 +332,7 @@ class VisionPipeline:
             errors.append(TOO_MANY_OPPONENTS)
             opp_idx.sort(key=lambda i: abs(math.log(r_opp[i])))
             opp_idx = sorted(opp_idx[:NUM_OPPONENTS])
-        opponents = [(float(rxy[i, 0]), float(rxy[i, 1])) for i in opp_idx]
+        opponents = [tuple(rl[i]) for i in opp_idx]
 
         counts = {'blobs': int(len(blobs)), 'ball_like': int(ball_idx.size),
                   'blue': int(blue_idx.size), 'front': int(front_idx.size),
