@@ -329,3 +329,14 @@ def test_robot_on_the_wall_ring_walks_in(planner):
     r = planner.plan(w, 0, (0.0, 0.0))
     assert r.cells[0] == (COLS - 1, ROWS - 1)
     check_path(r, w, (0.0, 0.0))
+
+
+def test_at_goal_inside_an_obstacle_band(planner):
+    # Robot and goal in the same cell, on an opponent's outer band next to free cells: the
+    # path is that one cell (its own cell never blocks the robot, so the wave is the plain one).
+    rc = (20, 15)
+    w = world(centre(*rc), opponents=[centre(rc[0] + 3, rc[1])])
+    r = planner.plan(w, 0, centre(*rc))
+    assert r.cells == [rc] and r.status.startswith('at goal')
+    assert 'goal on obstacle value 45' in r.status
+    assert r.potential[rc[1], rc[0]] == 1

@@ -176,7 +176,9 @@ class Planner:
             result.status = '; '.join(['unreachable: no way to the goal cell'] + notes)
             return result
         if wave.stage == 'wave':
-            cells = self.descent.walk_layers(wave.layers, rcell, gcell, len(wave.layers))
+            # Paused at the robot: its value is the last layer's (else walk_layers finds it).
+            cells = self.descent.walk_layers(wave.layers, rcell, gcell,
+                                             len(wave.layers) if paused is not None else 0)
         else:
             flat = self._pad + wave.values.ravel().tolist() + self._pad
             cells = self.descent.walk(flat, rcell, gcell)
