@@ -42,8 +42,8 @@ def gather_flat(img: np.ndarray, labels: np.ndarray, centres: np.ndarray, k: int
     y = cy[:, None] + off
     flat = np.clip(y, 0, h - 1)[:, :, None] * w + np.clip(x, 0, w - 1)[:, None, :]
     inside = ((x >= 0) & (x < w))[:, None, :] & ((y >= 0) & (y < h))[:, :, None]
-    vals = img.reshape(-1, img.shape[2])[flat]
-    labs = labels.reshape(-1)[flat]
+    vals = img.reshape(-1, img.shape[2]).take(flat, axis=0)  # take: far faster than []
+    labs = labels.reshape(-1).take(flat)
     return vals, labs, x[:, None, :], y[:, :, None], inside
 
 
@@ -56,7 +56,7 @@ def estimate_colours(vals: np.ndarray, keys: np.ndarray, n_keys: int,
     """
     v = vals.reshape(-1, 3)
     key = keys.reshape(-1)
-    s = v.sum(axis=1)
+    s = v[:, 0] + v[:, 1] + v[:, 2]  # exact (integers); sum(axis=1) is slow over 3
     cnt = np.bincount(key, minlength=n_keys)
     mean_s = np.bincount(key, weights=s, minlength=n_keys) / np.maximum(cnt, 1)
     # the dim pixels go to an extra key that is dropped
