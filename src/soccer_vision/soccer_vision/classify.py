@@ -65,7 +65,7 @@ class Classifier:
 
     def index(self, rgb: np.ndarray) -> np.ndarray:
         q = rgb >> SHIFT
-        i = q[..., 0].astype(np.intp)
+        i = q[..., 0].astype(np.int32)  # 18 bits fit; half the memory traffic of intp
         i <<= BITS
         i |= q[..., 1]
         i <<= BITS

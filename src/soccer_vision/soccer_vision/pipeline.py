@@ -128,10 +128,14 @@ class VisionPipeline:
         h, w = rgb.shape[:2]
         pu = np.clip(np.rint(uv[:, 0:1] + ring_px[:, None] * _RING_COS), 0, w - 1).astype(np.intp)
         pv = np.clip(np.rint(uv[:, 1:2] + ring_px[:, None] * _RING_SIN), 0, h - 1).astype(np.intp)
-        ring_v = median_axis1(rgb[pv, pu].max(axis=2))
         cu = np.clip(np.rint(uv[:, 0]), 0, w - 1).astype(np.intp)
         cv = np.clip(np.rint(uv[:, 1]), 0, h - 1).astype(np.intp)
-        centre_v = rgb[cv, cu].max(axis=1).astype(np.float64)
+        # ring and centre pixels with one take; the max of three columns, not max(axis=)
+        px = rgb.reshape(-1, 3).take(np.concatenate([(pv * w + pu).ravel(), cv * w + cu]), axis=0)
+        v = np.maximum(np.maximum(px[:, 0], px[:, 1]), px[:, 2])
+        n = uv.shape[0]
+        ring_v = median_axis1(v[:-n].reshape(n, -1))
+        centre_v = v[-n:].astype(np.float64)
         return ring_v <= self.config.ring_ratio * centre_v
 
     # --- sub-pixel centres ----------------------------------------------------------------
