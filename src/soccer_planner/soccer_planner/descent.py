@@ -36,6 +36,22 @@ def closest_to_target(cur: tuple[int, int], candidates: Sequence[tuple[int, int]
     return best
 
 
+
+def _towards(ties: list[tuple], tx: float, ty: float) -> tuple:
+    """Among equal lowest moves, the one closest in direction to the target (Figure 4.8).
+
+    A move's (m[3], m[4]) is its unit direction in metres, so the dot product with the
+    vector to the target orders the moves by the cosine of their angle to it; the first
+    move wins an exact tie.
+    """
+    m = ties[0]
+    score = m[3] * tx + m[4] * ty
+    for c in ties[1:]:
+        sc = c[3] * tx + c[4] * ty
+        if sc > score + 1e-12:
+            m, score = c, sc
+    return m
+
 class Descent:
     """Walks a potential stored as a flat list with one padding row above and below and a
     padding column (value 0 = not reached), width W.
@@ -76,14 +92,7 @@ class Descent:
                         ties.append(m)
             if not ties or best >= v:  # cannot happen for a reached cell (see module doc)
                 raise RuntimeError(f'potential has no descent at cell {(i, j)}')
-            m = ties[0]
-            if len(ties) > 1:
-                tx, ty = (gi - i) * dx, (gj - j) * dy
-                score = m[3] * tx + m[4] * ty
-                for c in ties[1:]:
-                    s = c[3] * tx + c[4] * ty
-                    if s > score + 1e-12:
-                        m, score = c, s
+            m = ties[0] if len(ties) == 1 else _towards(ties, (gi - i) * dx, (gj - j) * dy)
             i += m[1]
             j += m[2]
             p += m[0]
@@ -140,14 +149,7 @@ class Descent:
             ties = table[(x & 7) | (x >> s1 & 0x38) | (x >> s2 & 0x1C0)]
             if not ties:  # cannot happen in a breadth-first wave (see above)
                 raise RuntimeError(f'potential has no descent at cell {(i, j)}')
-            m = ties[0]
-            if len(ties) > 1:
-                tx, ty = (gi - i) * dx, (gj - j) * dy
-                score = m[3] * tx + m[4] * ty
-                for c in ties[1:]:
-                    sc = c[3] * tx + c[4] * ty
-                    if sc > score + 1e-12:
-                        m, score = c, sc
+            m = ties[0] if len(ties) == 1 else _towards(ties, (gi - i) * dx, (gj - j) * dy)
             i += m[1]
             j += m[2]
             p += m[0]
