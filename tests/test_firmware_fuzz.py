@@ -20,17 +20,12 @@ from soccer_msgs_py import rf_protocol as rf
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / 'firmware'))
 import gpsim_harness as gh  # noqa: E402
+from test_firmware import cod  # noqa: E402,F401  (the built firmware, or a skip)
 from gpsim_harness import ms  # noqa: E402
 
 U = rf.PREAMBLE_BYTE
 
 
-@pytest.fixture(scope='module')
-def cod():
-    why = gh.tools_missing()
-    if why:
-        pytest.skip(why)
-    return gh.build()
 
 
 def random_stream(rnd: random.Random, n: int) -> bytes:

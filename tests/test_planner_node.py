@@ -4,7 +4,6 @@ from __future__ import annotations
 import math
 import signal
 import time
-from collections import deque
 
 import pytest
 from geometry_msgs.msg import PointStamped, PoseArray
@@ -13,11 +12,11 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from rosutil import start_node, stop_node
+from test_planner_core import bfs
 from soccer_msgs_py import convert, qos, topics
 from soccer_msgs_py.types import Ball, RobotPose, WorldSnapshot
 
 DX, DY = 1.80 / 40, 1.40 / 30
-MOORE = [(a, b) for a in (-1, 0, 1) for b in (-1, 0, 1) if (a, b) != (0, 0)]
 
 
 def cell(x, y):
@@ -84,18 +83,8 @@ def harness(ros_context):
 
 
 def bfs_len(blocked, start, goal):
-    dist = {start: 0}
-    q = deque([start])
-    while q:
-        c = q.popleft()
-        if c == goal:
-            return dist[c]
-        for a, b in MOORE:
-            n = (c[0] + a, c[1] + b)
-            if 1 <= n[0] < 39 and 1 <= n[1] < 29 and n not in dist and not blocked(n):
-                dist[n] = dist[c] + 1
-                q.append(n)
-    return None
+    """The core tests' breadth-first oracle, restricted to the inner cells."""
+    return bfs(lambda n: 1 <= n[0] < 39 and 1 <= n[1] < 29 and not blocked(n), start, goal)
 
 
 def test_goals_and_images_give_paths(ros_domain, harness):
