@@ -10,6 +10,7 @@ from nav_msgs.msg import Path
 from sensor_msgs.msg import CameraInfo
 from std_msgs.msg import Header, UInt8MultiArray
 
+from . import cdr
 from .camera import CameraModel
 from .geometry import NUM_HOME_ROBOTS, quaternion_to_yaw, yaw_to_quaternion
 from .topics import CAMERA_FRAME, FIELD_FRAME
@@ -183,3 +184,122 @@ def msg_to_image(msg):
     buf = np.frombuffer(msg.data, dtype=np.uint8)
     img = buf.reshape(msg.height, msg.step)[:, :msg.width * 3].reshape(msg.height, msg.width, 3)
     return img[:, :, ::-1] if msg.encoding == 'bgr8' else img
+
+
+# --- the same messages serialized (CDR bytes), for raw publishers and subscriptions ------------
+# Each *_to_cdr makes exactly the bytes rclpy would serialize from the matching *_to_msg, and
+# each cdr_to_* returns what the matching msg_to_* returns from the deserialized message (with
+# the header stamp in ns first); tests/test_cdr.py checks both against rclpy. Stamps are ns.
+def sec_to_ns(t: float) -> int:
+    """The stamp of sec_to_stamp(t), in ns."""
+    return int(round(t * 1e9))
+
+
+def _pose7(x: float, y: float, yaw: float, z: float = 0.0) -> tuple[float, ...]:
+    return (float(x), float(y), float(z)) + yaw_to_quaternion(yaw)
+
+
+def _robot_pose7(r: RobotPose) -> tuple[float, ...]:
+    return _pose7(NAN, NAN, 0.0) if not r.active else _pose7(r.x, r.y, r.theta)
+
+
+def _pose7_to_robot(p: Sequence[float]) -> RobotPose:
+    if not (math.isfinite(p[0]) and math.isfinite(p[1])):
+        return RobotPose.lost()
+    return RobotPose(p[0], p[1], quaternion_to_yaw(p[3], p[4], p[5], p[6]))
+
+
+def home_to_cdr(robots: Sequence[RobotPose], stamp_ns: int) -> bytes:
+    return cdr.encode_pose_array(cdr.ns_to_stamp(stamp_ns), FIELD_FRAME,
+                                 [_robot_pose7(r) for r in robots])
+
+
+def cdr_to_home(data: bytes, count: int = NUM_HOME_ROBOTS) -> tuple[int, tuple[RobotPose, ...]]:
+    stamp, _, poses = cdr.decode_pose_array(data)
+    robots = [_pose7_to_robot(p) for p in poses[:count]]
+    robots += [RobotPose.lost()] * (count - len(robots))
+    return cdr.stamp_to_ns(stamp), tuple(robots)
+
+
+def opponents_to_cdr(opponents: Iterable[tuple[float, float]], stamp_ns: int) -> bytes:
+    return cdr.encode_pose_array(cdr.ns_to_stamp(stamp_ns), FIELD_FRAME,
+                                 [_pose7(x, y, 0.0) for x, y in opponents])
+
+
+def cdr_to_opponents(data: bytes) -> tuple[int, tuple[tuple[float, float], ...]]:
+    stamp, _, poses = cdr.decode_pose_array(data)
+    return cdr.stamp_to_ns(stamp), tuple((p[0], p[1]) for p in poses
+                                         if math.isfinite(p[0]) and math.isfinite(p[1]))
+
+
+def ball_to_cdr(ball: Ball, stamp_ns: int, z: float = 0.0) -> bytes:
+    return cdr.encode_point_stamped(cdr.ns_to_stamp(stamp_ns), FIELD_FRAME, float(ball.x),
+                                    float(ball.y), z if ball.active else NAN)
+
+
+def cdr_to_ball(data: bytes) -> tuple[int, Ball]:
+    stamp, _, (x, y, _z) = cdr.decode_point_stamped(data)
+    ball = Ball(x, y) if math.isfinite(x) and math.isfinite(y) else Ball()
+    return cdr.stamp_to_ns(stamp), ball
+
+
+def point_to_cdr(xy: tuple[float, float] | None, stamp_ns: int) -> bytes:
+    """A goal point; None becomes the NaN 'no goal' (as point_to_msg)."""
+    x, y = (NAN, NAN) if xy is None else xy
+    return cdr.encode_point_stamped(cdr.ns_to_stamp(stamp_ns), FIELD_FRAME, float(x), float(y), 0.0)
+
+
+def cdr_to_point(data: bytes) -> tuple[int, tuple[float, float] | None]:
+    stamp, _, (x, y, _z) = cdr.decode_point_stamped(data)
+    xy = (x, y) if math.isfinite(x) and math.isfinite(y) else None
+    return cdr.stamp_to_ns(stamp), xy
+
+
+_COMMAND_CDR = {}
+
+
+def command_to_cdr(c: Command) -> bytes:
+    b = _COMMAND_CDR.get(c)
+    if b is None:
+        b = _COMMAND_CDR[c] = cdr.encode_uint8_multi_array(bytes([c.way, c.power]))
+    return b
+
+
+def cdr_to_command_bytes(data: bytes) -> bytes:
+    """The data of a serialized UInt8MultiArray (what bytes(msg.data) gives)."""
+    return cdr.decode_uint8_multi_array(data)[2]
+
+
+def cdr_to_command(data: bytes) -> Command:
+    """Raises ValueError for anything but [way 1..9, power 0..10] (as msg_to_command)."""
+    d = cdr_to_command_bytes(data)
+    if len(d) != 2:
+        raise ValueError(f'command must have 2 bytes [way, power], got {len(d)}')
+    return Command(d[0], d[1])
+
+
+def path_to_cdr(points: Sequence[tuple[float, float]], stamp_ns: int) -> bytes:
+    q = yaw_to_quaternion(0.0)
+    return cdr.encode_path(cdr.ns_to_stamp(stamp_ns), FIELD_FRAME,
+                           [(float(x), float(y), 0.0) + q for x, y in points])
+
+
+def cdr_to_path(data: bytes) -> tuple[int, list[tuple[float, float]]]:
+    stamp, xy = cdr.path_xy(data)
+    return cdr.stamp_to_ns(stamp), xy
+
+
+def image_to_cdr(rgb, stamp_ns: int, frame_id: str = CAMERA_FRAME) -> bytes:
+    """image_to_msg's Image serialized; the array is copied once, straight into the bytes."""
+    import numpy as np
+    h, w = rgb.shape[:2]
+    return cdr.encode_image(cdr.ns_to_stamp(stamp_ns), frame_id, h, w, 'rgb8', w * 3,
+                            np.ascontiguousarray(rgb, dtype=np.uint8))
+
+
+def cdr_to_image(data: bytes):
+    """(stamp ns, the Image's fields, msg_to_image of it: a view into data, no copy).
+
+    Raises ValueError as msg_to_image does (encoding, or data that does not fit the size)."""
+    f = cdr.decode_image(data)
+    return cdr.stamp_to_ns(f.stamp), f, msg_to_image(f)
