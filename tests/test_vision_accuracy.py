@@ -148,3 +148,54 @@ def test_another_renderers_paint_without_calibration(palette):
         r = evaluate(320, 240, disturbance, 10, seed=3, paint=paint)
         assert r['id_rate'] >= 0.995 and r['false_positives'] == 0 and r['ball_rate'] >= 0.99, r
         assert r['pos_median_mm'] <= 1.5 and r['head_median_deg'] <= 1.5, r
+
+
+def _keeper_poses():
+    """Robot 0 deep in the home goal (its centre 2-6 cm behind the line), any heading."""
+    for x in (-0.92, -0.94, -0.96):
+        for y in (-0.12, 0.0, 0.12):
+            for th in np.linspace(-math.pi, math.pi, 8, endpoint=False):
+                yield x, y, float(th)
+
+
+@pytest.mark.parametrize('size', [(320, 240), (640, 480)])
+def test_a_keeper_deep_in_its_goal_on_both_renderers(size):
+    # Its patches are 5 cm up: parallax shows them over pixels whose floor point is 3-4 cm
+    # beyond the goal line. The test renderer paints the goal floor blue (as the centre
+    # patch), the simulator's is the carpet's colour.
+    render = pytest.importorskip('soccer_sim.render')
+    from soccer_msgs_py.types import RobotPose
+    cam = make_camera(*size)
+    pipe = VisionPipeline(cam)
+    ours, sim = VisionRenderer(cam), render.Renderer(cam, noise=2.0, seed=5)
+    other = (0.3, 0.2, 1.0)
+    for k, (x, y, th) in enumerate(_keeper_poses()):
+        scene = Scene(home={0: (x, y, th), 1: other}, opponents=[(0.5, -0.3)], balls=[(0.1, 0.1)])
+        images = (ours.render(scene, noise=3.0, rng=np.random.default_rng(k)),
+                  sim.render_poses([RobotPose(x, y, th), RobotPose(*other)],
+                                   [RobotPose(0.5, -0.3, 0.0)], (0.1, 0.1)))
+        for img in images:
+            res = pipe.process(img)
+            keeper = res.home[0]
+            assert keeper.active, (x, y, th, res.errors)
+            assert math.hypot(keeper.x - x, keeper.y - y) < 0.003, (x, y, th, keeper)
+            assert abs(math.remainder(keeper.theta - th, 2 * math.pi)) < math.radians(3)
+            assert res.home[1].active and not res.home[2].active and res.ball.active
+            assert len(res.opponents) == 1, res.opponents
+
+
+@pytest.mark.parametrize('size', [(320, 240), (640, 480)])
+def test_a_front_patch_blurred_into_a_goal_floor_of_its_colour(size):
+    # At the opponents' goal line the test renderer's yellow goal floor touches robot 1's
+    # yellow front patch once blurred; the part of the joined blob beyond the line is cut
+    # off and the patch is found again.
+    cam = make_camera(*size)
+    ren, pipe = VisionRenderer(cam), VisionPipeline(cam)
+    for x in (0.82, 0.84):
+        for y in (-0.1, 0.0):
+            for k, th in enumerate(np.linspace(-math.pi, math.pi, 16, endpoint=False)):
+                s = Scene(home={1: (x, y, float(th))}, balls=[(0.0, 0.3)])
+                res = pipe.process(ren.render(s, blur=0.8, noise=3.0, rng=np.random.default_rng(k)))
+                r = res.home[1]
+                assert r.active and math.hypot(r.x - x, r.y - y) < 0.003, (x, y, th, res.errors)
+                assert res.opponents == [] and not res.home[0].active

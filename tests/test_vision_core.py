@@ -59,6 +59,25 @@ def test_lookup_table_agrees_with_the_exact_rule_away_from_cell_edges():
     assert np.array_equal(exact, table)
 
 
+def test_the_image_classifier_is_the_table_of_every_cell_and_its_mask_keeps_only_red():
+    # classify() reads a differently laid out table through the packed RGBA word: for every
+    # one of the 2^18 cells it must give the cell's entry of build_lut's table
+    q = np.arange(64, dtype=np.uint8) << 2
+    r, g, b = np.meshgrid(q, q, q, indexing='ij')
+    rng = np.random.default_rng(4)
+    cells = np.stack([r, g, b], axis=-1).reshape(512, 512, 3) + rng.integers(0, 4, (512, 512, 3),
+                                                                             dtype=np.uint8)
+    for cfg in (THESIS, VisionConfig()):
+        cl = Classifier(cfg)
+        got = cl.classify(cells)
+        assert np.array_equal(got, cl.lut[cl.index(cells)])
+        assert np.array_equal(cl.classify(cells[:, ::-1]), got[:, ::-1])   # any strides
+        red_only = rng.random(got.shape) < 0.5
+        masked = cl.classify(cells, cl.word_mask(red_only))
+        assert np.array_equal(masked, np.where(red_only & (got != ColorId.RED), 0, got))
+        assert set(np.unique(got)) == set(range(5))
+
+
 def test_chroma_mode_ignores_a_global_light_change_and_thesis_mode_does_not():
     # The paint of the patches at 70 % light: Table 3.2 on raw RGB loses magenta's sphere edge
     # for darker pixels, the chroma rule keeps every class.

@@ -3,10 +3,21 @@
 The rule is evaluated once per quantised RGB cell into a lookup table (6 bits per channel,
 the cell's centre stands for its 4x4x4 values), so classifying an image is one index
 computation and one table look-up per pixel, all in numpy.
+
+The index is made from the pixel as one 32-bit word: OpenCV expands RGB to RGBA (one SIMD
+pass), the word (r | g << 8 | b << 16 | a << 24) shifted right by 2 and masked with
+0x3F3F3F holds the three 6-bit values in its three low bytes. The table is laid out for
+that word (the unused bits between the bytes point at empty entries), so there is no
+per-channel arithmetic. Keeping bit 22 (the alpha's lowest bit, always 1) in the mask picks
+the table's second half: the same table with only red kept, used for the pixels beyond the
+field where only the ball may be seen (one per-pixel mask instead of a pass afterwards).
 """
 from __future__ import annotations
 
+import cv2
 import numpy as np
+
+from soccer_msgs_py.colors import ColorId
 
 from .config import COLOR_NAMES, MODE_CHROMA, VisionConfig
 
@@ -56,14 +67,28 @@ def build_lut(config: VisionConfig) -> np.ndarray:
     return classify_values(cells, config).astype(np.uint8)
 
 
+# The packed word index: r6 in bits 0-5, g6 in 8-13, b6 in 16-21, the "red only" half in 22.
+WORD_MASK = 0x3F3F3F
+RED_ONLY_BIT = 1 << 22
+_RED = int(ColorId.RED)
+
+
 class Classifier:
     """Classifies whole images through the table of a config."""
 
     def __init__(self, config: VisionConfig) -> None:
         self.config = config
         self.lut = build_lut(config)
+        # the table for the packed word: [red only][b6][2 bits][g6][2 bits][r6]
+        wide = np.zeros((2, LEVELS, 4, LEVELS, 4, LEVELS), dtype=np.uint8)
+        rgb = self.lut.reshape(LEVELS, LEVELS, LEVELS)           # [r][g][b]
+        wide[0, :, 0, :, 0, :] = rgb.transpose(2, 1, 0)
+        wide[1, :, 0, :, 0, :] = np.where(rgb == _RED, _RED, 0).transpose(2, 1, 0)
+        self._wide = wide.reshape(-1)
+        self._buf: dict[tuple[int, int], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
 
     def index(self, rgb: np.ndarray) -> np.ndarray:
+        """The index of build_lut's table for every pixel (for tests and tools)."""
         q = rgb >> SHIFT
         i = q[..., 0].astype(np.int32)  # 18 bits fit; half the memory traffic of intp
         i <<= BITS
@@ -72,8 +97,24 @@ class Classifier:
         i |= q[..., 2]
         return i
 
-    def classify(self, rgb: np.ndarray) -> np.ndarray:
-        """HxWx3 uint8 RGB -> HxW uint8 ColorId."""
+    def word_mask(self, red_only: np.ndarray) -> np.ndarray:
+        """Per-pixel mask of classify(): HxW bool (True: only red counts there) -> uint32."""
+        return np.where(red_only, WORD_MASK | RED_ONLY_BIT, WORD_MASK).astype(np.uint32)
+
+    def classify(self, rgb: np.ndarray, mask: np.ndarray | int = WORD_MASK) -> np.ndarray:
+        """HxWx3 uint8 RGB -> HxW uint8 ColorId. `mask`: word_mask() of the red-only pixels."""
         if rgb.dtype != np.uint8 or rgb.ndim != 3 or rgb.shape[2] != 3:
             raise ValueError('need an HxWx3 uint8 RGB image')
-        return self.lut.take(self.index(rgb))
+        h, w = rgb.shape[:2]
+        buf = self._buf.get((h, w))
+        if buf is None:
+            rgba = np.empty((h, w, 4), dtype=np.uint8)
+            buf = self._buf[(h, w)] = (rgba, rgba.view('<u4').reshape(h, w),
+                                       np.empty((h, w), dtype=np.uint32))
+        rgba, word, idx = buf
+        if not rgb.flags.c_contiguous:
+            rgb = np.ascontiguousarray(rgb)
+        cv2.cvtColor(rgb, cv2.COLOR_RGB2RGBA, dst=rgba)
+        np.right_shift(word, SHIFT, out=idx)
+        np.bitwise_and(idx, mask, out=idx)
+        return self._wide.take(idx)

@@ -21,12 +21,12 @@ from soccer_msgs_py.colors import ColorId
 from soccer_msgs_py.geometry import BALL, COVER, FIELD, NUM_HOME_ROBOTS, NUM_OPPONENTS
 from soccer_msgs_py.types import Ball, RobotPose
 
-from .blobs import find_blobs, split_pair
-from .classify import Classifier
+from .blobs import Blobs, Runs, find_blobs, split_pair
+from .classify import WORD_MASK, Classifier
 from .config import VisionConfig
 from .identify import fit_pose, order_left_right, robot_id
-from .refine import (blend_weights, estimate_colours, gather_flat, median_axis1,
-                     ring_median, weighted_centres)
+from .refine import (blend_weights, estimate_colours, median_axis1, ring_median,
+                     unmix_weights, weighted_centres, window_index)
 
 # Errors reported in /vision/status (INTERFACES.md: ball lost, two balls, more than three
 # opponents, robot lost).
@@ -77,7 +77,7 @@ class VisionPipeline:
         self.config = config
         self.classifier = Classifier(config)
         self.camera = camera
-        self._outside = self._outside_mask(camera)
+        self._set_masks(camera)
         self._patch_fallback = np.array([config.patch_rgb[n] for n in ('blue', 'yellow', 'magenta')],
                                         dtype=np.float64).T  # columns: blue, yellow, magenta
         self._red_fallback = np.asarray(config.patch_rgb['red'], dtype=np.float64)
@@ -90,26 +90,68 @@ class VisionPipeline:
 
     def set_camera(self, camera: CameraModel) -> None:
         self.camera = camera
-        self._outside = self._outside_mask(camera)
+        self._set_masks(camera)
 
-    def _outside_pixels(self, cam: CameraModel) -> np.ndarray:
-        """Flat indices of the pixels whose floor point is beyond the field's lines."""
-        if not self.config.mask_outside_field:
-            return np.zeros(0, dtype=np.intp)
+    def _regions(self, cam: CameraModel) -> tuple[np.ndarray, np.ndarray]:
+        """HxW bool images: where only red counts (outside), and where colours count although
+        the floor point is beyond the field's lines (beyond).
+
+        A patch sits at the cover's height, so parallax shows it farther out than its floor
+        point: a robot at the line, or a keeper in its goal, has its patches over pixels
+        whose floor point is beyond the line. Colours count wherever the floor point is on
+        the field or the point at cover height is on the field or in a goal's volume.
+        """
         u, v = np.meshgrid(np.arange(cam.width, dtype=float), np.arange(cam.height, dtype=float))
-        p = cam.pixel_to_plane(np.stack([u.ravel(), v.ravel()], axis=1), 0.0)
+        uv = np.stack([u.ravel(), v.ravel()], axis=1)
+        hl, hw = FIELD.half_length, FIELD.half_width
+        p = cam.pixel_to_plane(uv, 0.0)
+        q = cam.pixel_to_plane(uv, COVER.top_height)
         with np.errstate(invalid='ignore'):
-            out = ~((np.abs(p[:, 0]) <= FIELD.half_length) & (np.abs(p[:, 1]) <= FIELD.half_width))
-        return np.flatnonzero(out)
+            floor_in = (np.abs(p[:, 0]) <= hl) & (np.abs(p[:, 1]) <= hw)
+            top_in = ((np.abs(q[:, 0]) <= hl) & (np.abs(q[:, 1]) <= hw)) | (
+                (np.abs(q[:, 0]) <= hl + FIELD.goal_depth) & (np.abs(q[:, 1]) <= FIELD.goal_width / 2))
+        outside = ~(floor_in | top_in)
+        beyond = top_in & ~floor_in
+        return outside.reshape(cam.height, cam.width), beyond.reshape(cam.height, cam.width)
 
-    def _outside_mask(self, cam: CameraModel) -> np.ndarray | None:
-        """The outside pixels as an HxW boolean image (None when not masking)."""
-        idx = self._outside_pixels(cam)
-        if idx.size == 0:
+    def _set_masks(self, cam: CameraModel) -> None:
+        """The classifier's per-pixel mask, and per row the running count of beyond pixels
+        (a run's count is two reads: _goal_merges)."""
+        self._word_mask = WORD_MASK
+        self._beyond = None
+        if not self.config.mask_outside_field:
+            return
+        outside, beyond = self._regions(cam)
+        self._word_mask = self.classifier.word_mask(outside)
+        if beyond.any():
+            self._beyond = beyond.reshape(-1)
+            cum = np.zeros((cam.height, cam.width + 1), dtype=np.int32)
+            np.cumsum(beyond, axis=1, out=cum[:, 1:])
+            self._beyond_cum = cum.reshape(-1)
+
+    def _goal_merges(self, runs: Runs, blobs: Blobs) -> np.ndarray | None:
+        """Flat pixels to clear: the beyond-the-line part of every blob that reaches across
+        the line and is larger than any patch (a patch joined to a goal floor of its colour,
+        e.g. through blur). None when there is none (the usual case: one check per run)."""
+        w1 = self.camera.width + 1
+        base = runs.row * w1
+        n_beyond = self._beyond_cum.take(base + runs.end + 1) - self._beyond_cum.take(base + runs.start)
+        if not n_beyond.any():
             return None
-        m = np.zeros(cam.height * cam.width, dtype=bool)
-        m[idx] = True
-        return m.reshape(cam.height, cam.width)
+        per_blob = np.bincount(blobs.run_blob, weights=n_beyond, minlength=len(blobs))
+        cand = np.flatnonzero((per_blob > 0) & (per_blob < blobs.area) & (blobs.color != _RED))
+        if cand.size == 0:
+            return None
+        uv = np.stack([blobs.cx[cand], blobs.cy[cand]], axis=1)
+        _, pix_area = self._plane(uv, np.full(cand.size, COVER.top_height))
+        big = cand[blobs.area[cand] * pix_area > self.config.area_hi * _A_CENTRE]
+        if big.size == 0:
+            return None
+        r = np.flatnonzero(np.isin(blobs.run_blob, big))
+        length = runs.end[r] - runs.start[r] + 1
+        first = runs.row[r] * self.camera.width + runs.start[r]
+        px = np.repeat(first - (np.cumsum(length) - length), length) + np.arange(int(length.sum()))
+        return px[self._beyond[px]]
 
     # --- geometry ---------------------------------------------------------------------
     def _plane(self, uv: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -147,31 +189,35 @@ class VisionPipeline:
             return uv
         margin = self.config.refine_margin_px
         k = int(math.ceil(float(radius_px.max()) + margin + 1.0))
-        vals, labs, xs, ys, inside = gather_flat(rgb, labels, uv, k)
-        labs = np.where(inside, labs, 0)
-        valsf = vals.astype(np.float64)
+        h, w = labels.shape
+        flat, xs, ys, inside = window_index(h, w, uv, k)
+        n = uv.shape[0]
+        # the windows as three planes (3, N, n, n) of floats: take() is far faster than []
+        planes = rgb.reshape(-1, 3).take(flat.reshape(-1), axis=0).T.astype(np.float64, order='C')
+        labs = labels.reshape(-1).take(flat)
+        if inside is not None:
+            labs = np.where(inside, labs, 0)
         red = colour == _RED
-        patch = ~red
         # every class colour of this frame in one pass (light, cast included): the patch
         # colours from all windows, the ball's from its own windows only (key _RED_OWN)
-        keys = labs.copy()
-        keys[red] = np.where(keys[red] == _RED, _RED_OWN, keys[red])
-        est = estimate_colours(valsf, keys, _RED_OWN + 1, self._colour_fallback)
-        w = np.zeros(inside.shape)
-        if patch.any():
-            basis = est[_PATCH_IDS].T                         # columns: blue, yellow, magenta
-            gain = (np.linalg.norm(basis, axis=0).sum() / self._patch_fallback_norm)
-            dark = self._cover_rgb * gain
-            inv = np.linalg.inv(basis - dark[:, None])
-            which = np.searchsorted(_PATCH_IDS, colour[patch])
-            rows = inv[which]                                   # (M, 3)
-            w[patch] = np.einsum('nijc,nc->nij', valsf[patch] - dark, rows)
+        keys = labs
         if red.any():
-            rv = valsf[red]
+            keys = np.where((labs == _RED) & red[:, None, None], _RED_OWN, labs)
+        est = estimate_colours(planes, keys, _RED_OWN + 1, self._colour_fallback)
+        planes = planes.reshape(3, n, *flat.shape[1:])
+        # patches: unmix against the cover, computed for every window (red ones overwritten)
+        basis = est[_PATCH_IDS].T                         # columns: blue, yellow, magenta
+        gain = float(np.sqrt((basis * basis).sum(axis=0)).sum()) / self._patch_fallback_norm
+        dark = self._cover_rgb * gain
+        inv = np.linalg.inv(basis - dark[:, None])
+        wt = unmix_weights(planes, inv[np.searchsorted(_PATCH_IDS, colour)], dark)
+        if red.any():
+            rv = planes[:, red]
             bg = ring_median(rv)
-            w[red] = blend_weights(rv, np.broadcast_to(est[_RED_OWN], bg.shape), bg)
-        w = np.where(inside, w, 0.0)
-        c, tot = weighted_centres(w, xs, ys, uv, radius_px + margin)
+            wt[red] = blend_weights(rv, est[_RED_OWN], bg)
+        if inside is not None:
+            wt = np.where(inside, wt, 0.0)
+        c, tot = weighted_centres(wt, xs, ys, uv, radius_px + margin)
         return np.where((tot > 0)[:, None], c, uv)
 
     def _merged_twins(self, rgb, labels, runs, blobs, kept, bi, cx, cy, xy, is_yel, r_front):
@@ -202,10 +248,14 @@ class VisionPipeline:
         if rgb.shape[0] != self.camera.height or rgb.shape[1] != self.camera.width:
             raise ValueError(f'image {rgb.shape[1]}x{rgb.shape[0]} does not match the camera '
                              f'{self.camera.width}x{self.camera.height}')
-        labels = self.classifier.classify(rgb)
-        if self._outside is not None:  # beyond the lines only the ball may be seen
-            labels[self._outside & (labels != _RED)] = 0
+        # outside the field (and its goals at cover height) only the ball may be seen
+        labels = self.classifier.classify(rgb, self._word_mask)
         runs, blobs = find_blobs(labels, cfg.connectivity)
+        if self._beyond is not None:
+            cut = self._goal_merges(runs, blobs)
+            if cut is not None:
+                labels.reshape(-1)[cut] = 0
+                runs, blobs = find_blobs(labels, cfg.connectivity)
         kept = np.flatnonzero(blobs.area >= cfg.min_blob_area)
         b = blobs.take(kept)
         errors: list[str] = []

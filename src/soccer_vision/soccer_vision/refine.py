@@ -12,62 +12,51 @@ from __future__ import annotations
 import numpy as np
 
 
-def gather(img: np.ndarray, centres: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray,
-                                                                    np.ndarray, np.ndarray]:
-    """Windows of (2k+1)^2 pixels around rounded centres: (values, xs, ys, inside)."""
-    h, w = img.shape[:2]
-    off = np.arange(-k, k + 1)
-    cx = np.rint(centres[:, 0]).astype(np.int64)
-    cy = np.rint(centres[:, 1]).astype(np.int64)
-    xs = cx[:, None, None] + off[None, None, :]
-    ys = cy[:, None, None] + off[None, :, None]
-    xs, ys = np.broadcast_arrays(xs, ys)
-    inside = (xs >= 0) & (xs < w) & (ys >= 0) & (ys < h)
-    vals = img[np.clip(ys, 0, h - 1), np.clip(xs, 0, w - 1)]
-    return vals, xs, ys, inside
+_OFFSETS: dict[int, np.ndarray] = {}
 
 
-def gather_flat(img: np.ndarray, labels: np.ndarray, centres: np.ndarray, k: int
-                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """gather() of an image and its labels with one flat index: (values, labels, xs, ys, inside).
+def window_index(h: int, w: int, centres: np.ndarray, k: int
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
+    """Flat pixel indices of (2k+1)^2 windows around rounded centres: (flat (N, n, n),
+    xs (N, n), ys (N, n), inside (N, n, n) or None when every window is in the image).
 
-    xs is (N, 1, n) and ys (N, n, 1): they broadcast to the window, so the window stack of
-    coordinates is never built. Outside pixels read the clipped edge, as in gather().
+    Pixels beyond the image read the clipped edge and are marked not inside.
     """
-    h, w = img.shape[:2]
-    off = np.arange(-k, k + 1)
-    cx = np.rint(centres[:, 0]).astype(np.int64)
-    cy = np.rint(centres[:, 1]).astype(np.int64)
-    x = cx[:, None] + off            # (N, n)
-    y = cy[:, None] + off
-    flat = np.clip(y, 0, h - 1)[:, :, None] * w + np.clip(x, 0, w - 1)[:, None, :]
+    off = _OFFSETS.get(k)
+    if off is None:
+        off = _OFFSETS[k] = np.arange(-k, k + 1)
+    c = np.rint(centres).astype(np.intp)
+    x = c[:, 0:1] + off            # (N, n)
+    y = c[:, 1:2] + off
+    lo, hi = c.min(axis=0), c.max(axis=0)
+    if lo[0] >= k and lo[1] >= k and hi[0] < w - k and hi[1] < h - k:
+        return (y * w)[:, :, None] + x[:, None, :], x, y, None
     inside = ((x >= 0) & (x < w))[:, None, :] & ((y >= 0) & (y < h))[:, :, None]
-    vals = img.reshape(-1, img.shape[2]).take(flat, axis=0)  # take: far faster than []
-    labs = labels.reshape(-1).take(flat)
-    return vals, labs, x[:, None, :], y[:, :, None], inside
+    flat = (np.clip(y, 0, h - 1) * w)[:, :, None] + np.clip(x, 0, w - 1)[:, None, :]
+    return flat, x, y, inside
 
 
-def estimate_colours(vals: np.ndarray, keys: np.ndarray, n_keys: int,
+def estimate_colours(planes: np.ndarray, keys: np.ndarray, n_keys: int,
                      fallback: np.ndarray) -> np.ndarray:
-    """estimate_colour() for every key at once: (n_keys, 3), row k from the pixels of key k.
+    """The full colour of every key at once: (n_keys, 3), row k the mean of the pixels of key
+    k brighter than their mean (the dim edge pixels are blends); keys with fewer than 3
+    pixels take fallback's row.
 
-    vals (..., 3) hold integer values (as float), so the sums are exact and the result is
-    the same as the masked means; keys with fewer than 3 pixels take fallback's row.
+    planes (3, M) hold integer values (as float), so the sums (one-hot matrix products) are
+    exact whatever their order. Arrays are (key, pixel), never (pixel, 3): numpy's inner
+    loops then run over the pixels, not over three channels.
     """
-    v = vals.reshape(-1, 3)
     key = keys.reshape(-1)
-    s = v[:, 0] + v[:, 1] + v[:, 2]  # exact (integers); sum(axis=1) is slow over 3
-    cnt = np.bincount(key, minlength=n_keys)
-    mean_s = np.bincount(key, weights=s, minlength=n_keys) / np.maximum(cnt, 1)
-    # the dim pixels go to an extra key that is dropped
-    kb = np.where(s >= mean_s[key], key, n_keys)
-    nb = np.maximum(np.bincount(kb, minlength=n_keys + 1)[:n_keys], 1)
-    out = np.asarray(fallback, dtype=np.float64).copy()
-    ok = cnt >= 3
-    for ch in range(3):
-        m = np.bincount(kb, weights=v[:, ch], minlength=n_keys + 1)[:n_keys] / nb
-        out[ok, ch] = m[ok]
-    return out
+    onehot = (_KEYS[:n_keys, None] == key).astype(np.float64)        # (K, M)
+    cnt = onehot.sum(axis=1)
+    sums = onehot @ planes.T                                           # (K, 3)
+    mean_s = sums.sum(axis=1) / np.maximum(cnt, 1.0)
+    onehot *= planes.sum(axis=0) >= mean_s.take(key)                   # bright pixels only
+    means = (onehot @ planes.T) / np.maximum(onehot.sum(axis=1), 1.0)[:, None]
+    return np.where((cnt >= 3)[:, None], means, np.asarray(fallback, dtype=np.float64))
+
+
+_KEYS = np.arange(256, dtype=np.uint8)
 
 
 def weighted_centres(weights: np.ndarray, xs: np.ndarray, ys: np.ndarray,
@@ -75,46 +64,50 @@ def weighted_centres(weights: np.ndarray, xs: np.ndarray, ys: np.ndarray,
                      iterations: int = 2) -> tuple[np.ndarray, np.ndarray]:
     """Centroids of weights (N, n, n) inside circles of radius (N,) about centres, iterated.
 
-    Weights below `floor` are noise or far blur tails and count zero; the aperture follows
-    the estimate so it ends centred on the patch. Returns (centres, total weight).
+    xs, ys (N, n) are the windows' columns and rows. Weights below `floor` are noise or far
+    blur tails and count zero; the aperture follows the estimate so it ends centred on the
+    patch. Returns (centres, total weight).
     """
     w = np.where(weights >= floor, np.minimum(weights, 1.5), 0.0)
-    c = centres.astype(np.float64).copy()
-    tot = np.zeros(len(c))
+    n_win, n = xs.shape
+    xf, yf = xs.astype(np.float64), ys.astype(np.float64)
+    # weight, weight * x, weight * y per pixel: each iteration's sums are one batched product
+    moments = np.stack([w, w * xf[:, None, :], w * yf[:, :, None]], axis=1).reshape(n_win, 3, n * n)
+    c = centres.astype(np.float64)
+    r2 = (radius ** 2)[:, None, None]
+    tot = np.zeros(n_win)
     for _ in range(iterations):
-        d2 = (xs - c[:, 0, None, None]) ** 2 + (ys - c[:, 1, None, None]) ** 2
-        ww = np.where(d2 <= (radius ** 2)[:, None, None], w, 0.0)
-        tot = ww.sum(axis=(1, 2))
+        d2 = ((yf - c[:, 1:2]) ** 2)[:, :, None] + ((xf - c[:, 0:1]) ** 2)[:, None, :]
+        s = (moments @ (d2 <= r2).astype(np.float64).reshape(n_win, n * n, 1))[:, :, 0]
+        tot = s[:, 0]
         ok = tot > 0
-        c[ok, 0] = (ww * xs).sum(axis=(1, 2))[ok] / tot[ok]
-        c[ok, 1] = (ww * ys).sum(axis=(1, 2))[ok] / tot[ok]
+        c = np.where(ok[:, None], s[:, 1:] / np.where(ok, tot, 1.0)[:, None], c)
     return c, tot
 
 
-def estimate_colour(vals: np.ndarray, mask: np.ndarray, fallback: np.ndarray) -> np.ndarray:
-    """The full colour of a class: mean of its classified pixels brighter than their mean."""
-    px = vals[mask]
-    if px.shape[0] < 3:
-        return np.asarray(fallback, dtype=np.float64)
-    s = px.sum(axis=1)
-    return px[s >= s.mean()].mean(axis=0)
+def unmix_weights(planes: np.ndarray, rows: np.ndarray, dark: np.ndarray) -> np.ndarray:
+    """Per pixel, the fraction of its window's colour: rows (N, 3) . (pixel - dark), for
+    windows planes (3, N, n, n) and dark (3,) or one per window (N, 3)."""
+    r = rows[:, :, None, None]
+    return (r[:, 0] * planes[0] + r[:, 1] * planes[1] + r[:, 2] * planes[2]
+            - (rows * dark).sum(axis=1)[:, None, None])
 
 
-def blend_weights(vals: np.ndarray, colour: np.ndarray, background: np.ndarray) -> np.ndarray:
-    """Fraction of colour in a blend with a per-window background: (N, n, n)."""
+def blend_weights(planes: np.ndarray, colour: np.ndarray, background: np.ndarray) -> np.ndarray:
+    """Fraction of colour in a blend with a per-window background (N, 3), for windows
+    planes (3, N, n, n): (N, n, n)."""
     d = np.asarray(colour, dtype=np.float64) - background   # (N, 3)
-    den = np.maximum(np.sum(d * d, axis=1), 1.0)
-    return np.einsum('nijc,nc->nij', vals - background[:, None, None, :], d) / den[:, None, None]
+    den = np.maximum((d * d).sum(axis=1), 1.0)
+    return unmix_weights(planes, d / den[:, None], background)
 
 
-def ring_median(vals: np.ndarray) -> np.ndarray:
-    """Per-window median colour of the outermost ring of pixels: the local background."""
-    top = vals[:, 0, :, :]
-    bot = vals[:, -1, :, :]
-    lef = vals[:, 1:-1, 0, :]
-    rig = vals[:, 1:-1, -1, :]
-    ring = np.concatenate([top, bot, lef, rig], axis=1)
-    return median_axis1(ring)
+def ring_median(planes: np.ndarray) -> np.ndarray:
+    """Per-window median colour of the outermost ring of pixels, for windows planes
+    (3, N, n, n): the local background (N, 3)."""
+    ring = np.concatenate([planes[:, :, 0, :], planes[:, :, -1, :], planes[:, :, 1:-1, 0],
+                           planes[:, :, 1:-1, -1]], axis=2)          # (3, N, ring)
+    c, n = ring.shape[:2]
+    return median_axis1(ring.reshape(c * n, -1)).reshape(c, n).T
 
 
 def median_axis1(a: np.ndarray) -> np.ndarray:
