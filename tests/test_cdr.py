@@ -300,6 +300,9 @@ def test_occupancy_grid(case):
     info = cdr.GridInfo(t, res, w, h, origin)
     assert same(cdr.encode_occupancy_grid(s, f, info, cells), typed)
     assert same(cdr.encode_occupancy_grid(s, f, info, cells.tolist()), typed)
+    # a 2-D array in any memory order goes row by row
+    grid = cells.reshape(h, w)
+    assert same(cdr.encode_occupancy_grid(s, f, info, np.asfortranarray(grid)), typed)
     s2, f2, info2, cells2 = cdr.decode_occupancy_grid(ref)
     assert (s2, f2) == (s, f) and bits(list(info2)) == bits(list(info))
     assert np.array_equal(cells2, cells)

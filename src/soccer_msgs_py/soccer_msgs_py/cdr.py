@@ -89,7 +89,7 @@ class Writer:
 
     def octets(self, data) -> None:
         """uint8[] / int8[] / byte[]: count, then the bytes (any buffer)."""
-        mv = memoryview(data).cast('B')
+        mv = _byte_view(data)
         self.u32(mv.nbytes)
         self.buf += mv
 
@@ -108,6 +108,14 @@ class Writer:
 
     def bytes(self) -> bytes:
         return bytes(self.buf)
+
+
+def _byte_view(data) -> memoryview:
+    """A flat byte view of a buffer (a numpy array in C order, copied only if it is not)."""
+    if isinstance(data, np.ndarray):
+        return memoryview(np.ascontiguousarray(data).reshape(-1).view(np.uint8))
+    mv = memoryview(data)
+    return mv if mv.ndim == 1 and mv.format in ('B', 'b', 'c') else mv.cast('B')
 
 
 # --- reading ---------------------------------------------------------------------------------
@@ -191,6 +199,11 @@ class Reader:
         return [flat[i:i + 7] for i in range(0, 7 * n, 7)]
 
 
+def header_stamp(data: bytes) -> Stamp:
+    """The header stamp of a serialized message that starts with std_msgs/Header."""
+    return struct.unpack_from('<iI' if data[1] == 1 else '>iI', data, 4)
+
+
 def header_stamp_ns(data: bytes) -> int:
     """The stamp (ns) of a serialized message that starts with std_msgs/Header (12 bytes read)."""
     sec, nsec = struct.unpack_from('<iI' if data[1] == 1 else '>iI', data, 4)
@@ -227,7 +240,7 @@ def encode_image(stamp: Stamp, frame_id: str, height: int, width: int, encoding:
     w.u32(width)
     w.string(encoding)
     w.u8(is_bigendian)
-    mv = memoryview(data).cast('B')
+    mv = _byte_view(data)
     w.u32(step)
     w.u32(mv.nbytes)
     return b''.join((w.buf, mv))
@@ -509,8 +522,8 @@ def encode_occupancy_grid(stamp: Stamp, frame_id: str, info: GridInfo, data) -> 
     w.u32(info.width)
     w.u32(info.height)
     w.pose(info.origin)
-    if not isinstance(data, (bytes, bytearray, memoryview, np.ndarray)):
-        data = np.asarray(data, dtype=np.int8)
+    if not isinstance(data, (bytes, bytearray, memoryview)):
+        data = np.ascontiguousarray(data, dtype=np.int8)   # row by row, as tobytes()
     w.octets(data)
     return w.bytes()
 

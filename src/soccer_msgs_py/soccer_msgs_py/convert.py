@@ -209,6 +209,13 @@ def _pose7_to_robot(p: Sequence[float]) -> RobotPose:
     return RobotPose(p[0], p[1], quaternion_to_yaw(p[3], p[4], p[5], p[6]))
 
 
+def poses_to_cdr(poses: Iterable[tuple[float, float, float]], stamp_ns: int,
+                 frame_id: str = FIELD_FRAME) -> bytes:
+    """A PoseArray of (x, y, yaw) poses on the floor, each as pose_from_xy_yaw makes it."""
+    return cdr.encode_pose_array(cdr.ns_to_stamp(stamp_ns), frame_id,
+                                 [_pose7(x, y, yaw) for x, y, yaw in poses])
+
+
 def home_to_cdr(robots: Sequence[RobotPose], stamp_ns: int) -> bytes:
     return cdr.encode_pose_array(cdr.ns_to_stamp(stamp_ns), FIELD_FRAME,
                                  [_robot_pose7(r) for r in robots])

@@ -7,20 +7,21 @@ Out: /robot_N/path (RELIABLE; cell centres from the robot's cell to the goal cel
      /planner/potential (OccupancyGrid: one robot's potentials, see `potential_robot`),
      /planner/status (DiagnosticArray: per robot the plan's status, path length, time).
 Replans every robot that has a goal on every new image, and one robot on its new goal.
+Inputs are taken and outputs published serialized (soccer_msgs_py.cdr: the bytes rclpy would
+make from the same messages): a path's 30 PoseStamped objects cost more than its plan.
 """
 from __future__ import annotations
 
-import array
 import sys
 import time
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PointStamped, PoseArray
 from nav_msgs.msg import OccupancyGrid, Path
 from rclpy.node import Node
 
-from soccer_msgs_py import convert, qos, topics
+from soccer_msgs_py import cdr, convert, qos, topics
 from soccer_msgs_py.assembly import BALL, HOME, OPPONENTS, WorldAssembler
 from soccer_msgs_py.geometry import NUM_HOME_ROBOTS, FieldGeometry, GridGeometry
 from soccer_msgs_py.node_runner import StartupError, declare, run_node
@@ -72,32 +73,31 @@ class PlannerNode(Node):
                                                    qos.SENSOR_PUB)
         self.status_pub = self.create_publisher(DiagnosticArray, PLANNER_STATUS, qos.RELIABLE)
         self.create_subscription(PoseArray, topics.VISION_HOME,
-                                 lambda m: self._piece(HOME, m, convert.msg_to_home(m)),
-                                 qos.SENSOR_SUB)
+                                 lambda d: self._piece(HOME, *convert.cdr_to_home(d)),
+                                 qos.SENSOR_SUB, raw=True)
         self.create_subscription(PoseArray, topics.VISION_OPPONENTS,
-                                 lambda m: self._piece(OPPONENTS, m, convert.msg_to_opponents(m)),
-                                 qos.SENSOR_SUB)
+                                 lambda d: self._piece(OPPONENTS, *convert.cdr_to_opponents(d)),
+                                 qos.SENSOR_SUB, raw=True)
         self.create_subscription(PointStamped, topics.VISION_BALL,
-                                 lambda m: self._piece(BALL, m, convert.msg_to_ball(m)),
-                                 qos.SENSOR_SUB)
+                                 lambda d: self._piece(BALL, *convert.cdr_to_ball(d)),
+                                 qos.SENSOR_SUB, raw=True)
         for r in robots:
             self.create_subscription(PointStamped, topics.robot_goal(r),
-                                     lambda m, r=r: self._on_goal(r, m), qos.RELIABLE)
+                                     lambda d, r=r: self._on_goal(r, convert.cdr_to_point(d)[1]),
+                                     qos.RELIABLE, raw=True)
         self.get_logger().info(
             f'planning for robots {robots} on a {cols}x{rows} grid, obstacle values {values}, '
             f'band widths {widths}')
 
     # --- inputs ----------------------------------------------------------------------------
-    def _piece(self, kind: str, msg, value) -> None:
-        ns = convert.stamp_to_ns(msg.header.stamp)
+    def _piece(self, kind: str, ns: int, value) -> None:
         world = self.assembler.add(kind, ns, value)
         if world is None:
             return
         self.world, self.world_ns = world, ns
         self._replan([r for r in self.robots if self.goals[r] is not None])
 
-    def _on_goal(self, robot: int, msg: PointStamped) -> None:
-        goal = convert.msg_to_point(msg)
+    def _on_goal(self, robot: int, goal: tuple[float, float] | None) -> None:
         if goal == self.goals[robot]:
             return  # not a new goal (strategies resend theirs): the next image replans it
         self.goals[robot] = goal
@@ -109,7 +109,7 @@ class PlannerNode(Node):
     def _replan(self, robots: list[int], clear_if_no_goal: bool = False) -> None:
         if self.world is None or not robots:
             return
-        stamp = convert.ns_to_stamp(self.world_ns)
+        ns = self.world_ns
         statuses = []
         shown = False
         for r in sorted(robots):
@@ -120,35 +120,33 @@ class PlannerNode(Node):
             result = self.planner.plan(self.world, r, goal)
             dt = time.perf_counter() - t0
             self.plans += 1
-            self.path_pubs[r].publish(convert.path_to_msg(result.points, stamp))
+            self.path_pubs[r].publish(convert.path_to_cdr(result.points, ns))
             statuses.append(self._status(r, result, dt))
             if not shown and self.potential_robot in (-1, r) and goal is not None:
-                self.potential_pub.publish(self._potential_msg(result, stamp))
+                self.potential_pub.publish(self._potential_cdr(result, ns))
                 shown = True
         if statuses:
-            self.status_pub.publish(DiagnosticArray(header=convert.header(stamp),
-                                                    status=statuses))
+            self.status_pub.publish(cdr.encode_diagnostic_array(
+                cdr.ns_to_stamp(ns), topics.FIELD_FRAME, statuses))
 
-    def _status(self, robot: int, result: PlanResult, seconds: float) -> DiagnosticStatus:
-        level = DiagnosticStatus.OK if result.ok else DiagnosticStatus.WARN
-        return DiagnosticStatus(level=level, name=f'planner/robot_{robot}', message=result.status,
-                                hardware_id=f'robot_{robot}',
-                                values=[KeyValue(key='cells', value=str(len(result.cells))),
-                                        KeyValue(key='plan_ms', value=f'{seconds * 1e3:.3f}')])
+    def _status(self, robot: int, result: PlanResult, seconds: float) -> cdr.StatusFields:
+        return cdr.StatusFields(level=_OK if result.ok else _WARN, name=f'planner/robot_{robot}',
+                                message=result.status, hardware_id=f'robot_{robot}',
+                                values=[('cells', str(len(result.cells))),
+                                        ('plan_ms', f'{seconds * 1e3:.3f}')])
 
-    def _potential_msg(self, result: PlanResult, stamp) -> OccupancyGrid:
+    def _potential_cdr(self, result: PlanResult, ns: int) -> bytes:
         g = self.grid
-        msg = OccupancyGrid(header=convert.header(stamp))
-        msg.info.map_load_time = stamp
+        stamp = cdr.ns_to_stamp(ns)
         # OccupancyGrid has square cells: x is exact, y is drawn at cell_dx (docs/planner.md).
-        msg.info.resolution = float(g.cell_dx)
-        msg.info.width, msg.info.height = g.columns, g.rows
-        msg.info.origin.position.x = -g.field.half_length
-        msg.info.origin.position.y = -g.field.half_width
-        msg.info.origin.orientation.w = 1.0
+        info = cdr.GridInfo(map_load_time=stamp, resolution=float(g.cell_dx), width=g.columns,
+                            height=g.rows, origin=(-g.field.half_length, -g.field.half_width,
+                                                   0.0, 0.0, 0.0, 0.0, 1.0))
         data = np.clip(result.potential, 0, 100).astype(np.int8)
-        msg.data = array.array('b', data.tobytes())
-        return msg
+        return cdr.encode_occupancy_grid(stamp, topics.FIELD_FRAME, info, data)
+
+
+_OK, _WARN = DiagnosticStatus.OK[0], DiagnosticStatus.WARN[0]   # level is a byte
 
 
 def main() -> None:

@@ -12,7 +12,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 from std_msgs.msg import Bool, UInt8MultiArray
 
-from soccer_msgs_py import qos, topics
+from soccer_msgs_py import convert, qos, topics
 from soccer_msgs_py import rf_protocol as rf
 from soccer_msgs_py.node_runner import StartupError, declare, run_node
 
@@ -60,9 +60,12 @@ class RfBridgeNode(Node):
 
         # Every addressable robot's topic, so a command for a robot outside robot_ids is
         # rejected with a warning rather than ignored silently.
+        # Taken serialized: the two data bytes are all the bridge reads.
         self._subs = [self.create_subscription(
-            UInt8MultiArray, topics.robot_command(r), lambda m, r=r: self._on_command(r, m),
-            qos.RELIABLE) for r in sorted(set(range(rf.MAX_ROBOTS)) | set(self.sched.robot_ids))]
+            UInt8MultiArray, topics.robot_command(r),
+            lambda d, r=r: self._on_command(r, convert.cdr_to_command_bytes(d)),
+            qos.RELIABLE, raw=True)
+            for r in sorted(set(range(rf.MAX_ROBOTS)) | set(self.sched.robot_ids))]
         # LATCHED gets a latched value from a publisher that started first; RELIABLE matches
         # a volatile publisher too (a transient-local reader would not). Repeats are no-ops.
         for profile in (qos.LATCHED, qos.RELIABLE):
@@ -94,9 +97,9 @@ class RfBridgeNode(Node):
         return self.link.connected
 
     # --- inputs ------------------------------------------------------------------------------
-    def _on_command(self, robot: int, msg: UInt8MultiArray) -> None:
+    def _on_command(self, robot: int, data: bytes) -> None:
         now = self._now()
-        why = self.sched.command(robot, bytes(msg.data), now)
+        why = self.sched.command(robot, data, now)
         if why is not None:
             self.get_logger().warning(f'rejected: {why}', throttle_duration_sec=1.0)
         # Frames go out on the timer's ticks only, so they stay on the 25 ms grid.

@@ -14,7 +14,7 @@ from rclpy.node import Node
 from std_msgs.msg import UInt8MultiArray
 
 from soccer_msgs_py import topics
-from soccer_msgs_py.convert import msg_to_command
+from soccer_msgs_py.convert import cdr_to_command
 
 from .match_monitor import ANY_SUB, cdr_header_stamp_ns, parse_diagnostics
 from .match_stats import dropped
@@ -44,7 +44,7 @@ class StackObserver(Node):
             self.create_subscription(Path, topics.robot_path(n), self._on_path, ANY_SUB,
                                      raw=True)
             self.create_subscription(UInt8MultiArray, topics.robot_command(n),
-                                     lambda m, n=n: self._on_command(n, m), ANY_SUB)
+                                     lambda d, n=n: self._on_command(n, d), ANY_SUB, raw=True)
 
     def _on_truth(self, data: bytes) -> None:
         self.truth_stamps.append(cdr_header_stamp_ns(data))
@@ -67,10 +67,10 @@ class StackObserver(Node):
     def _on_path(self, _data: bytes) -> None:
         self.counts['planner'] += 1
 
-    def _on_command(self, robot: int, msg: UInt8MultiArray) -> None:
+    def _on_command(self, robot: int, data: bytes) -> None:
         self.counts['commands'] += 1
         try:
-            c = msg_to_command(msg)
+            c = cdr_to_command(data)
             self.last_commands[robot] = (c.way, c.power)
         except ValueError:
             pass

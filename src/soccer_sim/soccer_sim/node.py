@@ -23,10 +23,12 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import UInt8MultiArray
 
-from soccer_msgs_py import topics
+from rclpy.serialization import serialize_message
+
+from soccer_msgs_py import cdr, topics
 from soccer_msgs_py.camera import DEFAULT_HEIGHT, DEFAULT_RATE_HZ, CameraModel
-from soccer_msgs_py.convert import (camera_pose_msg, camera_to_info, header, image_to_msg,
-                                    ns_to_stamp, pose_from_xy_yaw)
+from soccer_msgs_py.convert import (camera_pose_msg, camera_to_info, image_to_cdr, ns_to_stamp,
+                                    poses_to_cdr)
 from soccer_msgs_py.node_runner import StartupError, declare, run_node
 from soccer_msgs_py.qos import LATCHED, SENSOR_PUB
 
@@ -115,7 +117,10 @@ class SimNode(Node):
         self._pub_score = self.create_publisher(UInt8MultiArray, topics.GAME_SCORE, LATCHED)
         self._pub_pose = self.create_publisher(PoseStamped, topics.CAMERA_POSE, LATCHED)
         self._pub_pose.publish(camera_pose_msg(self.camera, ns_to_stamp(0)))
-        self._info = camera_to_info(self.camera, ns_to_stamp(0))
+        # Every frame's topics go out serialized (soccer_msgs_py.cdr: the same bytes rclpy
+        # would make, without building message objects); CameraInfo is serialized once and
+        # only its stamp changes.
+        self._info_cdr = serialize_message(camera_to_info(self.camera, ns_to_stamp(0)))
         self._publish_clock()
         self._publish_score()
 
@@ -181,27 +186,26 @@ class SimNode(Node):
 
     # --- output ----------------------------------------------------------------------------
     def _publish_clock(self) -> None:
-        self._pub_clock.publish(ClockMsg(clock=ns_to_stamp(self.world.time_ns)))
+        self._pub_clock.publish(cdr.encode_clock(cdr.ns_to_stamp(self.world.time_ns)))
 
     def _publish_frame(self) -> None:
         w = self.world
-        stamp = ns_to_stamp(w.time_ns)
-        self._next_frame_ns = w.time_ns + self._frame_ns
+        ns = w.time_ns
+        self._next_frame_ns = ns + self._frame_ns
         rgb = self.renderer.render(w)
-        self._pub_image.publish(image_to_msg(rgb, stamp))
-        self._info.header.stamp = stamp    # built once: constructing CameraInfo is slow
-        self._pub_info.publish(self._info)
+        self._pub_image.publish(image_to_cdr(rgb, ns))
+        self._pub_info.publish(cdr.with_stamp(self._info_cdr, cdr.ns_to_stamp(ns)))
         bx, by = w.ball_position
-        poses = [pose_from_xy_yaw(bx, by, 0.0)]
-        poses += [pose_from_xy_yaw(r.x, r.y, r.theta) for r in w.home_poses()]
-        poses += [pose_from_xy_yaw(r.x, r.y, r.theta) for r in w.opponent_poses()]
-        self._pub_truth.publish(PoseArray(header=header(stamp), poses=poses))
+        poses = [(bx, by, 0.0)]
+        poses += [(r.x, r.y, r.theta) for r in w.home_poses()]
+        poses += [(r.x, r.y, r.theta) for r in w.opponent_poses()]
+        self._pub_truth.publish(poses_to_cdr(poses, ns))
         self._publish_score()
         self.frames += 1
 
     def _publish_score(self) -> None:
         h, o = self.world.score
-        self._pub_score.publish(UInt8MultiArray(data=bytes([min(h, 255), min(o, 255)])))
+        self._pub_score.publish(cdr.encode_uint8_multi_array(bytes([min(h, 255), min(o, 255)])))
 
     def destroy_node(self) -> None:
         rf = getattr(self, 'rf', None)

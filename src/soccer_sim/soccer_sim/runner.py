@@ -10,6 +10,11 @@ with the image's stamp (the stamp of what it acted on) has arrived, and the RF b
 its timer run on the new time; only then is the next frame simulated. So a slow machine plays
 the same match as a fast one, just slower, and a seeded run repeats.
 
+The nodes' ROS clocks are set by the runner itself, to the simulator's time after each slice
+(what their TimeSource does on each /clock message), instead of through /clock: four /clock
+messages a frame taken by five nodes were a fifth of the runner's ROS overhead. The simulator
+still publishes /clock for recorders and other tools.
+
 The summary dict has the keys of `soccer-match`'s summary (score, goals, duration, frames,
 dropped, compute_latency, record, ...) plus `profile`: wall time per node's callbacks.
 """
@@ -21,6 +26,7 @@ from dataclasses import dataclass, field
 from typing import Any, Callable
 
 from rclpy.clock import ClockType
+from rclpy.time import Time
 
 from .match_config import (ROBOT_IDS, Disturbances, MatchConfig, free_domain, free_tcp_port,
                            node_parameters)
@@ -136,10 +142,33 @@ class LockstepMatch:
         ctor = _node_class(name)
         node = ctor(context=self.context, parameter_overrides=_parameters(self.params[name]))
         self.nodes[name] = node
+        if name != 'sim':
+            self._drive_clock(node)
         self.executor.add_node(node)
         # Always wrapped: the runner knows the stack is idle when a spin runs no callback.
         self.timer.wrap_node(name, node)
+        self._entities_changed()
         return node
+
+    def _drive_clock(self, node: Any) -> None:
+        """The runner sets this node's ROS clock (see the module's docstring): its /clock
+        subscription (its TimeSource's) goes, and its clock starts at the current sim time."""
+        clock = node.get_clock()
+        if clock.clock_type != ClockType.ROS_TIME or not clock.ros_time_is_active:
+            return  # not on sim time: nothing to drive
+        for sub in list(node.subscriptions):
+            if sub.topic_name == '/clock':
+                node.destroy_subscription(sub)
+        sim = self.nodes.get('sim')
+        if sim is not None:
+            clock.set_ros_time_override(Time(nanoseconds=sim.world.time_ns))
+
+    def _entities_changed(self) -> None:
+        """Caches what _settle and _set_time look at (rebuilt when a node comes or goes)."""
+        self._clocks = [node.get_clock() for name, node in self.nodes.items()
+                        if name != 'sim' and node.get_clock().clock_type == ClockType.ROS_TIME
+                        and node.get_clock().ros_time_is_active]
+        self._timers = self._sim_time_timers()
 
     def _build(self) -> None:
         from .match_observer import StackObserver
@@ -192,9 +221,10 @@ class LockstepMatch:
         self.frames_stepped += 1
         # The image's stamp, from the ground truth published with it.
         obs = self.observer
+        self._set_time(self.sim_world().time_ns)
         answered = self._spin_until(lambda: len(obs.truth_stamps) > n_truth)
         if not wait:
-            self._settle(self.sim_world().time_ns)
+            self._settle()
             return answered
         if answered:
             stamp_ns = obs.truth_stamps[-1]
@@ -204,7 +234,7 @@ class LockstepMatch:
         else:
             self.unanswered += 1
         # Everything else this frame caused (paths, commands into the bridge, its writes).
-        self._settle(self.sim_world().time_ns)
+        self._settle()
         return answered
 
     def _play_slices(self) -> None:
@@ -220,7 +250,14 @@ class LockstepMatch:
             ts = time.perf_counter()
             advance(t)
             self.step_seconds += time.perf_counter() - ts
-            self._settle(t)
+            self._set_time(t)
+            self._settle()
+
+    def _set_time(self, t_ns: int) -> None:
+        """Every sim-time node's clock to t_ns (what /clock at t_ns does through TimeSource)."""
+        t = Time(nanoseconds=t_ns)
+        for c in self._clocks:
+            c.set_ros_time_override(t)
 
     def _sim_time_timers(self) -> list:
         out = []
@@ -232,21 +269,18 @@ class LockstepMatch:
                     out.append(tm)
         return out
 
-    def _settle(self, t_ns: int | None = None) -> None:
-        """Spins until every node has taken the clock up to t_ns, no sim-time timer is due and
-        a spin runs no callback: all that this moment of sim time causes has happened.
+    def _settle(self) -> None:
+        """Spins until no sim-time timer is due and a spin runs no callback: all that this
+        moment of sim time causes has happened (the clocks are set before, by _set_time).
 
         In-process delivery is synchronous (a message is queued when published), so this
         makes the order of callbacks, and so a seeded run, repeat.
         """
         end = time.perf_counter() + self.cfg.frame_timeout
-        clocks = [node.get_clock() for name, node in self.nodes.items() if name != 'sim']
-        timers = self._sim_time_timers()
-        self.timer.wrap_node('observer', self.observer)  # the recorder's new subscriptions
+        timers = self._timers
+        if self.recorder is not None:
+            self.timer.wrap_node('observer', self.observer)  # the recorder's new subscriptions
         while time.perf_counter() < end:
-            if t_ns is not None and any(c.now().nanoseconds < t_ns for c in clocks):
-                self.executor.spin_once(timeout_sec=0.05)
-                continue
             if any(tm.is_ready() for tm in timers if not tm.is_canceled()):
                 self.executor.spin_once(timeout_sec=0.05)
                 continue
@@ -280,6 +314,7 @@ class LockstepMatch:
         node = self.nodes.pop(name)
         self.executor.remove_node(node)
         node.destroy_node()
+        self._entities_changed()
 
     def add_node(self, name: str) -> Any:
         """(Re)starts a node of the stack, with the match's parameters."""

@@ -2,18 +2,20 @@
 
 In: /vision/home_robots, /vision/opponents, /vision/ball (assembled by stamp), /robot_N/path,
 /soccer/stop. Out, on every snapshot: /robot_N/goal, /robot_N/command, /strategy/status.
+The vision topics and paths are taken, and the outputs published, serialized
+(soccer_msgs_py.cdr: the same bytes rclpy would make, without message objects).
 """
 from __future__ import annotations
 
 import sys
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PointStamped, PoseArray
 from nav_msgs.msg import Path
 from rclpy.node import Node
 from std_msgs.msg import Bool, UInt8MultiArray
 
-from soccer_msgs_py import convert, topics
+from soccer_msgs_py import cdr, convert, topics
 from soccer_msgs_py.assembly import BALL, HOME, OPPONENTS, WorldAssembler
 from soccer_msgs_py.geometry import NUM_HOME_ROBOTS
 from soccer_msgs_py.node_runner import StartupError, declare, run_node
@@ -46,34 +48,36 @@ class StrategyNode(Node):
         self.goal_pubs = [self.create_publisher(PointStamped, topics.robot_goal(i), RELIABLE) for i in range(n)]
         self.cmd_pubs = [self.create_publisher(UInt8MultiArray, topics.robot_command(i), RELIABLE) for i in range(n)]
         self.status_pub = self.create_publisher(DiagnosticArray, topics.STRATEGY_STATUS, RELIABLE)
-        self.create_subscription(PoseArray, topics.VISION_HOME, self._on_home, SENSOR_SUB)
-        self.create_subscription(PoseArray, topics.VISION_OPPONENTS, self._on_opponents, SENSOR_SUB)
-        self.create_subscription(PointStamped, topics.VISION_BALL, self._on_ball, SENSOR_SUB)
+        self.create_subscription(PoseArray, topics.VISION_HOME, self._on_home, SENSOR_SUB, raw=True)
+        self.create_subscription(PoseArray, topics.VISION_OPPONENTS, self._on_opponents, SENSOR_SUB,
+                                 raw=True)
+        self.create_subscription(PointStamped, topics.VISION_BALL, self._on_ball, SENSOR_SUB, raw=True)
         for i in range(n):
-            self.create_subscription(Path, topics.robot_path(i), lambda m, i=i: self._on_path(i, m), RELIABLE)
+            self.create_subscription(Path, topics.robot_path(i), lambda d, i=i: self._on_path(i, d),
+                                     RELIABLE, raw=True)
         self.create_subscription(Bool, topics.STOP, self._on_stop, LATCHED)
 
     # --- inputs ----------------------------------------------------------------------------
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
-    def _on_home(self, msg: PoseArray) -> None:
-        self._add(HOME, convert.stamp_to_ns(msg.header.stamp), convert.msg_to_home(msg))
+    def _on_home(self, data: bytes) -> None:
+        self._add(HOME, *convert.cdr_to_home(data))
 
-    def _on_opponents(self, msg: PoseArray) -> None:
-        self._add(OPPONENTS, convert.stamp_to_ns(msg.header.stamp), convert.msg_to_opponents(msg))
+    def _on_opponents(self, data: bytes) -> None:
+        self._add(OPPONENTS, *convert.cdr_to_opponents(data))
 
-    def _on_ball(self, msg: PointStamped) -> None:
-        self._add(BALL, convert.stamp_to_ns(msg.header.stamp), convert.msg_to_ball(msg))
+    def _on_ball(self, data: bytes) -> None:
+        self._add(BALL, *convert.cdr_to_ball(data))
 
-    def _on_path(self, i: int, msg: Path) -> None:
-        self.paths[i] = (self._now(), convert.msg_to_path(msg))
+    def _on_path(self, i: int, data: bytes) -> None:
+        self.paths[i] = (self._now(), convert.cdr_to_path(data)[1])
 
     def _on_stop(self, msg: Bool) -> None:
         self.strategy.on_stop(bool(msg.data))
         if msg.data:  # stop at once, not at the next image
             for pub in self.cmd_pubs:
-                pub.publish(convert.command_to_msg(STOP))
+                pub.publish(convert.command_to_cdr(STOP))
 
     def _add(self, kind: str, stamp_ns: int, value: object) -> None:
         world = self.assembler.add(kind, stamp_ns, value)
@@ -85,38 +89,36 @@ class StrategyNode(Node):
         now = self._now()
         paths = {i: p for i, (t, p) in self.paths.items() if now - t <= self.max_age}
         out = self.strategy.update(world, paths, now)
-        stamp = convert.sec_to_stamp(world.stamp)
+        ns = convert.sec_to_ns(world.stamp)
         for i, pub in enumerate(self.goal_pubs):
-            pub.publish(convert.point_to_msg(out.goals.get(i), stamp))
+            pub.publish(convert.point_to_cdr(out.goals.get(i), ns))
         for i, cmd in out.commands.items():
             if 0 <= i < len(self.cmd_pubs):
-                self.cmd_pubs[i].publish(convert.command_to_msg(cmd))
-        self.status_pub.publish(status_to_msg(out.status, stamp))
+                self.cmd_pubs[i].publish(convert.command_to_cdr(cmd))
+        self.status_pub.publish(status_to_cdr(out.status, ns))
         self.snapshots += 1
 
 
-def status_to_msg(status: Status, stamp) -> DiagnosticArray:
-    """/strategy/status: one entry for the team (state, ball region, score), one per robot."""
-    arr = DiagnosticArray()
-    arr.header.stamp = stamp
+_OK, _WARN = DiagnosticStatus.OK[0], DiagnosticStatus.WARN[0]   # level is a byte
+
+
+def status_to_cdr(status: Status, stamp_ns: int) -> bytes:
+    """/strategy/status, serialized: one entry for the team (state, ball region, score), one
+    per robot; header frame_id empty."""
     region = '' if status.ball_region is None else str(status.ball_region)
-    team = DiagnosticStatus(level=DiagnosticStatus.OK if status.state == 'play' else DiagnosticStatus.WARN,
-                            name='strategy', message=status.state, hardware_id='strategy')
-    team.values = [KeyValue(key='state', value=status.state),
-                   KeyValue(key='ball_region', value=region),
-                   KeyValue(key='score', value=f'{status.score[0]}:{status.score[1]}')]
-    arr.status.append(team)
+    out = [cdr.StatusFields(level=_OK if status.state == 'play' else _WARN, name='strategy',
+                            message=status.state, hardware_id='strategy',
+                            values=[('state', status.state), ('ball_region', region),
+                                    ('score', f'{status.score[0]}:{status.score[1]}')])]
     for i, rs in sorted(status.robots.items()):
-        st = DiagnosticStatus(level=DiagnosticStatus.OK if rs.active else DiagnosticStatus.WARN,
-                              name=f'strategy/robot_{i}', hardware_id=f'robot_{i}',
-                              message=f'{rs.label} {rs.role} {rs.behaviour}'.strip() if rs.active else 'not seen')
-        st.values = [KeyValue(key='label', value=rs.label), KeyValue(key='role', value=rs.role),
-                     KeyValue(key='behaviour', value=rs.behaviour),
-                     KeyValue(key='region', value='' if rs.region is None else str(rs.region)),
-                     KeyValue(key='ball_region', value=region),
-                     KeyValue(key='stalls', value=str(rs.stalls))]
-        arr.status.append(st)
-    return arr
+        out.append(cdr.StatusFields(
+            level=_OK if rs.active else _WARN, name=f'strategy/robot_{i}',
+            message=f'{rs.label} {rs.role} {rs.behaviour}'.strip() if rs.active else 'not seen',
+            hardware_id=f'robot_{i}',
+            values=[('label', rs.label), ('role', rs.role), ('behaviour', rs.behaviour),
+                    ('region', '' if rs.region is None else str(rs.region)),
+                    ('ball_region', region), ('stalls', str(rs.stalls))]))
+    return cdr.encode_diagnostic_array(cdr.ns_to_stamp(stamp_ns), '', out)
 
 
 def main() -> None:
