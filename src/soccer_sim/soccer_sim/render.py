@@ -8,7 +8,8 @@ Fast by construction (INTERFACES.md "The camera", issue 10: under 1.5 ms at 320x
 - per frame only the ball and the robots are drawn, as anti-aliased polygons at sub-pixel
   precision (cv2.fillPoly, LINE_AA, shift), one call per colour layer;
 - lighting gain and colour cast scale the palette and the background once, not every pixel
-  of every frame; noise is a set of pre-computed frames added with saturation;
+  of every frame; noise is a window, at a random offset, of one pre-computed field that
+  is added with saturation;
 - lens distortion (plumb_bob, from the camera model) is one cv2.remap from an ideal pinhole
   canvas, only when the camera has distortion; blur is a Gaussian, only when asked for.
 
@@ -39,6 +40,7 @@ SUPERSAMPLE = 4           # the static background is drawn 4x larger, then area-
 SURROUND = (70, 70, 70)   # the room around the field (our choice)
 BODY = (45, 45, 45)       # the robot's sides below its cover (dark chassis)
 WALL_SIDE_SHADE = 0.8     # wall faces are a little darker than their tops
+NOISE_MARGIN = 16         # the noise field is this much larger than the image (pixels)
 _COLOR_PAINT = {ColorId.YELLOW: 'yellow', ColorId.MAGENTA: 'magenta'}
 
 
@@ -63,6 +65,15 @@ class _Pinhole:
         pc = (p - self.t) @ self.r
         return pc[..., :2] / pc[..., 2:3] * self.f + self.c
 
+    def height_terms(self, z: np.ndarray) -> np.ndarray:
+        """The part of each point's camera coordinates that its height gives: (N, 3)."""
+        return z[:, None] * self.r[2] - self.t @ self.r
+
+    def project_placed(self, xy: np.ndarray, terms: np.ndarray) -> np.ndarray:
+        """project() of points given as complex x + iy and their height_terms()."""
+        pc = xy.real[:, None] * self.r[0] + xy.imag[:, None] * self.r[1] + terms
+        return pc[:, :2] / pc[:, 2:3] * self.f + self.c
+
 
 class Renderer:
     """Renders a SimWorld (or explicit poses) as the camera `camera` would see it.
@@ -75,7 +86,7 @@ class Renderer:
 
     def __init__(self, camera: CameraModel, noise: float = 2.0, gain: float = 1.0,
                  cast: Sequence[float] = (1.0, 1.0, 1.0), blur: float = 0.0, seed: int = 0,
-                 noise_frames: int = 8, field: FieldGeometry = FIELD, cover: CoverGeometry = COVER,
+                 field: FieldGeometry = FIELD, cover: CoverGeometry = COVER,
                  ball: BallGeometry = BALL) -> None:
         if noise < 0 or gain < 0 or blur < 0 or len(cast) != 3 or min(cast) < 0:
             raise ValueError('noise, gain, blur and the colour cast must be >= 0 (cast: 3 values)')
@@ -88,7 +99,7 @@ class Renderer:
         self._setup_shapes()
         self._background = self._draw_background()
         self._rng = np.random.default_rng(seed)
-        self._noise = self._make_noise(noise_frames) if self.noise > 0 else []
+        self._noise = self._make_noise() if self.noise > 0 else ()
         self._frame = 0
 
     # --- set-up -----------------------------------------------------------------------------
@@ -151,6 +162,7 @@ class Renderer:
             ((0.0, 0.0), opp_ring, cov.top_height, 'yellow'),
         ]
         self._ball_ring = ring(ball.radius, ball.centre_height)
+        self._pinhole = _Pinhole(cv)
         # Painter's order: lower things first. Patches of one colour never overlap each other.
         self._layers = ('red', 'body', 'cover', 'blue', 'yellow', 'magenta')
         paint = dict(PAINT, body=BODY)
@@ -160,16 +172,39 @@ class Renderer:
         self._home_templates = [self._template(d) for d in self._home_discs]
         self._opp_template = self._template(self._opp_discs)
         self._ball_template = self._template([((0.0, 0.0), self._ball_ring, ball.centre_height, 'red')])
-        self._pinhole = _Pinhole(cv)
+        self._scenes: dict[tuple[int, ...], tuple] = {}
 
     def _template(self, discs) -> tuple[np.ndarray, np.ndarray, list[tuple[int, int, int]]]:
+        """An object's outline points in its own frame (complex x + iy), their height terms
+        for the projection, and which slice of them is which disc of which layer."""
         pts, zs, spans, n = [], [], [], 0
         for (px, py), ring, z, name in discs:
             pts.append(ring + (px, py))
             zs.append(np.full(len(ring), z))
             spans.append((self._layers.index(name), n, n + len(ring)))
             n += len(ring)
-        return np.concatenate(pts), np.concatenate(zs), spans
+        p = np.concatenate(pts)
+        return p[:, 0] + 1j * p[:, 1], self._pinhole.height_terms(np.concatenate(zs)), spans
+
+    def _scene(self, templates: tuple) -> tuple:
+        """The templates of a set of objects joined (cached: the set rarely changes):
+        outlines, height terms, point counts, and per layer the slices of its polygons."""
+        key = tuple(map(id, templates))
+        got = self._scenes.get(key)
+        if got is None:
+            counts = [len(t[0]) for t in templates]
+            layers: list[list[tuple[int, int]]] = [[] for _ in self._layers]
+            offset = 0
+            for t, n in zip(templates, counts):
+                for layer, a, b in t[2]:
+                    layers[layer].append((offset + a, offset + b))
+                offset += n
+            got = (np.concatenate([t[0] for t in templates]),
+                   np.concatenate([t[1] for t in templates]), counts, layers)
+            if len(self._scenes) > 64:
+                self._scenes.clear()
+            self._scenes[key] = got
+        return got
 
     def _draw_background(self) -> np.ndarray:
         """Surround, field floor, goal floors and walls, supersampled and area-averaged."""
@@ -209,14 +244,14 @@ class Renderer:
             poly([(x, y, h) for x, y in corners], PAINT['wall'])
         return cv2.resize(img, (cv.width, cv.height), interpolation=cv2.INTER_AREA)
 
-    def _make_noise(self, frames: int) -> list[tuple[np.ndarray, np.ndarray]]:
-        """Gaussian pixel noise, split into the parts to add and to subtract (with saturation)."""
-        out = []
-        h, w = self.camera.height, self.camera.width
-        for _ in range(max(1, frames)):
-            n = np.clip(np.round(self._rng.normal(0.0, self.noise, (h, w, 3))), -255, 255)
-            out.append((np.clip(n, 0, 255).astype(np.uint8), np.clip(-n, 0, 255).astype(np.uint8)))
-        return out
+    def _make_noise(self) -> tuple[np.ndarray, np.ndarray]:
+        """Gaussian pixel noise, split into the parts to add and to subtract (with saturation):
+        one field NOISE_MARGIN pixels larger than the image, of which each frame takes a
+        window at a seeded random offset ((NOISE_MARGIN + 1)^2 different noise images from
+        one field that stays in the cache, rather than a few whole frames that do not)."""
+        h, w = self.camera.height + NOISE_MARGIN, self.camera.width + NOISE_MARGIN
+        n = np.clip(np.round(self._rng.normal(0.0, self.noise, (h, w, 3))), -255, 255)
+        return np.clip(n, 0, 255).astype(np.uint8), np.clip(-n, 0, 255).astype(np.uint8)
 
     # --- per frame --------------------------------------------------------------------------
     def render(self, world) -> np.ndarray:
@@ -237,26 +272,17 @@ class Renderer:
                 objs.append((p.x, p.y, p.theta, self._opp_template))
         img = self._background.copy()
         if objs:
-            # Every outline point of every object, placed and projected in one go.
-            counts = [len(t[0]) for *_, t in objs]
-            local = np.concatenate([t[0] for *_, t in objs])
-            pose = np.repeat(np.array([(x, y, math.cos(th), math.sin(th)) for x, y, th, _ in objs]),
-                             counts, axis=0)
-            pts = np.empty((len(local), 3))
-            pts[:, 0] = pose[:, 0] + pose[:, 2] * local[:, 0] - pose[:, 3] * local[:, 1]
-            pts[:, 1] = pose[:, 1] + pose[:, 3] * local[:, 0] + pose[:, 2] * local[:, 1]
-            pts[:, 2] = np.concatenate([t[1] for *_, t in objs])
-            uv = self._pinhole.project(pts)
+            # Every outline point of every object, placed (complex: rotate and shift) and
+            # projected in one go.
+            local, terms, counts, layers = self._scene(tuple(t for *_, t in objs))
+            place = np.repeat(np.array([complex(x, y) for x, y, _, _ in objs]), counts)
+            turn = np.repeat(np.exp(1j * np.array([th for _, _, th, _ in objs])), counts)
+            uv = self._pinhole.project_placed(place + turn * local, terms)
             fixed = np.round(uv * (1 << SHIFT)).astype(np.int32).reshape(-1, 1, 2)
-            layers: list[list[np.ndarray]] = [[] for _ in self._layers]
-            offset = 0
-            for (*_, t), n in zip(objs, counts):
-                for layer, a, b in t[2]:
-                    layers[layer].append(fixed[offset + a:offset + b])
-                offset += n
-            for name, polys in zip(self._layers, layers):
-                if polys:
-                    cv2.fillPoly(img, polys, self._paint[name], cv2.LINE_AA, SHIFT)
+            for name, spans in zip(self._layers, layers):
+                if spans:
+                    cv2.fillPoly(img, [fixed[a:b] for a, b in spans], self._paint[name],
+                                 cv2.LINE_AA, SHIFT)
         return self._finish(img)
 
     def _finish(self, img: np.ndarray) -> np.ndarray:
@@ -266,8 +292,10 @@ class Renderer:
         if self.blur > 0:
             img = cv2.GaussianBlur(img, (0, 0), self.blur)
         if self._noise:
-            # Pre-computed frames, picked by the seeded generator so runs repeat.
-            plus, minus = self._noise[int(self._rng.integers(len(self._noise)))]
+            # A window of the pre-computed field, picked by the seeded generator so runs repeat.
+            dy, dx = self._rng.integers(NOISE_MARGIN + 1, size=2).tolist()
+            h, w = img.shape[:2]
+            plus, minus = (n[dy:dy + h, dx:dx + w] for n in self._noise)
             img = cv2.add(img, plus)
             cv2.subtract(img, minus, dst=img)
         self._frame += 1
