@@ -33,6 +33,7 @@ from .match_config import (ROBOT_IDS, Disturbances, MatchConfig, free_domain, fr
 from .match_stats import latency_figures, result_of
 
 FRAME_S = 0.04  # thesis 1.3: 25 Hz camera
+RF_SYNC_TIMEOUT_S = 0.2  # wall seconds to wait for the bridge's bytes in the receiver
 
 
 @dataclass
@@ -91,6 +92,21 @@ class CallbackTimer:
         return timed
 
 
+def fine_timer_slack() -> bool:
+    """Asks Linux for 1 ns of timer slack on this thread (PR_SET_TIMERSLACK); True if granted.
+
+    Why: the runner ends every settle with a spin_once that finds nothing to do, and the
+    executor's zero-timeout wait then sleeps out the default 50 us of slack: 70 us per empty
+    spin, 18 us with 1 ns (measured on the project's VM). Only timed waits of this thread
+    change; elsewhere a no-op.
+    """
+    try:
+        import ctypes
+        return ctypes.CDLL(None, use_errno=True).prctl(29, 1, 0, 0, 0) == 0  # PR_SET_TIMERSLACK
+    except (OSError, AttributeError):
+        return False
+
+
 def _parameters(values: dict[str, Any]) -> list:
     from rclpy.parameter import Parameter
     return [Parameter(k, value=v) for k, v in values.items()]
@@ -114,6 +130,7 @@ class LockstepMatch:
         else:
             self.domain = context.get_domain_id()
         self.context = context
+        fine_timer_slack()   # the thread that will spin (see there)
         self.rf_port = free_tcp_port()
         mcfg = MatchConfig(duration=cfg.duration, seed=cfg.seed, opponent=cfg.opponent,
                            width=cfg.width, height=cfg.height, disturbances=cfg.disturbances)
@@ -131,6 +148,7 @@ class LockstepMatch:
         self.unanswered = 0
         self.compute: list[float] = []
         self.recorder = None
+        self._rf_base = 0       # bytes the simulator's receiver had from bridges now gone
         try:
             self._build()
         except BaseException:
@@ -215,6 +233,7 @@ class LockstepMatch:
         n_truth = len(self.observer.truth_stamps)
         self._play_slices()
         t0 = time.perf_counter()
+        self._sync_rf()
         self.sim.step_frame()
         t1 = time.perf_counter()
         self.step_seconds += t1 - t0
@@ -248,10 +267,34 @@ class LockstepMatch:
         for j in range(1, n):
             t = t0 + frame_ns * j // n
             ts = time.perf_counter()
+            self._sync_rf()
             advance(t)
             self.step_seconds += time.perf_counter() - ts
             self._set_time(t)
             self._settle()
+
+    def _sync_rf(self) -> None:
+        """Before sim time moves on, the simulator's receiver has read every byte the bridge
+        has handed to its socket, stamped with the current sim time as the advance would.
+
+        Loopback TCP can hand them over some microseconds after the write (later on a loaded
+        machine); read one step later, they would take effect later and change the match.
+        """
+        bridge, rf = self.nodes.get('rf_bridge'), getattr(self.sim, 'rf', None)
+        link = getattr(bridge, 'link', None)
+        if link is None or rf is None:
+            return
+        want = self._rf_base + link.bytes_written
+        end = None
+        while rf.bytes_total < want:
+            rf.poll(self.sim_world().time)
+            if rf.bytes_total >= want:
+                return
+            now = time.perf_counter()
+            end = end or now + RF_SYNC_TIMEOUT_S
+            if now > end:   # lost (a connection reset): count from here
+                self._rf_base = rf.bytes_total - link.bytes_written
+                return
 
     def _set_time(self, t_ns: int) -> None:
         """Every sim-time node's clock to t_ns (what /clock at t_ns does through TimeSource)."""
@@ -274,7 +317,10 @@ class LockstepMatch:
         moment of sim time causes has happened (the clocks are set before, by _set_time).
 
         In-process delivery is synchronous (a message is queued when published), so this
-        makes the order of callbacks, and so a seeded run, repeat.
+        makes the order of callbacks, and so a seeded run, repeat. The last, empty, spin is
+        needed even when nothing seems due: it also takes the executor's own event for the
+        clock jump (rclpy's EventsExecutor re-checks a clock's timers on it; two such events
+        left queued would both dispatch the same due timer, a tick too many).
         """
         end = time.perf_counter() + self.cfg.frame_timeout
         timers = self._timers
@@ -313,6 +359,9 @@ class LockstepMatch:
         """Takes a node out of the stack (as if its process died): destroyed, no goodbye."""
         node = self.nodes.pop(name)
         self.executor.remove_node(node)
+        link = getattr(node, 'link', None) if name == 'rf_bridge' else None
+        if link is not None:
+            self._rf_base += link.bytes_written   # still to be read from the closed socket
         node.destroy_node()
         self._entities_changed()
 
