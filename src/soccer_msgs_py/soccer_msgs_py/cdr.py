@@ -118,6 +118,41 @@ def _byte_view(data) -> memoryview:
     return mv if mv.ndim == 1 and mv.format in ('B', 'b', 'c') else mv.cast('B')
 
 
+# Fast paths for the per-frame messages (no Writer/Reader objects: each method call costs as
+# much as the field it writes). Offsets below are in the whole buffer, header included, so
+# 4-byte alignment is `-pos & 3` and 8-byte alignment `(4 - pos) % 8`.
+_PAD = tuple(b'\x00' * n for n in range(8))
+_STR_CACHE: dict[str, bytes] = {}
+
+
+def _str_chunk(s: str) -> bytes:
+    """A CDR string without its leading padding: length (with the NUL), bytes, NUL."""
+    b = _STR_CACHE.get(s)
+    if b is None:
+        e = s.encode()
+        b = _U32.pack(len(e) + 1) + e + b'\x00'
+        if len(_STR_CACHE) < 4096:  # frame ids, keys, labels repeat; numbers in values vary
+            _STR_CACHE[s] = b
+    return b
+
+
+def _head(stamp: Stamp, frame_id: str) -> bytes:
+    """Encapsulation and std_msgs/Header (it starts every header-first message, aligned)."""
+    return ENCAPSULATION_LE + _STAMP.pack(*stamp) + _str_chunk(frame_id)
+
+
+def _read_head(data: bytes) -> tuple[str, Stamp, str, int]:
+    """(byte order, stamp, frame_id, offset after the header) of a header-first message."""
+    if len(data) < 16 or data[0] != 0 or data[1] not in (0, 1):
+        raise ValueError('not a plain-CDR message with a header')
+    e = '<' if data[1] == 1 else '>'
+    sec, nsec, n = struct.unpack_from(e + 'iII', data, 4)
+    end = 16 + n
+    if n == 0 or end > len(data):
+        raise ValueError('bad string in serialized message')
+    return e, (sec, nsec), data[16:end - 1].decode(), end
+
+
 # --- reading ---------------------------------------------------------------------------------
 class Reader:
     """Reads fields in order from serialized bytes (either byte order)."""
@@ -312,34 +347,47 @@ def with_stamp(data: bytes, stamp: Stamp) -> bytes:
 # --- geometry_msgs ------------------------------------------------------------------------------
 def encode_pose_array(stamp: Stamp, frame_id: str, poses) -> bytes:
     """PoseArray; poses: a sequence of 7-sequences or an (n, 7) array."""
-    w = Writer()
-    w.header(stamp, frame_id)
-    a = np.ascontiguousarray(poses, dtype='<f8').reshape(-1, 7)
-    w.u32(len(a))
-    if len(a):
-        w.align(8)
-        w.buf += a.tobytes()
-    return w.bytes()
+    head = _head(stamp, frame_id)
+    pos = len(head)
+    p4 = -pos & 3
+    pos += p4 + 4
+    if isinstance(poses, np.ndarray):
+        a = np.ascontiguousarray(poses, dtype='<f8').reshape(-1, 7)
+        n, body = len(a), a.tobytes()
+    else:
+        n = len(poses)
+        body = struct.pack(f'<{7 * n}d', *[v for p in poses for v in p]) if n else b''
+        if len(body) != 56 * n:
+            raise ValueError('a pose has 7 values')
+    return b''.join((head, _PAD[p4], _U32.pack(n), _PAD[(4 - pos) % 8] if n else b'', body))
 
 
 def decode_pose_array(data: bytes) -> tuple[Stamp, str, list[Pose7]]:
     """(stamp, frame_id, the poses)."""
-    r = Reader(data)
-    stamp, frame = r.header()
-    return stamp, frame, r.poses(r.u32())
+    e, stamp, frame, pos = _read_head(data)
+    pos += -pos & 3
+    try:
+        n = struct.unpack_from(e + 'I', data, pos)[0]
+        pos += 4
+        if n == 0:
+            return stamp, frame, []
+        flat = struct.unpack_from(f'{e}{7 * n}d', data, pos + (4 - pos) % 8)
+    except struct.error:
+        raise ValueError('serialized message ends early') from None
+    return stamp, frame, [flat[i:i + 7] for i in range(0, 7 * n, 7)]
 
 
 def encode_point_stamped(stamp: Stamp, frame_id: str, x: float, y: float, z: float) -> bytes:
-    w = Writer()
-    w.header(stamp, frame_id)
-    w.pack(_D3, 8, x, y, z)
-    return w.bytes()
+    head = _head(stamp, frame_id)
+    return b''.join((head, _PAD[(4 - len(head)) % 8], _D3.pack(x, y, z)))
 
 
 def decode_point_stamped(data: bytes) -> tuple[Stamp, str, tuple[float, float, float]]:
-    r = Reader(data)
-    stamp, frame = r.header()
-    return stamp, frame, r.unpack('3d', 24, 8)
+    e, stamp, frame, pos = _read_head(data)
+    try:
+        return stamp, frame, struct.unpack_from(e + '3d', data, pos + (4 - pos) % 8)
+    except struct.error:
+        raise ValueError('serialized message ends early') from None
 
 
 def encode_pose_stamped(stamp: Stamp, frame_id: str, pose: Sequence[float]) -> bytes:
@@ -360,33 +408,23 @@ def encode_path(stamp: Stamp, frame_id: str, poses, pose_stamps: Sequence[Stamp]
                 pose_frames: Sequence[str] | None = None) -> bytes:
     """Path; each PoseStamped gets the path's stamp and frame unless given its own.
 
-    poses: 7-sequences or an (n, 7) array. All but the first element start 8-aligned (each
-    ends with doubles), so with one frame_id they all share one layout: one struct format.
+    poses: 7-sequences or an (n, 7) array.
     """
-    w = Writer()
-    w.header(stamp, frame_id)
+    head = _head(stamp, frame_id)
+    pos = len(head)
+    p4 = -pos & 3
+    pos += p4 + 4
     n = len(poses)
-    w.u32(n)
-    if n == 0:
-        return w.bytes()
-    if pose_stamps is None and pose_frames is None:
-        w.header(stamp, frame_id)
-        w.pose(poses[0])
-        if n > 1:
-            fb = frame_id.encode()
-            # element = stamp, string length, chars + NUL, pad to 8, 7 doubles (starts 8-aligned)
-            pad = (-(12 + len(fb) + 1)) % 8
-            st = struct.Struct(f'<iII{len(fb) + 1}s{pad}x7d')
-            sec, nsec = stamp
-            lf = len(fb) + 1
-            fz = fb + b'\x00'
-            w.buf += b''.join([st.pack(sec, nsec, lf, fz, *p) for p in poses[1:]])
-        return w.bytes()
+    parts = [head, _PAD[p4], _U32.pack(n)]
     for i in range(n):
-        w.header(stamp if pose_stamps is None else pose_stamps[i],
-                 frame_id if pose_frames is None else pose_frames[i])
-        w.pose(poses[i])
-    return w.bytes()
+        # an element: its header (4-aligned, so no pad before it here), pad to 8, 7 doubles
+        eh = _STAMP.pack(*(stamp if pose_stamps is None else pose_stamps[i])) + _str_chunk(
+            frame_id if pose_frames is None else pose_frames[i])
+        pos += len(eh)
+        pad = (4 - pos) % 8
+        parts += (eh, _PAD[pad], _D7.pack(*poses[i]))
+        pos += pad + 56
+    return b''.join(parts)
 
 
 class PathFields(NamedTuple):
@@ -445,19 +483,22 @@ class StatusFields(NamedTuple):
 
 def encode_diagnostic_array(stamp: Stamp, frame_id: str,
                             status: Sequence[StatusFields]) -> bytes:
-    w = Writer()
-    w.header(stamp, frame_id)
-    w.u32(len(status))
+    buf = bytearray(_head(stamp, frame_id))
+    buf += _PAD[-len(buf) & 3]
+    buf += _U32.pack(len(status))
     for st in status:
-        w.u8(st.level)
-        w.string(st.name)
-        w.string(st.message)
-        w.string(st.hardware_id)
-        w.u32(len(st.values))
+        buf.append(st.level)
+        for text in (st.name, st.message, st.hardware_id):
+            buf += _PAD[-len(buf) & 3]
+            buf += _str_chunk(text)
+        buf += _PAD[-len(buf) & 3]
+        buf += _U32.pack(len(st.values))
         for k, v in st.values:
-            w.string(k)
-            w.string(v)
-    return w.bytes()
+            buf += _PAD[-len(buf) & 3]
+            buf += _str_chunk(k)
+            buf += _PAD[-len(buf) & 3]
+            buf += _str_chunk(v)
+    return bytes(buf)
 
 
 def decode_diagnostic_array(data: bytes) -> tuple[Stamp, str, list[StatusFields]]:
@@ -495,6 +536,10 @@ _EMPTY_LAYOUT = ENCAPSULATION_LE + _U32.pack(0) + _U32.pack(0)
 
 def decode_uint8_multi_array(data: bytes) -> tuple[list[tuple[str, int, int]], int, bytes]:
     """(dims, data_offset, data)."""
+    if len(data) >= 16 and data[:8] == _EMPTY_LAYOUT[:8]:  # little endian, no dims: commands
+        off, n = struct.unpack_from('<II', data, 8)
+        if 16 + n <= len(data):
+            return [], off, data[16:16 + n]
     r = Reader(data)
     dims = []
     for _ in range(r.u32()):
