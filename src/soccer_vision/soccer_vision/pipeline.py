@@ -78,6 +78,7 @@ class VisionPipeline:
         self.classifier = Classifier(config)
         self.camera = camera
         self._set_masks(camera)
+        self._set_rays(camera)
         self._patch_fallback = np.array([config.patch_rgb[n] for n in ('blue', 'yellow', 'magenta')],
                                         dtype=np.float64).T  # columns: blue, yellow, magenta
         self._red_fallback = np.asarray(config.patch_rgb['red'], dtype=np.float64)
@@ -91,6 +92,30 @@ class VisionPipeline:
     def set_camera(self, camera: CameraModel) -> None:
         self.camera = camera
         self._set_masks(camera)
+        self._set_rays(camera)
+
+    def _set_rays(self, cam: CameraModel) -> None:
+        """Without distortion a pixel's ray is affine in (u, v): rays = uv @ A + b."""
+        self._rays = None
+        if cam.has_distortion:
+            return
+        r = cam.rotation
+        a = np.stack([r[:, 0] / cam.fx, r[:, 1] / cam.fy])
+        self._rays = (a, r[:, 2] - cam.cx * a[0] - cam.cy * a[1])
+        self._cam_xy = np.asarray(cam.position[:2], dtype=np.float64)
+        self._cam_z = float(cam.position[2])
+
+    def _to_plane(self, uv: np.ndarray, z) -> np.ndarray:
+        """CameraModel.pixel_to_plane (the same points, NaN where a ray misses the plane),
+        with the undistortion and its array set-up skipped when there is no distortion."""
+        if self._rays is None:
+            return self.camera.pixel_to_plane(uv, z)
+        a, b = self._rays
+        rays = uv @ a + b
+        with np.errstate(divide='ignore', invalid='ignore'):
+            s = (z - self._cam_z) / rays[:, 2]
+        s = np.where(s > 0, s, np.nan)
+        return self._cam_xy + rays[:, :2] * s[:, None]
 
     def _regions(self, cam: CameraModel) -> tuple[np.ndarray, np.ndarray]:
         """HxW bool images: where only red counts (outside), and where colours count although
@@ -158,7 +183,7 @@ class VisionPipeline:
         """Field points of pixels on planes z, and the floor area (m^2) of a pixel there."""
         n = uv.shape[0]
         pts = np.concatenate([uv, uv + (1.0, 0.0), uv + (0.0, 1.0)])
-        xy = self.camera.pixel_to_plane(pts, np.concatenate([z, z, z]))
+        xy = self._to_plane(pts, np.concatenate([z, z, z]))
         p, pu, pv = xy[:n], xy[n:2 * n], xy[2 * n:]
         du, dv = pu - p, pv - p
         return p, np.abs(du[:, 0] * dv[:, 1] - du[:, 1] * dv[:, 0])
@@ -232,7 +257,7 @@ class VisionPipeline:
             r_px = COVER.front_patch_diameter / 2 / self.camera.metres_per_pixel(COVER.top_height)
             halves = self._refine(rgb, labels, np.stack([p, q]), np.full(2, ColorId.YELLOW),
                                   np.full(2, r_px))
-            pa, pb = self.camera.pixel_to_plane(halves, COVER.top_height)
+            pa, pb = self._to_plane(halves, COVER.top_height)
             li, _ = order_left_right(math.degrees(math.atan2(pa[1] - cy, pa[0] - cx)),
                                      math.degrees(math.atan2(pb[1] - cy, pb[0] - cx)))
             left, right = (pa, pb) if li == 0 else (pb, pa)
@@ -313,7 +338,7 @@ class VisionPipeline:
         ruv[sel] = self._refine(rgb, labels, uv[sel], col[sel], radius_m * px_per_m[sel])
         rxy = xy.copy()
         if sel.size:
-            rxy[sel] = self.camera.pixel_to_plane(ruv[sel], z[sel])
+            rxy[sel] = self._to_plane(ruv[sel], z[sel])
 
         # --- ball (3.2.3, 3.3.3): the red blob nearest the expected area; two is an error
         ball_idx = np.flatnonzero(ball_like)
