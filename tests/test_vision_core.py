@@ -220,3 +220,20 @@ def test_split_pair_recovers_two_merged_discs():
         got = sorted([tuple(a), tuple(b)])
         want = sorted([tuple(p), tuple(q)])
         assert np.allclose(got, want, atol=0.35)
+
+
+def test_the_pipelines_ray_map_is_the_camera_models_projection():
+    from soccer_msgs_py.camera import CameraModel
+    from soccer_vision.pipeline import VisionPipeline
+    c, s = math.cos(math.radians(20)), math.sin(math.radians(20))
+    rng = np.random.default_rng(2)
+    for cam in (CameraModel.default(320, 240),
+                CameraModel.default(800, 600).with_pose((0.1, -0.2, 1.2), (c, 0.0, -s, 0.0))):
+        pipe = VisionPipeline(cam)
+        uv = rng.uniform(-50, 850, (500, 2))
+        z = rng.choice([0.0, 0.05, 2.0], 500)          # 2 m: above the camera, no hit
+        want = cam.pixel_to_plane(uv, z)
+        got = pipe._to_plane(uv, z)
+        assert np.array_equal(np.isnan(got), np.isnan(want)) and np.isnan(want).any()
+        ok = ~np.isnan(want)
+        assert np.allclose(got[ok], want[ok], rtol=0, atol=1e-12)
