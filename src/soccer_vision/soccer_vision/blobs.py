@@ -30,25 +30,50 @@ class Runs:
         return int(self.row.size)
 
 
-@dataclass
 class Blobs:
-    """One entry per blob: colour, area (pixels), centroid (pixels), bounding box."""
-    color: np.ndarray
-    area: np.ndarray
-    cx: np.ndarray
-    cy: np.ndarray
-    x0: np.ndarray
-    y0: np.ndarray
-    x1: np.ndarray
-    y1: np.ndarray
-    run_blob: np.ndarray  # blob index of each run (Figure 3.5's ObjectID, compacted)
+    """One entry per blob: colour, area (pixels), centroid (pixels), bounding box.
+
+    The bounding box (x0, y0, x1, y1, inclusive) is computed from the runs when first read:
+    the pipeline does not need it.
+    """
+
+    def __init__(self, color: np.ndarray, area: np.ndarray, cx: np.ndarray, cy: np.ndarray,
+                 runs: Runs | None, run_blob: np.ndarray, index: np.ndarray | None = None) -> None:
+        self.color, self.area, self.cx, self.cy = color, area, cx, cy
+        self.run_blob = run_blob  # blob index of each run (Figure 3.5's ObjectID, compacted)
+        self._runs = runs
+        self._index = index       # which blobs of run_blob these are (None: all)
+        self._box: tuple[np.ndarray, ...] | None = None
 
     def __len__(self) -> int:
         return int(self.area.size)
 
     def take(self, idx) -> 'Blobs':
-        return Blobs(self.color[idx], self.area[idx], self.cx[idx], self.cy[idx], self.x0[idx],
-                     self.y0[idx], self.x1[idx], self.y1[idx], self.run_blob)
+        index = np.arange(len(self))[idx] if self._index is None else self._index[idx]
+        return Blobs(self.color[idx], self.area[idx], self.cx[idx], self.cy[idx], self._runs,
+                     self.run_blob, index)
+
+    def _boxes(self) -> tuple[np.ndarray, ...]:
+        if self._box is None:
+            runs, inv = self._runs, self.run_blob
+            k = int(inv.max()) + 1 if inv.size else 0
+            x0 = np.full(k, _BIG)
+            y0 = np.full(k, _BIG)
+            x1 = np.full(k, -1)
+            y1 = np.full(k, -1)
+            if runs is not None and inv.size:
+                np.minimum.at(x0, inv, runs.start)
+                np.maximum.at(x1, inv, runs.end)
+                np.minimum.at(y0, inv, runs.row)
+                np.maximum.at(y1, inv, runs.row)
+            box = (x0, y0, x1, y1)
+            self._box = box if self._index is None else tuple(b[self._index] for b in box)
+        return self._box
+
+    x0 = property(lambda self: self._boxes()[0])
+    y0 = property(lambda self: self._boxes()[1])
+    x1 = property(lambda self: self._boxes()[2])
+    y1 = property(lambda self: self._boxes()[3])
 
 
 def run_length_encode(labels: np.ndarray) -> Runs:
@@ -125,8 +150,7 @@ def blob_stats(runs: Runs, object_id: np.ndarray) -> Blobs:
     """Area, centroid (centre of gravity of the runs, 3.2.3) and bounding box per object."""
     if len(runs) == 0:
         z = np.zeros(0)
-        zi = np.zeros(0, dtype=np.int64)
-        return Blobs(np.zeros(0, dtype=np.uint8), z, z, z, zi, zi, zi, zi, zi)
+        return Blobs(np.zeros(0, dtype=np.uint8), z, z, z, runs, np.zeros(0, dtype=np.int64))
     # compact the ids: roots are the runs that are their own object id (Figure 3.10's trees)
     n = object_id.size
     roots = np.flatnonzero(object_id == np.arange(n))
@@ -137,16 +161,7 @@ def blob_stats(runs: Runs, object_id: np.ndarray) -> Blobs:
     area = np.bincount(inv, weights=ln)
     sx = np.bincount(inv, weights=ln * (runs.start + runs.end) * 0.5)
     sy = np.bincount(inv, weights=ln * runs.row)
-    k = roots.size
-    x0 = np.full(k, _BIG)
-    y0 = np.full(k, _BIG)
-    x1 = np.full(k, -1)
-    y1 = np.full(k, -1)
-    np.minimum.at(x0, inv, runs.start)
-    np.maximum.at(x1, inv, runs.end)
-    np.minimum.at(y0, inv, runs.row)
-    np.maximum.at(y1, inv, runs.row)
-    return Blobs(runs.color[roots], area, sx / area, sy / area, x0, y0, x1, y1, inv)
+    return Blobs(runs.color[roots], area, sx / area, sy / area, runs, inv)
 
 
 def find_blobs(labels: np.ndarray, connectivity: int = 8) -> tuple[Runs, Blobs]:
