@@ -1,6 +1,7 @@
 """Simulator render (and physics) speed.
 
     .venv/bin/python bench/bench_render.py [--quick]
+    .venv/bin/python bench/bench_render.py --against REV   # A/B against render.py of git REV
 
 Times Renderer.render() on a playing world (chasers, the ball and six robots moving) for a
 few camera set-ups. The reference, measured in the same run on the same frames, is a naive
@@ -11,9 +12,13 @@ world step with the 40 ms it simulates (the ratio is the fraction of real time i
 """
 from __future__ import annotations
 
+import importlib.util
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -59,6 +64,40 @@ def _time_ms(r: Renderer, states, rounds: int, clock=time.perf_counter) -> float
             r.render_poses(h, o, b)
         best.append((clock() - t0) / len(states) * 1000.0)
     return statistics.median(best)
+
+
+def _renderer_at(rev: str, tmp: str):
+    """The Renderer class of soccer_sim/render.py as it was at git revision rev."""
+    root = Path(__file__).resolve().parent.parent
+    src = subprocess.run(['git', '-C', str(root), 'show', f'{rev}:src/soccer_sim/soccer_sim/render.py'],
+                         check=True, capture_output=True, text=True).stdout
+    path = Path(tmp) / 'render_at_rev.py'
+    path.write_text(src.replace('from .world import', 'from soccer_sim.world import'))
+    spec = importlib.util.spec_from_file_location('render_at_rev', path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod.Renderer
+
+
+def against(rev: str, frames: int = 200, rounds: int = 9) -> list[dict]:
+    """A/B in one process: render.py of revision rev and the current one, rounds alternating."""
+    states = _worlds(frames)
+    setups = [('320x240 noise 2 (default)', CameraModel.default(320, 240), {'noise': 2.0}),
+              ('320x240 no noise', CameraModel.default(320, 240), {'noise': 0.0}),
+              ('640x480 noise 2', CameraModel.default(640, 480), {'noise': 2.0})]
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        old_cls = _renderer_at(rev, tmp)
+        for name, cam, kw in setups:
+            old, new = old_cls(cam, **kw), Renderer(cam, **kw)
+            t_old, t_new = [], []
+            for _ in range(rounds):
+                t_old.append(_time_ms(old, states, 1))
+                t_new.append(_time_ms(new, states, 1))
+            o, n = statistics.median(t_old), statistics.median(t_new)
+            rows.append({'benchmark': 'render', 'figure': f'A/B {name}: now vs {rev}', 'value': round(n, 4),
+                         'unit': 'ms/frame', 'reference': round(o, 4), 'ratio': round(n / o, 4)})
+    return rows
 
 
 def run(quick: bool = False) -> list[dict]:
@@ -110,7 +149,7 @@ def run(quick: bool = False) -> list[dict]:
 
 def main() -> None:
     quick = '--quick' in sys.argv
-    rows = run(quick)
+    rows = against(sys.argv[sys.argv.index('--against') + 1]) if '--against' in sys.argv else run(quick)
     print(f'{"benchmark":10} {"figure":44} {"value":>10} {"unit":9} {"reference":>10} {"ratio":>8}')
     for r in rows:
         print(f'{r["benchmark"]:10} {r["figure"]:44} {r["value"]:10.4f} {r["unit"]:9} '

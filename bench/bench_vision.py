@@ -1,10 +1,12 @@
 """Vision benchmark: speed against an OpenCV reference pipeline, and accuracy per disturbance.
 
     .venv/bin/python bench/bench_vision.py [--quick]
+    .venv/bin/python bench/bench_vision.py --against f5d49b6   # A/B against an older version
 
 Speed: our pipeline (VisionPipeline.process: classification, RLE + run joining, selection,
 sub-pixel centres, undistortion and height projection) against a plain OpenCV pipeline on
-the same frames, timed interleaved frame by frame so both see the same machine load:
+the same frames (the test renderer's, and the simulator's as a match sees them), timed
+interleaved frame by frame so both see the same machine load:
 cvtColor to HSV, inRange and connectedComponentsWithStats per colour, undistortPoints of
 the centroids. Accuracy: the test renderer's frames (tests/vision_render.py), scored against
 its ground truth; the reference of an accuracy row is the issue's target.
@@ -12,9 +14,14 @@ its ground truth; the reference of an accuracy row is the issue's target.
 from __future__ import annotations
 
 import argparse
+import importlib
+import math
 import os
+import shutil
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
 
 import cv2
@@ -49,12 +56,30 @@ def opencv_reference(rgb: np.ndarray, k: np.ndarray, d: np.ndarray) -> list:
     return out
 
 
-def speed(size: tuple[int, int], frames: int, repeats: int) -> list[dict]:
+def _sim_frames(size: tuple[int, int], frames: int) -> list[np.ndarray]:
+    """The simulator's images (what the match's vision sees): seed 1, every 0.2 s of play."""
+    from soccer_msgs_py.camera import CameraModel
+    from soccer_sim.render import Renderer
+    from soccer_sim.world import SimConfig, SimWorld
+    w = SimWorld(SimConfig(seed=1, opponent='chasers'))
+    ren = Renderer(CameraModel.default(*size), seed=1)
+    out = []
+    for _ in range(frames):
+        w.step(0.2)
+        out.append(ren.render(w))
+    return out
+
+
+def speed(size: tuple[int, int], frames: int, repeats: int, source: str = 'bench') -> list[dict]:
+    """source 'bench': the test renderer's frames (noise 4, 20 specks); 'sim': the simulator's."""
     cam = make_camera(*size)
-    ren = VisionRenderer(cam)
     pipe = VisionPipeline(cam)
-    rng = np.random.default_rng(7)
-    imgs = [ren.render(random_scene(rng, n_specks=20), noise=4.0, rng=rng) for _ in range(frames)]
+    if source == 'sim':
+        imgs = _sim_frames(size, frames)
+    else:
+        ren = VisionRenderer(cam)
+        rng = np.random.default_rng(7)
+        imgs = [ren.render(random_scene(rng, n_specks=20), noise=4.0, rng=rng) for _ in range(frames)]
     k, d = cam.k_matrix, np.asarray(cam.distortion)
     for im in imgs[:3]:  # warm up
         pipe.process(im)
@@ -70,13 +95,77 @@ def speed(size: tuple[int, int], frames: int, repeats: int) -> list[dict]:
             ours.append(t1 - t0)
             ref.append(t2 - t1)
     mo, mr = statistics.median(ours) * 1e3, statistics.median(ref) * 1e3
-    res = f'{size[0]}x{size[1]}'
+    res = f'{size[0]}x{size[1]}' + (' simulator frames' if source == 'sim' else '')
     return [
         {'benchmark': 'vision', 'figure': f'ms per frame {res} (median)', 'value': mo,
          'unit': 'ms', 'reference': mr, 'ratio': mo / mr},
         {'benchmark': 'vision', 'figure': f'ms per frame {res} vs target', 'value': mo,
          'unit': 'ms', 'reference': SPEED_TARGET_MS[size], 'ratio': mo / SPEED_TARGET_MS[size]},
     ]
+
+
+def _pipeline_at(rev: str, tmp: str):
+    """VisionPipeline of the soccer_vision package as it was at git revision rev, imported
+    under another name (its modules import each other relatively)."""
+    name = 'soccer_vision_' + ''.join(c for c in rev if c.isalnum())
+    tar = subprocess.run(['git', '-C', ROOT, 'archive', rev, 'src/soccer_vision/soccer_vision'],
+                         check=True, capture_output=True).stdout
+    subprocess.run(['tar', '-x', '-C', tmp], input=tar, check=True)
+    shutil.move(os.path.join(tmp, 'src', 'soccer_vision', 'soccer_vision'), os.path.join(tmp, name))
+    sys.path.insert(0, tmp)
+    return importlib.import_module(name + '.pipeline').VisionPipeline
+
+
+def _poses(res) -> list[tuple[float, ...]]:
+    home = [(p.x, p.y, p.theta) for p in res.home if p.active]
+    ball = [(res.ball.x, res.ball.y)] if res.ball.active else []
+    return home + sorted(res.opponents) + ball
+
+
+def against(rev: str, frames: int = 20, repeats: int = 5) -> list[dict]:
+    """A/B in one process: the pipeline of revision rev and the current one, alternating on
+    the same frames (each sees the same load). Also how far their reports are apart."""
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        old_cls = _pipeline_at(rev, tmp)
+        for size in ((320, 240), (640, 480)):
+            cam = make_camera(*size)
+            ren = VisionRenderer(cam)
+            rng = np.random.default_rng(7)
+            sets = {'bench': [ren.render(random_scene(rng, n_specks=20), noise=4.0, rng=rng)
+                              for _ in range(frames)],
+                    'simulator': _sim_frames(size, 2 * frames)}
+            old, new = old_cls(cam), VisionPipeline(cam)
+            for name, imgs in sets.items():
+                t_old, t_new, apart, differ = [], [], 0.0, 0
+                for k in range(repeats):
+                    for im in imgs:
+                        t0 = time.perf_counter()
+                        a = old.process(im)
+                        t1 = time.perf_counter()
+                        b = new.process(im)
+                        t2 = time.perf_counter()
+                        t_old.append(t1 - t0)
+                        t_new.append(t2 - t1)
+                        if k == 0:
+                            pa, pb = _poses(a), _poses(b)
+                            if len(pa) != len(pb) or sorted(a.errors) != sorted(b.errors):
+                                differ += 1
+                            else:
+                                apart = max([apart] + [math.hypot(p[0] - q[0], p[1] - q[1])
+                                                       for p, q in zip(pa, pb)])
+                mo, mn = statistics.median(t_old) * 1e3, statistics.median(t_new) * 1e3
+                res = f'{size[0]}x{size[1]} {name} frames'
+                rows += [
+                    {'benchmark': 'vision', 'figure': f'A/B {res}: ms now vs {rev}', 'value': mn,
+                     'unit': 'ms', 'reference': mo, 'ratio': mn / mo},
+                    {'benchmark': 'vision', 'figure': f'A/B {res}: frames reporting other objects',
+                     'value': float(differ), 'unit': 'frames', 'reference': float(len(imgs)),
+                     'ratio': differ / len(imgs)},
+                    {'benchmark': 'vision', 'figure': f'A/B {res}: largest position change',
+                     'value': apart * 1e3, 'unit': 'mm', 'reference': 1.0, 'ratio': apart * 1e3},
+                ]
+    return rows
 
 
 def accuracy(size: tuple[int, int], frames: int) -> list[dict]:
@@ -107,6 +196,7 @@ def run(quick: bool = False) -> list[dict]:
     rows: list[dict] = []
     for size in ((320, 240), (640, 480)):
         rows += speed(size, frames=5 if quick else 20, repeats=3 if quick else 10)
+        rows += speed(size, frames=10 if quick else 40, repeats=3 if quick else 5, source='sim')
     for size in ((320, 240), (640, 480)):
         rows += accuracy(size, frames=5 if quick else 40)
     return rows
@@ -115,11 +205,14 @@ def run(quick: bool = False) -> list[dict]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--quick', action='store_true')
+    ap.add_argument('--against', metavar='REV',
+                    help='only an A/B of speed and results against the pipeline of git revision REV')
     args = ap.parse_args()
-    rows = run(args.quick)
-    print(f'{"figure":42s} {"value":>10s} {"unit":>8s} {"reference":>10s} {"ratio":>7s}')
+    rows = against(args.against) if args.against else run(args.quick)
+    width = max(len(r['figure']) for r in rows)
+    print(f'{"figure":{width}s} {"value":>10s} {"unit":>8s} {"reference":>10s} {"ratio":>7s}')
     for r in rows:
-        print(f'{r["figure"]:42s} {r["value"]:10.4g} {r["unit"]:>8s} {r["reference"]:10.4g} '
+        print(f'{r["figure"]:{width}s} {r["value"]:10.4g} {r["unit"]:>8s} {r["reference"]:10.4g} '
               f'{r["ratio"]:7.3g}')
 
 

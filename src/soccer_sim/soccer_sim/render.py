@@ -8,7 +8,7 @@ Fast by construction (INTERFACES.md "The camera", issue 10: under 1.5 ms at 320x
 - per frame only the ball and the robots are drawn, as anti-aliased polygons at sub-pixel
   precision (cv2.fillPoly, LINE_AA, shift), one call per colour layer;
 - lighting gain and colour cast scale the palette and the background once, not every pixel
-  of every frame; noise is a window, at a random offset, of one pre-computed field that
+  of every frame; noise is a piece, at a random offset, of one pre-computed field that
   is added with saturation;
 - lens distortion (plumb_bob, from the camera model) is one cv2.remap from an ideal pinhole
   canvas, only when the camera has distortion; blur is a Gaussian, only when asked for.
@@ -40,7 +40,7 @@ SUPERSAMPLE = 4           # the static background is drawn 4x larger, then area-
 SURROUND = (70, 70, 70)   # the room around the field (our choice)
 BODY = (45, 45, 45)       # the robot's sides below its cover (dark chassis)
 WALL_SIDE_SHADE = 0.8     # wall faces are a little darker than their tops
-NOISE_MARGIN = 16         # the noise field is this much larger than the image (pixels)
+NOISE_SLACK = 4096        # the noise field is this many values longer than an image
 _COLOR_PAINT = {ColorId.YELLOW: 'yellow', ColorId.MAGENTA: 'magenta'}
 
 
@@ -246,11 +246,11 @@ class Renderer:
 
     def _make_noise(self) -> tuple[np.ndarray, np.ndarray]:
         """Gaussian pixel noise, split into the parts to add and to subtract (with saturation):
-        one field NOISE_MARGIN pixels larger than the image, of which each frame takes a
-        window at a seeded random offset ((NOISE_MARGIN + 1)^2 different noise images from
-        one field that stays in the cache, rather than a few whole frames that do not)."""
-        h, w = self.camera.height + NOISE_MARGIN, self.camera.width + NOISE_MARGIN
-        n = np.clip(np.round(self._rng.normal(0.0, self.noise, (h, w, 3))), -255, 255)
+        one flat field NOISE_SLACK values longer than an image, of which each frame takes the
+        image-sized piece at a seeded random offset (many different noise images from one
+        field that stays in the cache, rather than a few whole frames that do not)."""
+        size = self.camera.height * self.camera.width * 3 + NOISE_SLACK
+        n = np.clip(np.round(self._rng.normal(0.0, self.noise, size)), -255, 255)
         return np.clip(n, 0, 255).astype(np.uint8), np.clip(-n, 0, 255).astype(np.uint8)
 
     # --- per frame --------------------------------------------------------------------------
@@ -292,10 +292,9 @@ class Renderer:
         if self.blur > 0:
             img = cv2.GaussianBlur(img, (0, 0), self.blur)
         if self._noise:
-            # A window of the pre-computed field, picked by the seeded generator so runs repeat.
-            dy, dx = self._rng.integers(NOISE_MARGIN + 1, size=2).tolist()
-            h, w = img.shape[:2]
-            plus, minus = (n[dy:dy + h, dx:dx + w] for n in self._noise)
+            # A piece of the pre-computed field, picked by the seeded generator so runs repeat.
+            at = int(self._rng.integers(NOISE_SLACK + 1))
+            plus, minus = (n[at:at + img.size].reshape(img.shape) for n in self._noise)
             img = cv2.add(img, plus)
             cv2.subtract(img, minus, dst=img)
         self._frame += 1
