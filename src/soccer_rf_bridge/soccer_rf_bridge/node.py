@@ -57,6 +57,7 @@ class RfBridgeNode(Node):
             raise StartupError(str(e)) from None
         self.link = SerialLink(self.port_name, baud, backoff, log=self._log)
         self.reconnects = 0
+        self.commands_in = 0    # commands received, valid or not (a runner's frame count)
 
         # Every addressable robot's topic, so a command for a robot outside robot_ids is
         # rejected with a warning rather than ignored silently.
@@ -98,6 +99,7 @@ class RfBridgeNode(Node):
 
     # --- inputs ------------------------------------------------------------------------------
     def _on_command(self, robot: int, data: bytes) -> None:
+        self.commands_in += 1
         now = self._now()
         why = self.sched.command(robot, data, now)
         if why is not None:

@@ -7,7 +7,6 @@ bridge's status (the bridge's own measure of command age to the first byte on th
 """
 from __future__ import annotations
 
-import struct
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -19,8 +18,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image
 from std_msgs.msg import UInt8MultiArray
 
-from soccer_msgs_py import topics
-from soccer_msgs_py.convert import stamp_to_sec
+from soccer_msgs_py import cdr, topics
 from soccer_msgs_py.qos import SENSOR_SUB
 
 from .match_stats import GoalLog, StampMatcher, dropped
@@ -31,14 +29,9 @@ ANY_SUB = QoSProfile(depth=50, history=HistoryPolicy.KEEP_LAST,
 
 
 def cdr_header_stamp_ns(data: bytes) -> int:
-    """The header stamp of a serialized message that starts with std_msgs/Header.
-
-    CDR: 4 bytes of encapsulation (byte 1 is 1 for little endian), then int32 sec and
-    uint32 nanosec. Reading 12 bytes beats deserialising a 230 kB image.
-    """
-    fmt = '<iI' if data[1] == 1 else '>iI'
-    sec, nsec = struct.unpack_from(fmt, data, 4)
-    return sec * 1_000_000_000 + nsec
+    """The header stamp of a serialized message that starts with std_msgs/Header (12 bytes
+    read: it beats deserialising a 230 kB image)."""
+    return cdr.header_stamp_ns(data)
 
 
 def parse_diagnostics(msg: DiagnosticArray) -> dict[str, dict[str, str]]:
@@ -64,8 +57,9 @@ class MatchMonitor(Node):
         self.rf_status: dict[str, dict[str, str]] = {}
         self.rf_history: list[dict[str, dict[str, str]]] = []
         self._keep = keep_stamps
-        self.create_subscription(Clock, topics.CLOCK, self._on_clock, ANY_SUB)
-        self.create_subscription(UInt8MultiArray, topics.GAME_SCORE, self._on_score, ANY_SUB)
+        self.create_subscription(Clock, topics.CLOCK, self._on_clock, ANY_SUB, raw=True)
+        self.create_subscription(UInt8MultiArray, topics.GAME_SCORE, self._on_score, ANY_SUB,
+                                 raw=True)
         self.create_subscription(Image, topics.CAMERA_IMAGE, self._on_image, SENSOR_SUB, raw=True)
         # Raw where a stamp or a count is all the monitor needs (no deserialising: the
         # monitor shares the machine with the nodes it measures).
@@ -83,12 +77,13 @@ class MatchMonitor(Node):
                                      ANY_SUB, raw=True)
 
     # --- callbacks -----------------------------------------------------------------------
-    def _on_clock(self, msg: Clock) -> None:
-        self.sim_time = stamp_to_sec(msg.clock)
+    def _on_clock(self, data: bytes) -> None:
+        sec, nsec = cdr.decode_clock(data)   # 200 a second: taken serialized
+        self.sim_time = sec + nsec * 1e-9
         self.clock_seen = True
 
-    def _on_score(self, msg: UInt8MultiArray) -> None:
-        data = bytes(msg.data)
+    def _on_score(self, raw: bytes) -> None:
+        data = cdr.decode_uint8_multi_array(raw)[2]
         if len(data) >= 2:
             self.goals.update(data[0], data[1], self.sim_time)
 

@@ -1,7 +1,9 @@
 """A light observer for the in-process runner: which frames the stack has answered.
 
 Unlike the multi-process monitor it does not take the camera image (the runner knows when it
-stepped); it reads the image stamp from /sim/ground_truth, published with every image.
+stepped); it reads the image stamp from /sim/ground_truth, published with every image. Paths
+and commands it does not take either (five messages a frame): the runner counts them from
+the planner's plans and the bridge's received commands.
 """
 from __future__ import annotations
 
@@ -9,12 +11,9 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseArray
-from nav_msgs.msg import Path
 from rclpy.node import Node
-from std_msgs.msg import UInt8MultiArray
 
 from soccer_msgs_py import topics
-from soccer_msgs_py.convert import cdr_to_command
 
 from .match_monitor import ANY_SUB, cdr_header_stamp_ns, parse_diagnostics
 from .match_stats import dropped
@@ -23,12 +22,11 @@ from .match_stats import dropped
 class StackObserver(Node):
     def __init__(self, robot_ids=(0, 1, 2), **kwargs: Any) -> None:
         super().__init__('soccer_runner_observer', **kwargs)
-        self.counts = {'vision': 0, 'planner': 0, 'strategy': 0, 'commands': 0, 'rf_status': 0}
+        self.counts = {'vision': 0, 'strategy': 0, 'rf_status': 0}
         self.truth_stamps: list[int] = []
         self.vision_stamps: list[int] = []
         self.strategy_stamps: list[int] = []
         self._strategy_set: set[int] = set()
-        self.last_commands: dict[int, tuple[int, int]] = {}
         self.rf_status: dict[str, dict[str, str]] = {}
         self.rf_history: list[dict[str, dict[str, str]]] = []
         # Raw (serialized) where only the stamp or a count is needed: deserialising a path
@@ -40,11 +38,6 @@ class StackObserver(Node):
         self.create_subscription(DiagnosticArray, topics.STRATEGY_STATUS, self._on_strategy,
                                  ANY_SUB, raw=True)
         self.create_subscription(DiagnosticArray, topics.RF_STATUS, self._on_rf, ANY_SUB)
-        for n in robot_ids:
-            self.create_subscription(Path, topics.robot_path(n), self._on_path, ANY_SUB,
-                                     raw=True)
-            self.create_subscription(UInt8MultiArray, topics.robot_command(n),
-                                     lambda d, n=n: self._on_command(n, d), ANY_SUB, raw=True)
 
     def _on_truth(self, data: bytes) -> None:
         self.truth_stamps.append(cdr_header_stamp_ns(data))
@@ -63,17 +56,6 @@ class StackObserver(Node):
         self.counts['rf_status'] += 1
         self.rf_status = parse_diagnostics(msg)
         self.rf_history.append(self.rf_status)
-
-    def _on_path(self, _data: bytes) -> None:
-        self.counts['planner'] += 1
-
-    def _on_command(self, robot: int, data: bytes) -> None:
-        self.counts['commands'] += 1
-        try:
-            c = cdr_to_command(data)
-            self.last_commands[robot] = (c.way, c.power)
-        except ValueError:
-            pass
 
     def last_image_stamp_ns(self) -> int | None:
         return self.truth_stamps[-1] if self.truth_stamps else None

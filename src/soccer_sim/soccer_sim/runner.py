@@ -149,6 +149,7 @@ class LockstepMatch:
         self.compute: list[float] = []
         self.recorder = None
         self._rf_base = 0       # bytes the simulator's receiver had from bridges now gone
+        self._gone = {'planner': 0, 'rf_bridge': 0}   # counts of removed nodes (frames)
         try:
             self._build()
         except BaseException:
@@ -183,9 +184,13 @@ class LockstepMatch:
 
     def _entities_changed(self) -> None:
         """Caches what _settle and _set_time look at (rebuilt when a node comes or goes)."""
-        self._clocks = [node.get_clock() for name, node in self.nodes.items()
-                        if name != 'sim' and node.get_clock().clock_type == ClockType.ROS_TIME
-                        and node.get_clock().ros_time_is_active]
+        driven = [(name, node) for name, node in self.nodes.items()
+                  if name != 'sim' and node.get_clock().clock_type == ClockType.ROS_TIME
+                  and node.get_clock().ros_time_is_active]
+        self._clocks = [node.get_clock() for _, node in driven]
+        # Within a frame (the slices) only timers run, so only their nodes' clocks need the
+        # slice times; the others get the frame's time before its messages reach them.
+        self._timer_clocks = [node.get_clock() for _, node in driven if node.timers]
         self._timers = self._sim_time_timers()
 
     def _build(self) -> None:
@@ -270,7 +275,7 @@ class LockstepMatch:
             self._sync_rf()
             advance(t)
             self.step_seconds += time.perf_counter() - ts
-            self._set_time(t)
+            self._set_time(t, self._timer_clocks)
             self._settle()
 
     def _sync_rf(self) -> None:
@@ -296,10 +301,11 @@ class LockstepMatch:
                 self._rf_base = rf.bytes_total - link.bytes_written
                 return
 
-    def _set_time(self, t_ns: int) -> None:
-        """Every sim-time node's clock to t_ns (what /clock at t_ns does through TimeSource)."""
+    def _set_time(self, t_ns: int, clocks: list | None = None) -> None:
+        """Every sim-time node's clock (or those given) to t_ns (what /clock at t_ns does
+        through TimeSource)."""
         t = Time(nanoseconds=t_ns)
-        for c in self._clocks:
+        for c in self._clocks if clocks is None else clocks:
             c.set_ros_time_override(t)
 
     def _sim_time_timers(self) -> list:
@@ -362,6 +368,8 @@ class LockstepMatch:
         link = getattr(node, 'link', None) if name == 'rf_bridge' else None
         if link is not None:
             self._rf_base += link.bytes_written   # still to be read from the closed socket
+        if name in self._gone:
+            self._gone[name] += self._node_count(name, node)
         node.destroy_node()
         self._entities_changed()
 
@@ -383,6 +391,15 @@ class LockstepMatch:
                 progress(self.brief(now - wall0))
         return self.summary(time.perf_counter() - wall0)
 
+    @staticmethod
+    def _node_count(name: str, node: Any) -> int:
+        return int(getattr(node, 'plans' if name == 'planner' else 'commands_in', 0))
+
+    def frames_of(self, name: str) -> int:
+        """Paths the planner published / commands the bridge received, restarts included."""
+        node = self.nodes.get(name)
+        return self._gone[name] + (self._node_count(name, node) if node is not None else 0)
+
     def brief(self, wall: float) -> dict:
         w = self.sim_world()
         return {'time': self.sim_time, 'duration': self.cfg.duration, 'score': list(w.score),
@@ -395,8 +412,8 @@ class LockstepMatch:
         score = [int(v) for v in w.score]
         obs = self.observer
         frames = {'sim': self.frames_stepped, 'vision': obs.counts['vision'],
-                  'planner': obs.counts['planner'], 'strategy': obs.counts['strategy'],
-                  'rf_bridge': obs.counts['commands']}
+                  'planner': self.frames_of('planner'), 'strategy': obs.counts['strategy'],
+                  'rf_bridge': self.frames_of('rf_bridge')}
         busy = dict(self.timer.seconds)
         busy['sim_step'] = self.step_seconds
         accounted = sum(busy.values())
