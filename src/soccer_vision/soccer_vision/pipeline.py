@@ -53,8 +53,9 @@ _A_FRONT = math.pi * (COVER.front_patch_diameter / 2) ** 2
 _A_OPP = math.pi * (COVER.opponent_patch_diameter / 2) ** 2
 # The ring checked for the dark cover: half way between patch edge and cover edge.
 _RING_M = (COVER.centre_patch_diameter / 2 + COVER.cover_diameter / 2) / 2
-_RING_COS = np.cos(np.linspace(0, 2 * np.pi, 16, endpoint=False))[None, :]
-_RING_SIN = np.sin(np.linspace(0, 2 * np.pi, 16, endpoint=False))[None, :]
+_RING_ANGLES = np.linspace(0, 2 * np.pi, 16, endpoint=False)
+_RING = np.concatenate([np.stack([np.cos(_RING_ANGLES), np.sin(_RING_ANGLES)], axis=1),
+                        [[0.0, 0.0]]])   # 16 unit ring offsets, then the centre
 
 
 @dataclass
@@ -193,16 +194,13 @@ class VisionPipeline:
         if uv.shape[0] == 0:
             return np.zeros(0, dtype=bool)
         h, w = rgb.shape[:2]
-        pu = np.clip(np.rint(uv[:, 0:1] + ring_px[:, None] * _RING_COS), 0, w - 1).astype(np.intp)
-        pv = np.clip(np.rint(uv[:, 1:2] + ring_px[:, None] * _RING_SIN), 0, h - 1).astype(np.intp)
-        cu = np.clip(np.rint(uv[:, 0]), 0, w - 1).astype(np.intp)
-        cv = np.clip(np.rint(uv[:, 1]), 0, h - 1).astype(np.intp)
-        # ring and centre pixels with one take; the max of three columns, not max(axis=)
-        px = rgb.reshape(-1, 3).take(np.concatenate([(pv * w + pu).ravel(), cv * w + cu]), axis=0)
-        v = np.maximum(np.maximum(px[:, 0], px[:, 1]), px[:, 2])
-        n = uv.shape[0]
-        ring_v = median_axis1(v[:-n].reshape(n, -1))
-        centre_v = v[-n:].astype(np.float64)
+        # 16 ring points and the centre (the last) of every blob, rounded to pixels, one take
+        p = np.rint(uv[:, None, :] + ring_px[:, None, None] * _RING).astype(np.intp)
+        np.clip(p, 0, (w - 1, h - 1), out=p)
+        px = rgb.reshape(-1, 3).take(p[:, :, 1] * w + p[:, :, 0], axis=0)   # (N, 17, 3)
+        v = np.maximum(np.maximum(px[:, :, 0], px[:, :, 1]), px[:, :, 2])    # not max(axis=)
+        ring_v = median_axis1(v[:, :-1])
+        centre_v = v[:, -1].astype(np.float64)
         return ring_v <= self.config.ring_ratio * centre_v
 
     # --- sub-pixel centres ----------------------------------------------------------------
@@ -359,9 +357,14 @@ class VisionPipeline:
         fxy = rxy[front_idx]
         rl = rxy.tolist()  # Python floats for the scalar work below: same values, no numpy scalars
         candidates: dict[int, list] = {}
-        for bi in blue_idx:
+        # the front patches in each blue patch's window, for all blue patches at once
+        bxy_r = rxy[blue_idx]
+        in_window = (np.hypot(fxy[None, :, 0] - bxy_r[:, 0, None], fxy[None, :, 1] - bxy_r[:, 1, None])
+                     <= cfg.window_m).tolist()
+        front_list = front_idx.tolist()
+        for bi, inside in zip(blue_idx.tolist(), in_window):
             cx, cy = rl[bi]
-            near = front_idx[np.hypot(fxy[:, 0] - cx, fxy[:, 1] - cy) <= cfg.window_m].tolist()
+            near = [f for f, ok in zip(front_list, inside) if ok]
             best = None
             for ka in range(len(near)):
                 for kb in range(ka + 1, len(near)):
