@@ -111,7 +111,9 @@ class PlannerNode(Node):
             return
         ns = self.world_ns
         statuses = []
-        shown = False
+        # Volatile debug topics cost nothing when nobody listens (the potentials are built
+        # only when read: a tenth of a millisecond).
+        shown = self.potential_pub.get_subscription_count() == 0
         for r in sorted(robots):
             goal = self.goals[r]
             if goal is None and not clear_if_no_goal:
@@ -125,7 +127,7 @@ class PlannerNode(Node):
             if not shown and self.potential_robot in (-1, r) and goal is not None:
                 self.potential_pub.publish(self._potential_cdr(result, ns))
                 shown = True
-        if statuses:
+        if statuses and self.status_pub.get_subscription_count() > 0:
             self.status_pub.publish(cdr.encode_diagnostic_array(
                 cdr.ns_to_stamp(ns), topics.FIELD_FRAME, statuses))
 

@@ -186,7 +186,10 @@ class SimNode(Node):
 
     # --- output ----------------------------------------------------------------------------
     def _publish_clock(self) -> None:
-        self._pub_clock.publish(cdr.encode_clock(cdr.ns_to_stamp(self.world.time_ns)))
+        # Volatile: a message nobody is matched to yet reaches nobody (an in-process runner
+        # sets its nodes' clocks itself, so there it often has no reader).
+        if self._pub_clock.get_subscription_count() > 0:
+            self._pub_clock.publish(cdr.encode_clock(cdr.ns_to_stamp(self.world.time_ns)))
 
     def _publish_frame(self) -> None:
         w = self.world

@@ -134,6 +134,8 @@ class VisionNode(Node):
             self.pub_debug.publish(convert.image_to_cdr(draw_debug(rgb, res, cam), ns))
 
     def _publish_status(self, ns: int, res: VisionResult | None, notes: list[str]) -> None:
+        if self.pub_status.get_subscription_count() == 0:
+            return  # volatile and for people: nothing to build when nobody listens
         errors = (list(res.errors) if res else []) + notes
         values = [('frames', str(self.frames))]
         if res is not None:
