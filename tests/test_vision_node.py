@@ -7,7 +7,7 @@ import time
 
 import numpy as np
 import pytest
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PointStamped, PoseArray, PoseStamped
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
@@ -124,3 +124,81 @@ def test_node_exits_cleanly_on_sigterm(ros_domain, ros_context):
     assert up, err
     assert rc == 0, err
     assert 'Traceback' not in err
+
+
+def _vision_in_process(ros_context):
+    """The vision node and a driver node in this process (typed publishers and subscribers,
+    as any camera driver and user would have; the node itself takes and sends CDR bytes)."""
+    from soccer_vision.node import VisionNode
+    vision = VisionNode(context=ros_context)
+    drv = Node('vision_raw_driver', context=ros_context)
+    ex = SingleThreadedExecutor(context=ros_context)
+    ex.add_node(vision)
+    ex.add_node(drv)
+    got: dict[str, dict[int, object]] = {'home': {}, 'ball': {}, 'status': {}}
+    drv.create_subscription(PoseArray, topics.VISION_HOME,
+                            lambda m: got['home'].__setitem__(_stamp_key(m.header), m), qos.SENSOR_SUB)
+    drv.create_subscription(PointStamped, topics.VISION_BALL,
+                            lambda m: got['ball'].__setitem__(_stamp_key(m.header), m), qos.SENSOR_SUB)
+    drv.create_subscription(DiagnosticArray, topics.VISION_STATUS,
+                            lambda m: got['status'].__setitem__(_stamp_key(m.header), m), qos.SENSOR_SUB)
+    pubs = (drv.create_publisher(Image, topics.CAMERA_IMAGE, qos.SENSOR_PUB),
+            drv.create_publisher(CameraInfo, topics.CAMERA_INFO, qos.SENSOR_PUB))
+    return vision, drv, ex, got, pubs
+
+
+def test_changed_camera_info_is_used_and_unchanged_info_keeps_the_camera(ros_context):
+    # Two cameras that differ only in their lens: positions seen through the wrong model are
+    # centimetres off near the edges, so answers from the right one prove the info was taken.
+    cam_a, cam_b = make_camera(320, 240, DISTORTION), make_camera(320, 240)
+    scene = random_scene(np.random.default_rng(11))
+    imgs = {c: VisionRenderer(c).render(scene, noise=2.0, rng=np.random.default_rng(5))
+            for c in (cam_a, cam_b)}
+    from soccer_vision.pipeline import VisionPipeline
+    wrong = VisionPipeline(cam_a).process(imgs[cam_b]).home   # the test's own guard
+    worst_wrong = max(math.hypot(wrong[r].x - x, wrong[r].y - y) if wrong[r].active else 1.0
+                      for r, (x, y, _) in scene.home.items())
+    assert worst_wrong > 0.01
+    vision, drv, ex, got, (pub_img, pub_info) = _vision_in_process(ros_context)
+    try:
+        assert spin_until(ex, lambda: pub_img.get_subscription_count() > 0, 30.0)
+        seen_cameras = []
+        for k, cam in enumerate([cam_a, cam_a, cam_a, cam_b, cam_b]):
+            stamp = convert.sec_to_stamp(0.04 * (k + 1))
+            pub_img.publish(convert.image_to_msg(imgs[cam], stamp))
+            pub_info.publish(convert.camera_to_info(cam, stamp))
+            s = convert.stamp_to_ns(stamp)
+            assert spin_until(ex, lambda: s in got['home'] and s in got['status'], 30.0)
+            seen_cameras.append(vision._camera)
+            home = convert.msg_to_home(got['home'][s])
+            for rid, (x, y, _) in scene.home.items():
+                assert home[rid].active
+                assert math.hypot(home[rid].x - x, home[rid].y - y) < 0.003, (k, rid)
+        # the same info with new stamps is not taken again: one camera object for frames 1-3
+        assert seen_cameras[0] is seen_cameras[1] is seen_cameras[2]
+        assert seen_cameras[3] == cam_b.with_pose(cam_b.position, cam_b.orientation)
+    finally:
+        vision.destroy_node()
+        drv.destroy_node()
+
+
+def test_unreadable_image_still_gets_every_output_nothing_seen(ros_context):
+    vision, drv, ex, got, (pub_img, pub_info) = _vision_in_process(ros_context)
+    try:
+        assert spin_until(ex, lambda: pub_img.get_subscription_count() > 0, 30.0)
+        stamp = convert.sec_to_stamp(1.0)
+        msg = convert.image_to_msg(np.zeros((240, 320, 3), np.uint8), stamp)
+        msg.encoding = 'mono16'
+        pub_img.publish(msg)
+        pub_info.publish(convert.camera_to_info(make_camera(320, 240), stamp))
+        s = convert.stamp_to_ns(stamp)
+        assert spin_until(ex, lambda: all(s in got[k] for k in got), 30.0)
+        home = convert.msg_to_home(got['home'][s])
+        assert len(got['home'][s].poses) == 3 and not any(r.active for r in home)
+        assert not convert.msg_to_ball(got['ball'][s]).active
+        st = got['status'][s].status[0]
+        assert st.level == DiagnosticStatus.WARN and 'mono16' in st.message
+        assert got['home'][s].header.frame_id == topics.FIELD_FRAME
+    finally:
+        vision.destroy_node()
+        drv.destroy_node()
