@@ -58,6 +58,18 @@ _RING = np.concatenate([np.stack([np.cos(_RING_ANGLES), np.sin(_RING_ANGLES)], a
                         [[0.0, 0.0]]])   # 16 unit ring offsets, then the centre
 
 
+def _inverse3(m: list[list[float]]) -> list[list[float]] | None:
+    """The inverse of a 3x3 matrix (rows of floats), by its adjugate; None if singular."""
+    (a, b, c), (d, e, f), (g, h, i) = m
+    co = [[e * i - f * h, c * h - b * i, b * f - c * e],
+          [f * g - d * i, a * i - c * g, c * d - a * f],
+          [d * h - e * g, b * g - a * h, a * e - b * d]]
+    det = a * co[0][0] + b * co[1][0] + c * co[2][0]
+    if det == 0.0:
+        return None
+    return [[x / det for x in row] for row in co]
+
+
 @dataclass
 class VisionResult:
     home: tuple[RobotPose, ...]
@@ -229,11 +241,15 @@ class VisionPipeline:
         est = estimate_colours(planes, keys, _RED_OWN + 1, self._colour_fallback)
         planes = planes.reshape(3, n, *flat.shape[1:])
         # patches: unmix against the cover, computed for every window (red ones overwritten)
-        basis = est[_PATCH_IDS].T                         # columns: blue, yellow, magenta
-        gain = float(np.sqrt((basis * basis).sum(axis=0)).sum()) / self._patch_fallback_norm
-        dark = self._cover_rgb * gain
-        inv = np.linalg.inv(basis - dark[:, None])
-        wt = unmix_weights(planes, inv[np.searchsorted(_PATCH_IDS, colour)], dark)
+        # (3x3 sizes: plain Python floats, not numpy calls)
+        blue, yellow, magenta = est[_PATCH_IDS].tolist()
+        gain = (math.hypot(*blue) + math.hypot(*yellow) + math.hypot(*magenta)) / self._patch_fallback_norm
+        dark = [c * gain for c in self._cover_rgb.tolist()]
+        inv = _inverse3([[p[i] - dark[i] for p in (blue, yellow, magenta)] for i in range(3)])
+        if inv is None:  # the three colours are not independent: keep the binary centroids
+            return uv
+        wt = unmix_weights(planes, np.array(inv)[np.searchsorted(_PATCH_IDS, colour)],
+                           np.array(dark))
         if red.any():
             rv = planes[:, red]
             bg = ring_median(rv)
