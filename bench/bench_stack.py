@@ -5,9 +5,11 @@
 1. The in-process lockstep runner at 320x240 with rendering and vision (target: at least 10x
    real time, i.e. 4 ms of this machine per 40 ms frame). Reference, measured in the same
    run: the same cores (SimWorld, Renderer, VisionPipeline, Planner, Strategy) in a plain
-   loop with no ROS at all, so the ratio is what the nodes and the executor add. The
-   runner's profile says where the time goes (per node's callbacks, the simulator's step,
-   and the executor and messages around them).
+   loop with no ROS at all, so the ratio is what the nodes and the executor add. The two are
+   run in turns, three rounds each, and the medians compared (a shared machine's load comes
+   and goes within seconds). The runner's profile (of its median round) says where the time
+   goes: per node's callbacks, the simulator's step (physics, rendering, publishing), and
+   the executor and messages around them.
 2. `soccer-match` (every node its own process, 25 Hz real time): compute latency p95 (image
    arrival to the strategy output made from it; target <= 10 ms) against the vision-only
    latency measured in the same match, and the CPU of all nodes (target <= one core)
@@ -22,6 +24,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Callable
 
 ROOT = Path(__file__).resolve().parent.parent
 FRAME = 0.04
@@ -110,15 +113,27 @@ def multiprocess_match(duration: float) -> dict:
         return json.loads(summary.read_text())
 
 
+def _median_round(results: list[dict], key: Callable[[dict], float]) -> dict:
+    return sorted(results, key=key)[len(results) // 2]
+
+
 def run(quick: bool = False) -> list[dict]:
     frames = 250 if quick else 750
     rows = []
-    core = core_loop(frames)
-    rn = runner_loop(frames)
+    cores, runners = [], []
+    for _ in range(3):   # in turns: both see the same load
+        cores.append(core_loop(frames))
+        runners.append(runner_loop(frames))
+    core = _median_round(cores, lambda c: c['rtf'])
+    rn = _median_round(runners, lambda r: r['real_time_factor'])
     rtf = rn['real_time_factor']
     rows.append({'benchmark': 'stack', 'figure': 'in-process runner 320x240, x real time (target >= 10)',
                  'value': rtf, 'unit': 'x', 'reference': core['rtf'],
                  'ratio': rtf / core['rtf']})
+    ms = 1000 * FRAME / rtf
+    core_ms = 1000 * FRAME / core['rtf']
+    rows.append({'benchmark': 'stack', 'figure': 'in-process runner, ms per 40 ms frame (target <= 4) vs the cores alone',
+                 'value': ms, 'unit': 'ms', 'reference': core_ms, 'ratio': ms / core_ms})
     single = runner_loop(frames // 3, executor='single')
     rows.append({'benchmark': 'stack', 'figure': 'in-process runner: EventsExecutor vs SingleThreadedExecutor, x real time',
                  'value': rtf, 'unit': 'x', 'reference': single['real_time_factor'],
