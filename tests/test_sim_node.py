@@ -211,6 +211,7 @@ def test_soccer_sim_ends_cleanly_on_sigterm(ros_domain, ros_context):
 @pytest.mark.parametrize('args, what', [
     (['-p', 'opponent:=robots'], 'opponent'),
     (['-p', 'width:=0'], 'size'),
+    (['-p', 'free_ball_after:=-1.0'], 'free_ball_after'),
     (None, 'listen'),
 ])
 def test_soccer_sim_that_cannot_start_says_why_in_one_line(ros_domain, args, what):

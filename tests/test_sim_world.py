@@ -244,3 +244,56 @@ def test_bad_config_is_refused():
         SimConfig(opponent='robots')
     with pytest.raises(ValueError):
         SimConfig(top_speed=0.0)
+
+
+# --- free ball (SimConfig.free_ball_after) ------------------------------------------------------
+def pin_ball(w: SimWorld, x: float, y: float) -> None:
+    """The ball at rest at (x, y), every robot parked far from it and from the spots."""
+    for team in ('home', 'opponent'):
+        for i in range(3):
+            w.place_robot(team, i, -0.1 + 0.1 * i, (0.62 if team == 'home' else -0.62), 0.0)
+    w.place_ball(x, y)
+
+
+def test_a_ball_that_stays_put_is_put_on_its_quarters_free_ball_spot():
+    w = SimWorld(CFG)                       # idle opponents: nobody moves
+    pin_ball(w, 0.80, -0.60)                # their corner, lower side
+    w.step(CFG.free_ball_after - 0.1)
+    assert w.ball_position == pytest.approx((0.80, -0.60), abs=1e-6) and not w.free_balls
+    w.step(0.2)
+    spot = (FIELD.half_length / 2, -FIELD.half_width / 2)
+    assert w.ball_position == pytest.approx(spot, abs=1e-6)
+    assert len(w.free_balls) == 1 and w.free_balls[0]['from'] == pytest.approx((0.80, -0.60), abs=1e-6)
+    assert w.free_balls[0]['time'] == pytest.approx(CFG.free_ball_after, abs=0.01)
+    assert w.score == (0, 0)
+    # Its count starts again from the spot.
+    w.step(CFG.free_ball_after - 0.3)
+    assert len(w.free_balls) == 1
+
+
+def test_a_ball_that_moves_is_never_a_free_ball():
+    w = SimWorld(CFG)
+    pin_ball(w, 0.0, 0.0)
+    for k in range(30):                      # nudged by 6 cm every second for 30 s
+        x, y = w.ball_position
+        w.place_ball(x + (0.06 if k % 2 == 0 else -0.06), y)
+        w.step(1.0)
+    assert not w.free_balls
+
+
+def test_the_free_ball_avoids_a_spot_a_robot_stands_on():
+    w = SimWorld(CFG)
+    pin_ball(w, -0.80, 0.60)                 # our corner, upper side
+    w.place_robot('opponent', 0, -FIELD.half_length / 2, FIELD.half_width / 2, 0.0)
+    w.step(CFG.free_ball_after + 0.1)
+    # The other spot in the same half.
+    assert w.ball_position == pytest.approx((-FIELD.half_length / 2, -FIELD.half_width / 2), abs=1e-6)
+
+
+def test_free_ball_can_be_turned_off_and_is_checked():
+    w = SimWorld(SimConfig(seed=1, opponent='idle', kickoff_jitter=0.0, free_ball_after=0.0))
+    pin_ball(w, 0.80, -0.60)
+    w.step(30.0)
+    assert w.ball_position == pytest.approx((0.80, -0.60), abs=1e-6) and not w.free_balls
+    with pytest.raises(ValueError):
+        SimConfig(free_ball_after=-1.0)

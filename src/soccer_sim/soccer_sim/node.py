@@ -66,6 +66,8 @@ class SimNode(Node):
             'opponent_speed': declare(self, 'opponent_speed', d.opponent_speed, 'opponents top speed / top_speed'),
             'restart_delay': declare(self, 'restart_delay', d.restart_delay, 'goal to ball-on-centre-spot (s)'),
             'kickoff_jitter': declare(self, 'kickoff_jitter', d.kickoff_jitter, 'random kickoff offsets (m)'),
+            'free_ball_after': declare(self, 'free_ball_after', d.free_ball_after,
+                                       'seconds a ball may stay put before a free ball (0: never)'),
             'noise': declare(self, 'noise', 2.0, 'pixel noise standard deviation (grey levels)'),
             'gain': declare(self, 'gain', 1.0, 'lighting gain'),
             'colour_cast': declare(self, 'colour_cast', [1.0, 1.0, 1.0], 'R, G, B gains'),
@@ -88,7 +90,8 @@ class SimNode(Node):
             cfg = SimConfig(seed=int(p['seed']), opponent=p['opponent'], top_speed=float(p['top_speed']),
                             motor_tau=float(p['motor_tau']), opponent_speed=float(p['opponent_speed']),
                             restart_delay=float(p['restart_delay']),
-                            kickoff_jitter=float(p['kickoff_jitter']))
+                            kickoff_jitter=float(p['kickoff_jitter']),
+                            free_ball_after=float(p['free_ball_after']))
             distortion = tuple(float(p[f'distortion_{k}']) for k in ('k1', 'k2', 'p1', 'p2', 'k3'))
             self.camera = CameraModel.default(int(p['width']), int(p['height']), distortion,
                                               float(p['camera_height']))

@@ -58,6 +58,12 @@ class SimConfig:
     opponent_speed: float = 0.6
     # Random offsets of the kickoff placement (metres), drawn from the seed; 0 = exact.
     kickoff_jitter: float = 0.01
+    # Free ball (ours, as the small-size leagues' referees do): a ball that has stayed within
+    # free_ball_radius of one spot for free_ball_after seconds (two robots pinning it in a
+    # corner, which round robots cannot break) is put on the free-ball spot of its quarter,
+    # robots staying where they are. 0 turns the rule off.
+    free_ball_after: float = 10.0
+    free_ball_radius: float = 0.05
 
     def __post_init__(self) -> None:
         if self.opponent not in OPPONENT_POLICIES:
@@ -67,6 +73,8 @@ class SimConfig:
                 raise ValueError(f'{name} must be positive, got {getattr(self, name)}')
         if self.restart_delay < 0 or self.ball_rolling_decel < 0:
             raise ValueError('restart_delay and ball_rolling_decel must be >= 0')
+        if self.free_ball_after < 0 or not self.free_ball_radius > 0:
+            raise ValueError('free_ball_after must be >= 0 and free_ball_radius positive')
         if not 0.0 <= self.opponent_speed <= 1.0:
             raise ValueError(f'opponent_speed must be in 0..1, got {self.opponent_speed}')
 
@@ -75,6 +83,12 @@ class SimConfig:
 # two forwards in the own half, facing the opponent; opponents mirrored, so opponent 0 keeps
 # their goal. (x, y, heading) for the home team.
 KICKOFF_HOME = ((-0.78, 0.0, 0.0), (-0.30, 0.20, 0.0), (-0.30, -0.20, 0.0))
+
+
+def free_ball_spots(f: FieldGeometry = FIELD) -> tuple[tuple[float, float], ...]:
+    """The four free-ball spots (ours): the centres of the field's quarters."""
+    return tuple((sx * f.half_length / 2.0, sy * f.half_width / 2.0)
+                 for sx in (-1.0, 1.0) for sy in (-1.0, 1.0))
 
 
 # Walls are 2 cm thick (our choice), standing just outside the field lines so their inner faces
@@ -135,6 +149,8 @@ class SimWorld:
         self._score = [0, 0]
         self.goals: list[dict] = []
         self._restart_at: float | None = None   # a goal is pending restart at this time
+        self.free_balls: list[dict] = []         # {'time', 'from', 'to'} of each free ball
+        self._still_since: tuple[float, float, float] | None = None  # (t, x, y) ball anchor
         self._space = pymunk.Space()
         self._space.gravity = (0.0, 0.0)
         self._space.iterations = 20
@@ -183,6 +199,7 @@ class SimWorld:
             mx, my, _ = KICKOFF_HOME[i]
             self.place_robot(OPPONENT, i, -mx + dx, -my + dy, math.pi)
         self.place_ball(0.0, 0.0)
+        self._still_since = None
 
     def _team(self, team: str) -> list[_Robot]:
         if team == HOME:
@@ -338,7 +355,9 @@ class SimWorld:
             if now >= self._restart_at - 1e-9:
                 self._restart_at = None
                 self.place_ball(0.0, 0.0)  # thesis restart: ball to the centre, robots stay
+                self._still_since = None
             return
+        self._watch_free_ball(now, x, y)
         r = self.config.ball.radius
         inside_mouth = abs(y) < f.goal_width / 2.0
         if inside_mouth and x - r > f.half_length:
@@ -350,6 +369,33 @@ class SimWorld:
         self._score[0 if team == HOME else 1] += 1
         self.goals.append({'team': team, 'time': now})
         self._restart_at = now + self.config.restart_delay
+
+    def _watch_free_ball(self, now: float, x: float, y: float) -> None:
+        c = self.config
+        if c.free_ball_after <= 0:
+            return
+        a = self._still_since
+        if a is None or math.hypot(x - a[1], y - a[2]) > c.free_ball_radius:
+            self._still_since = (now, x, y)
+            return
+        if now - a[0] < c.free_ball_after - 1e-9:
+            return
+        spot = self._free_ball_spot(x, y)
+        self.free_balls.append({'time': now, 'from': (x, y), 'to': spot})
+        self.place_ball(*spot)
+        self._still_since = (now, spot[0], spot[1])
+
+    def _free_ball_spot(self, x: float, y: float) -> tuple[float, float]:
+        """The spot of the ball's quarter, else the nearest spot no robot stands on."""
+        clear = self._robot_radius + self.config.ball.radius + 0.01
+        robots = [r.body.position for r in self.home + self.opponents]
+        spots = sorted(free_ball_spots(self.config.field),
+                       key=lambda s: (math.copysign(1.0, s[0]) != math.copysign(1.0, x or 1.0),
+                                      math.hypot(s[0] - x, s[1] - y)))
+        for s in spots:
+            if all(math.hypot(s[0] - p[0], s[1] - p[1]) >= clear for p in robots):
+                return s
+        return spots[0]
 
     # --- opponents ------------------------------------------------------------------------
     def _wheel_targets(self, r: _Robot, tx: float, ty: float, vmax: float,
