@@ -275,8 +275,21 @@ class LockstepMatch:
             self._sync_rf()
             advance(t)
             self.step_seconds += time.perf_counter() - ts
-            self._set_time(t, self._timer_clocks)
-            self._settle()
+            if self._timer_due_by(t):  # else nothing in the stack can happen in this slice
+                self._set_time(t, self._timer_clocks)
+                self._settle()
+
+    def _timer_due_by(self, t_ns: int) -> bool:
+        """Whether a sim-time timer is due by t_ns. A slice where none is can skip setting
+        the clocks and settling: only timers run within a frame, and each clock jump costs a
+        spin (the executor's own event for it)."""
+        for tm in self._timers:
+            if tm.is_canceled():
+                continue
+            until = tm.time_until_next_call()
+            if until is not None and tm.clock.now().nanoseconds + until <= t_ns:
+                return True
+        return False
 
     def _sync_rf(self) -> None:
         """Before sim time moves on, the simulator's receiver has read every byte the bridge
