@@ -80,7 +80,7 @@ def run_length_encode(labels: np.ndarray) -> Runs:
     """HxW colour ids (0 = background) -> the runs of every row."""
     h, w = labels.shape
     flat = labels.reshape(-1)
-    nz = np.flatnonzero(flat != 0)  # nonzero() of a bool array is many times faster
+    nz = (flat != 0).nonzero()[0]  # nonzero() of a bool array is many times faster
     if nz.size == 0:
         e = np.zeros(0, dtype=np.int64)
         return Runs(e, e, e, np.zeros(0, dtype=np.uint8), w)
@@ -92,7 +92,7 @@ def run_length_encode(labels: np.ndarray) -> Runs:
     np.not_equal(np.diff(nz), 1, out=brk[1:])
     brk[1:] |= col[1:] != col[:-1]
     brk[1:] |= rows[1:] != rows[:-1]
-    first = np.flatnonzero(brk)
+    first = brk.nonzero()[0]
     last = np.empty_like(first)
     last[:-1] = first[1:] - 1
     last[-1] = nz.size - 1
@@ -112,16 +112,16 @@ def neighbour_links(runs: Runs, connectivity: int = 8) -> tuple[np.ndarray, np.n
     ke = base + runs.end
     reach = 1 if connectivity == 8 else 0
     prev = (runs.row - 1) * stride + 1
-    lo = np.searchsorted(ke, prev + runs.start - reach, side='left')
-    hi = np.searchsorted(ks, prev + runs.end + reach, side='right')
+    lo = ke.searchsorted(prev + runs.start - reach, side='left')
+    hi = ks.searchsorted(prev + runs.end + reach, side='right')
     cnt = np.maximum(hi - lo, 0)
     total = int(cnt.sum())
     if total == 0:
         e = np.zeros(0, dtype=np.int64)
         return e, e
-    b = np.repeat(np.arange(n), cnt)
-    offs = np.repeat(np.cumsum(cnt) - cnt, cnt)
-    a = np.repeat(lo, cnt) + (np.arange(total) - offs)
+    b = np.arange(n).repeat(cnt)
+    offs = (cnt.cumsum() - cnt).repeat(cnt)
+    a = lo.repeat(cnt) + (np.arange(total) - offs)
     keep = runs.color[a] == runs.color[b]
     return a[keep], b[keep]
 
@@ -141,7 +141,7 @@ def join_runs(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         np.minimum.at(label, lb[differ], m)
         while True:  # pointer jumping: every run points at its tree's root
             nxt = label[label]
-            if np.array_equal(nxt, label):
+            if (nxt == label).all():
                 break
             label = nxt
 
@@ -153,7 +153,7 @@ def blob_stats(runs: Runs, object_id: np.ndarray) -> Blobs:
         return Blobs(np.zeros(0, dtype=np.uint8), z, z, z, runs, np.zeros(0, dtype=np.int64))
     # compact the ids: roots are the runs that are their own object id (Figure 3.10's trees)
     n = object_id.size
-    roots = np.flatnonzero(object_id == np.arange(n))
+    roots = (object_id == np.arange(n)).nonzero()[0]
     slot = np.empty(n, dtype=np.intp)
     slot[roots] = np.arange(roots.size)
     inv = slot[object_id]

@@ -177,7 +177,7 @@ class VisionPipeline:
         if not n_beyond.any():
             return None
         per_blob = np.bincount(blobs.run_blob, weights=n_beyond, minlength=len(blobs))
-        cand = np.flatnonzero((per_blob > 0) & (per_blob < blobs.area) & (blobs.color != _RED))
+        cand = ((per_blob > 0) & (per_blob < blobs.area) & (blobs.color != _RED)).nonzero()[0]
         if cand.size == 0:
             return None
         uv = np.stack([blobs.cx[cand], blobs.cy[cand]], axis=1)
@@ -185,7 +185,7 @@ class VisionPipeline:
         big = cand[blobs.area[cand] * pix_area > self.config.area_hi * _A_CENTRE]
         if big.size == 0:
             return None
-        r = np.flatnonzero(np.isin(blobs.run_blob, big))
+        r = np.isin(blobs.run_blob, big).nonzero()[0]
         length = runs.end[r] - runs.start[r] + 1
         first = runs.row[r] * self.camera.width + runs.start[r]
         px = np.repeat(first - (np.cumsum(length) - length), length) + np.arange(int(length.sum()))
@@ -208,7 +208,7 @@ class VisionPipeline:
         h, w = rgb.shape[:2]
         # 16 ring points and the centre (the last) of every blob, rounded to pixels, one take
         p = np.rint(uv[:, None, :] + ring_px[:, None, None] * _RING).astype(np.intp)
-        np.clip(p, 0, (w - 1, h - 1), out=p)
+        np.minimum(np.maximum(p, 0, out=p), (w - 1, h - 1), out=p)
         px = rgb.reshape(-1, 3).take(p[:, :, 1] * w + p[:, :, 0], axis=0)   # (N, 17, 3)
         v = np.maximum(np.maximum(px[:, :, 0], px[:, :, 1]), px[:, :, 2])    # not max(axis=)
         ring_v = median_axis1(v[:, :-1])
@@ -248,7 +248,7 @@ class VisionPipeline:
         inv = _inverse3([[p[i] - dark[i] for p in (blue, yellow, magenta)] for i in range(3)])
         if inv is None:  # the three colours are not independent: keep the binary centroids
             return uv
-        wt = unmix_weights(planes, np.array(inv)[np.searchsorted(_PATCH_IDS, colour)],
+        wt = unmix_weights(planes, np.array(inv)[_PATCH_IDS.searchsorted(colour)],
                            np.array(dark))
         if red.any():
             rv = planes[:, red]
@@ -263,8 +263,8 @@ class VisionPipeline:
         """Robot 0's two yellow front patches joined into one blob (blur, low resolution):
         split it by its second moments and fit the halves as the pair."""
         cfg = self.config
-        near = np.flatnonzero(is_yel & (r_front >= 1.3) & (r_front <= 2 * cfg.area_hi)
-                              & (np.hypot(xy[:, 0] - cx, xy[:, 1] - cy) <= cfg.window_m))
+        near = (is_yel & (r_front >= 1.3) & (r_front <= 2 * cfg.area_hi)
+                              & (np.hypot(xy[:, 0] - cx, xy[:, 1] - cy) <= cfg.window_m)).nonzero()[0]
         best = None
         for yi in near.tolist():
             p, q = split_pair(runs, int(kept[yi]), blobs.run_blob)
@@ -295,7 +295,7 @@ class VisionPipeline:
             if cut is not None:
                 labels.reshape(-1)[cut] = 0
                 runs, blobs = find_blobs(labels, cfg.connectivity)
-        kept = np.flatnonzero(blobs.area >= cfg.min_blob_area)
+        kept = (blobs.area >= cfg.min_blob_area).nonzero()[0]
         b = blobs.take(kept)
         errors: list[str] = []
 
@@ -305,7 +305,7 @@ class VisionPipeline:
         is_red = col == _RED
         z = np.where(is_red, BALL.centre_height, COVER.top_height)
         xy, pix_area = self._plane(uv, z)
-        finite = np.all(np.isfinite(xy), axis=1)
+        finite = np.isfinite(xy[:, 0]) & np.isfinite(xy[:, 1])
         pix_area = np.where(finite, pix_area, np.inf)
         area_m2 = b.area * pix_area
         px_per_m = 1.0 / np.sqrt(pix_area)
@@ -322,20 +322,20 @@ class VisionPipeline:
         front_like = (is_yel | is_mag) & (r_front >= lo) & (r_front <= hi)
         opp_like = is_yel & (r_opp >= cfg.opp_area_lo) & (r_opp <= hi)
         # centre and opponent patches must sit on a dark cover
-        cov_idx = np.flatnonzero(blue_like | opp_like)
+        cov_idx = (blue_like | opp_like).nonzero()[0]
         on_cover = np.zeros(len(b), dtype=bool)
         on_cover[cov_idx] = self._on_cover(rgb, uv[cov_idx], _RING_M * px_per_m[cov_idx])
         blue_like &= on_cover
         # a yellow blob near a blue patch is a front patch, else (lonely) an opponent's
         bxy = xy[blue_like]
         lonely = np.ones(len(b), dtype=bool)
-        yel_idx = np.flatnonzero(is_yel)
+        yel_idx = is_yel.nonzero()[0]
         if bxy.shape[0] and yel_idx.size:
             d = np.hypot(xy[yel_idx, 0, None] - bxy[None, :, 0], xy[yel_idx, 1, None] - bxy[None, :, 1])
             lonely[yel_idx] = d.min(axis=1) > cfg.lonely_m
         opp_like &= on_cover & lonely
-        opp_i = np.flatnonzero(opp_like)
-        comp = np.flatnonzero(front_like)
+        opp_i = opp_like.nonzero()[0]
+        comp = front_like.nonzero()[0]
         if opp_i.size and comp.size:
             d = np.hypot(xy[opp_i, 0, None] - xy[None, comp, 0], xy[opp_i, 1, None] - xy[None, comp, 1])
             d[opp_i[:, None] == comp[None, :]] = np.inf
@@ -344,7 +344,7 @@ class VisionPipeline:
         as_opp = opp_like
 
         # sub-pixel centres of everything that may be used, then onto each one's plane
-        sel = np.flatnonzero(ball_like | blue_like | front_like | opp_like)
+        sel = (ball_like | blue_like | front_like | opp_like).nonzero()[0]
         radius_m = np.where(is_red[sel], BALL.radius,
                             np.where(is_blue[sel] | as_opp[sel], COVER.centre_patch_diameter / 2,
                                      COVER.front_patch_diameter / 2))
@@ -355,7 +355,7 @@ class VisionPipeline:
             rxy[sel] = self._to_plane(ruv[sel], z[sel])
 
         # --- ball (3.2.3, 3.3.3): the red blob nearest the expected area; two is an error
-        ball_idx = np.flatnonzero(ball_like)
+        ball_idx = ball_like.nonzero()[0]
         ball = Ball()
         ball_px = None
         if ball_idx.size == 0:
@@ -368,8 +368,8 @@ class VisionPipeline:
             ball_px = (float(ruv[i, 0]), float(ruv[i, 1]))
 
         # --- home robots (3.3.2): each blue patch, then two front patches in its window
-        blue_idx = np.flatnonzero(blue_like)
-        front_idx = np.flatnonzero(front_like)
+        blue_idx = blue_like.nonzero()[0]
+        front_idx = front_like.nonzero()[0]
         fxy = rxy[front_idx]
         rl = rxy.tolist()  # Python floats for the scalar work below: same values, no numpy scalars
         candidates: dict[int, list] = {}
@@ -425,7 +425,7 @@ class VisionPipeline:
                 errors.append(ROBOT_LOST.format(rid))
 
         # --- opponents: lonely yellow blobs (3.3.2, 3.3.3); more than three is an error
-        opp_idx = [i for i in np.flatnonzero(opp_like).tolist() if i not in used_front]
+        opp_idx = [i for i in opp_like.nonzero()[0].tolist() if i not in used_front]
         if len(opp_idx) > NUM_OPPONENTS:
             errors.append(TOO_MANY_OPPONENTS)
             opp_idx.sort(key=lambda i: abs(math.log(r_opp[i])))

@@ -13,6 +13,7 @@ import numpy as np
 
 
 _OFFSETS: dict[int, np.ndarray] = {}
+_sum = np.add.reduce  # ndarray.sum() without its Python wrapper (the same reduction)
 
 
 def window_index(h: int, w: int, centres: np.ndarray, k: int
@@ -48,11 +49,11 @@ def estimate_colours(planes: np.ndarray, keys: np.ndarray, n_keys: int,
     """
     key = keys.reshape(-1)
     onehot = (_KEYS[:n_keys, None] == key).astype(np.float64)        # (K, M)
-    cnt = onehot.sum(axis=1)
+    cnt = _sum(onehot, axis=1)
     sums = onehot @ planes.T                                           # (K, 3)
-    mean_s = sums.sum(axis=1) / np.maximum(cnt, 1.0)
-    onehot *= planes.sum(axis=0) >= mean_s.take(key)                   # bright pixels only
-    means = (onehot @ planes.T) / np.maximum(onehot.sum(axis=1), 1.0)[:, None]
+    mean_s = _sum(sums, axis=1) / np.maximum(cnt, 1.0)
+    onehot *= _sum(planes, axis=0) >= mean_s.take(key)                   # bright pixels only
+    means = (onehot @ planes.T) / np.maximum(_sum(onehot, axis=1), 1.0)[:, None]
     return np.where((cnt >= 3)[:, None], means, np.asarray(fallback, dtype=np.float64))
 
 
@@ -90,14 +91,14 @@ def unmix_weights(planes: np.ndarray, rows: np.ndarray, dark: np.ndarray) -> np.
     windows planes (3, N, n, n) and dark (3,) or one per window (N, 3)."""
     r = rows[:, :, None, None]
     return (r[:, 0] * planes[0] + r[:, 1] * planes[1] + r[:, 2] * planes[2]
-            - (rows * dark).sum(axis=1)[:, None, None])
+            - _sum(rows * dark, axis=1)[:, None, None])
 
 
 def blend_weights(planes: np.ndarray, colour: np.ndarray, background: np.ndarray) -> np.ndarray:
     """Fraction of colour in a blend with a per-window background (N, 3), for windows
     planes (3, N, n, n): (N, n, n)."""
     d = np.asarray(colour, dtype=np.float64) - background   # (N, 3)
-    den = np.maximum((d * d).sum(axis=1), 1.0)
+    den = np.maximum(_sum(d * d, axis=1), 1.0)
     return unmix_weights(planes, d / den[:, None], background)
 
 
@@ -113,4 +114,7 @@ def ring_median(planes: np.ndarray) -> np.ndarray:
 def median_axis1(a: np.ndarray) -> np.ndarray:
     """np.median(a, axis=1), the same values, without np.median's per-call overhead."""
     n = a.shape[1]
-    return np.sort(a, axis=1)[:, (n - 1) // 2:n // 2 + 1].mean(axis=1)
+    s = a.copy()
+    s.sort(axis=1)
+    mid = s[:, (n - 1) // 2:n // 2 + 1]
+    return _sum(mid, axis=1) / mid.shape[1]
