@@ -29,8 +29,8 @@ def window_index(h: int, w: int, centres: np.ndarray, k: int
     c = np.rint(centres).astype(np.intp)
     x = c[:, 0:1] + off            # (N, n)
     y = c[:, 1:2] + off
-    lo, hi = c.min(axis=0), c.max(axis=0)
-    if lo[0] >= k and lo[1] >= k and hi[0] < w - k and hi[1] < h - k:
+    (lo_x, lo_y), (hi_x, hi_y) = np.minimum.reduce(c).tolist(), np.maximum.reduce(c).tolist()
+    if lo_x >= k and lo_y >= k and hi_x < w - k and hi_y < h - k:
         return (y * w)[:, :, None] + x[:, None, :], x, y, None
     inside = ((x >= 0) & (x < w))[:, None, :] & ((y >= 0) & (y < h))[:, :, None]
     flat = (np.clip(y, 0, h - 1) * w)[:, :, None] + np.clip(x, 0, w - 1)[:, None, :]
@@ -73,7 +73,11 @@ def weighted_centres(weights: np.ndarray, xs: np.ndarray, ys: np.ndarray,
     n_win, n = xs.shape
     xf, yf = xs.astype(np.float64), ys.astype(np.float64)
     # weight, weight * x, weight * y per pixel: each iteration's sums are one batched product
-    moments = np.stack([w, w * xf[:, None, :], w * yf[:, :, None]], axis=1).reshape(n_win, 3, n * n)
+    moments = np.empty((n_win, 3, n, n))
+    moments[:, 0] = w
+    np.multiply(w, xf[:, None, :], out=moments[:, 1])
+    np.multiply(w, yf[:, :, None], out=moments[:, 2])
+    moments = moments.reshape(n_win, 3, n * n)
     c = centres.astype(np.float64)
     r2 = (radius ** 2)[:, None, None]
     tot = np.zeros(n_win)
