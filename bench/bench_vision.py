@@ -122,9 +122,56 @@ def _poses(res) -> list[tuple[float, ...]]:
     return home + sorted(res.opponents) + ball
 
 
+def in_play(pipelines: dict, seeds=(1, 2, 3), frames: int = 1500) -> dict:
+    """Robot-frames lost by each pipeline in closed-loop play against chasers at 320x240 (the
+    last one's output drives the strategy): all, and those with the robot beyond 0.86 m
+    (a keeper in or at its goal, patches beyond the line)."""
+    from soccer_msgs_py.camera import CameraModel
+    from soccer_msgs_py.types import WorldSnapshot
+    from soccer_planner.automaton import Planner
+    from soccer_sim.render import Renderer
+    from soccer_sim.world import SimConfig, SimWorld
+    from soccer_strategy.strategy import Strategy
+    counts = {name: [0, 0] for name in pipelines}
+    robots = [0, 0]
+    cam = CameraModel.default(320, 240)
+    for seed in seeds:
+        w = SimWorld(SimConfig(seed=seed, opponent='chasers'))
+        ren = Renderer(cam, seed=seed)
+        pipes = {name: cls(cam) for name, cls in pipelines.items()}
+        planner, strategy, paths = Planner(), Strategy(), {}
+        for _ in range(frames):
+            w.step(0.04)
+            img = ren.render(w)
+            truth = w.ground_truth()
+            for name, pipe in pipes.items():
+                res = pipe.process(img)
+                for rid, t in enumerate(truth.home):
+                    p = res.home[rid]
+                    if t.active and not (p.active and math.hypot(p.x - t.x, p.y - t.y) < 0.02):
+                        counts[name][0] += 1
+                        counts[name][1] += abs(t.x) > 0.86
+            for t in truth.home:
+                robots[0] += t.active
+                robots[1] += t.active and abs(t.x) > 0.86
+            snap = WorldSnapshot(stamp=w.time, home=tuple(res.home), opponents=tuple(res.opponents),
+                                 ball=res.ball)
+            out = strategy.update(snap, paths, w.time)
+            for i, cmd in out.commands.items():
+                w.receive_frame(i, cmd.way, cmd.power)
+            paths = {}
+            for i, goal in out.goals.items():
+                if goal is not None and snap.home[i].active:
+                    plan = planner.plan(snap, i, goal)
+                    if plan.cells:
+                        paths[i] = list(plan.points)
+    return {'robots': robots, **counts}
+
+
 def against(rev: str, frames: int = 20, repeats: int = 5) -> list[dict]:
     """A/B in one process: the pipeline of revision rev and the current one, alternating on
-    the same frames (each sees the same load). Also how far their reports are apart."""
+    the same frames (each sees the same load). Also how far their reports are apart, and
+    how many robots each loses in closed-loop play (in_play)."""
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         old_cls = _pipeline_at(rev, tmp)
@@ -165,6 +212,18 @@ def against(rev: str, frames: int = 20, repeats: int = 5) -> list[dict]:
                     {'benchmark': 'vision', 'figure': f'A/B {res}: largest position change',
                      'value': apart * 1e3, 'unit': 'mm', 'reference': 1.0, 'ratio': apart * 1e3},
                 ]
+        play = in_play({rev: old_cls, 'now': VisionPipeline})
+        n_all, n_goal = play['robots']
+        for name in (rev, 'now'):
+            lost, lost_goal = play[name]
+            rows += [
+                {'benchmark': 'vision', 'figure': f'in play, robot-frames lost ({name})',
+                 'value': float(lost), 'unit': 'frames', 'reference': float(n_all),
+                 'ratio': lost / max(n_all, 1)},
+                {'benchmark': 'vision', 'figure': f'in play, beyond 0.86 m, lost ({name})',
+                 'value': float(lost_goal), 'unit': 'frames', 'reference': float(n_goal),
+                 'ratio': lost_goal / max(n_goal, 1)},
+            ]
     return rows
 
 
