@@ -146,8 +146,9 @@ class VisionPipeline:
         q = cam.pixel_to_plane(uv, COVER.top_height)
         with np.errstate(invalid='ignore'):
             floor_in = (np.abs(p[:, 0]) <= hl) & (np.abs(p[:, 1]) <= hw)
-            top_in = ((np.abs(q[:, 0]) <= hl) & (np.abs(q[:, 1]) <= hw)) | (
-                (np.abs(q[:, 0]) <= hl + FIELD.goal_depth) & (np.abs(q[:, 1]) <= FIELD.goal_width / 2))
+            in_goal = ((np.abs(q[:, 0]) <= hl + FIELD.goal_depth)
+                       & (np.abs(q[:, 1]) <= FIELD.goal_width / 2))
+            top_in = ((np.abs(q[:, 0]) <= hl) & (np.abs(q[:, 1]) <= hw)) | in_goal
         outside = ~(floor_in | top_in)
         beyond = top_in & ~floor_in
         return outside.reshape(cam.height, cam.width), beyond.reshape(cam.height, cam.width)
@@ -173,7 +174,8 @@ class VisionPipeline:
         e.g. through blur). None when there is none (the usual case: one check per run)."""
         w1 = self.camera.width + 1
         base = runs.row * w1
-        n_beyond = self._beyond_cum.take(base + runs.end + 1) - self._beyond_cum.take(base + runs.start)
+        cum = self._beyond_cum
+        n_beyond = cum.take(base + runs.end + 1) - cum.take(base + runs.start)
         if not n_beyond.any():
             return None
         per_blob = np.bincount(blobs.run_blob, weights=n_beyond, minlength=len(blobs))
@@ -243,7 +245,8 @@ class VisionPipeline:
         # patches: unmix against the cover, computed for every window (red ones overwritten)
         # (3x3 sizes: plain Python floats, not numpy calls)
         blue, yellow, magenta = est[_PATCH_IDS].tolist()
-        gain = (math.hypot(*blue) + math.hypot(*yellow) + math.hypot(*magenta)) / self._patch_fallback_norm
+        gain = ((math.hypot(*blue) + math.hypot(*yellow) + math.hypot(*magenta))
+                / self._patch_fallback_norm)
         dark = [c * gain for c in self._cover_rgb.tolist()]
         inv = _inverse3([[p[i] - dark[i] for p in (blue, yellow, magenta)] for i in range(3)])
         if inv is None:  # the three colours are not independent: keep the binary centroids
@@ -375,8 +378,8 @@ class VisionPipeline:
         candidates: dict[int, list] = {}
         # the front patches in each blue patch's window, for all blue patches at once
         bxy_r = rxy[blue_idx]
-        in_window = (np.hypot(fxy[None, :, 0] - bxy_r[:, 0, None], fxy[None, :, 1] - bxy_r[:, 1, None])
-                     <= cfg.window_m).tolist()
+        in_window = (np.hypot(fxy[None, :, 0] - bxy_r[:, 0, None],
+                              fxy[None, :, 1] - bxy_r[:, 1, None]) <= cfg.window_m).tolist()
         front_list = front_idx.tolist()
         for bi, inside in zip(blue_idx.tolist(), in_window):
             cx, cy = rl[bi]
