@@ -188,7 +188,8 @@ class Renderer:
 
     def _scene(self, templates: tuple) -> tuple:
         """The templates of a set of objects joined (cached: the set rarely changes):
-        outlines, height terms, point counts, and per layer the slices of its polygons."""
+        outlines, height terms, point counts, a buffer for the projected fixed-point
+        vertices, and per layer the views of its polygons in that buffer."""
         key = tuple(map(id, templates))
         got = self._scenes.get(key)
         if got is None:
@@ -199,8 +200,10 @@ class Renderer:
                 for layer, a, b in t[2]:
                     layers[layer].append((offset + a, offset + b))
                 offset += n
+            fixed = np.empty((sum(counts), 1, 2), dtype=np.int32)
+            views = [[fixed[a:b] for a, b in spans] for spans in layers]
             got = (np.concatenate([t[0] for t in templates]),
-                   np.concatenate([t[1] for t in templates]), counts, layers)
+                   np.concatenate([t[1] for t in templates]), counts, fixed, views)
             if len(self._scenes) > 64:
                 self._scenes.clear()
             self._scenes[key] = got
@@ -274,15 +277,15 @@ class Renderer:
         if objs:
             # Every outline point of every object, placed (complex: rotate and shift) and
             # projected in one go.
-            local, terms, counts, layers = self._scene(tuple(t for *_, t in objs))
-            place = np.repeat(np.array([complex(x, y) for x, y, _, _ in objs]), counts)
-            turn = np.repeat(np.exp(1j * np.array([th for _, _, th, _ in objs])), counts)
+            local, terms, counts, fixed, views = self._scene(tuple(t for *_, t in objs))
+            place = np.array([complex(x, y) for x, y, _, _ in objs]).repeat(counts)
+            turn = np.exp(1j * np.array([th for _, _, th, _ in objs])).repeat(counts)
             uv = self._pinhole.project_placed(place + turn * local, terms)
-            fixed = np.round(uv * (1 << SHIFT)).astype(np.int32).reshape(-1, 1, 2)
-            for name, spans in zip(self._layers, layers):
-                if spans:
-                    cv2.fillPoly(img, [fixed[a:b] for a, b in spans], self._paint[name],
-                                 cv2.LINE_AA, SHIFT)
+            # vertices in 1/16 px, written into the buffer the layers' polygon views look at
+            np.copyto(fixed.reshape(-1, 2), np.rint(uv * (1 << SHIFT)), casting='unsafe')
+            for name, polys in zip(self._layers, views):
+                if polys:
+                    cv2.fillPoly(img, polys, self._paint[name], cv2.LINE_AA, SHIFT)
         return self._finish(img)
 
     def _finish(self, img: np.ndarray) -> np.ndarray:
