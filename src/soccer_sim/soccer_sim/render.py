@@ -69,10 +69,15 @@ class _Pinhole:
         """The part of each point's camera coordinates that its height gives: (N, 3)."""
         return z[:, None] * self.r[2] - self.t @ self.r
 
-    def project_placed(self, xy: np.ndarray, terms: np.ndarray) -> np.ndarray:
-        """project() of points given as complex x + iy and their height_terms()."""
-        pc = xy.real[:, None] * self.r[0] + xy.imag[:, None] * self.r[1] + terms
-        return pc[:, :2] / pc[:, 2:3] * self.f + self.c
+    def project_placed(self, xy: np.ndarray, terms: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """project() of points given as complex x + iy and their height_terms() transposed
+        (3, N): the pixel columns and rows. Component by component, so every numpy loop
+        runs over the points (the same arithmetic as project())."""
+        x, y, r = xy.real, xy.imag, self.r
+        cx = x * r[0, 0] + y * r[1, 0] + terms[0]
+        cy = x * r[0, 1] + y * r[1, 1] + terms[1]
+        cz = x * r[0, 2] + y * r[1, 2] + terms[2]
+        return cx / cz * self.f[0] + self.c[0], cy / cz * self.f[1] + self.c[1]
 
 
 class Renderer:
@@ -203,7 +208,8 @@ class Renderer:
             fixed = np.empty((sum(counts), 1, 2), dtype=np.int32)
             views = [[fixed[a:b] for a, b in spans] for spans in layers]
             got = (np.concatenate([t[0] for t in templates]),
-                   np.concatenate([t[1] for t in templates]), counts, fixed, views)
+                   np.ascontiguousarray(np.concatenate([t[1] for t in templates]).T), counts,
+                   fixed, views)
             if len(self._scenes) > 64:
                 self._scenes.clear()
             self._scenes[key] = got
@@ -280,9 +286,10 @@ class Renderer:
             local, terms, counts, fixed, views = self._scene(tuple(t for *_, t in objs))
             place = np.array([complex(x, y) for x, y, _, _ in objs]).repeat(counts)
             turn = np.exp(1j * np.array([th for _, _, th, _ in objs])).repeat(counts)
-            uv = self._pinhole.project_placed(place + turn * local, terms)
+            u, v = self._pinhole.project_placed(place + turn * local, terms)
             # vertices in 1/16 px, written into the buffer the layers' polygon views look at
-            np.copyto(fixed.reshape(-1, 2), np.rint(uv * (1 << SHIFT)), casting='unsafe')
+            np.copyto(fixed[:, 0, 0], np.rint(u * (1 << SHIFT)), casting='unsafe')
+            np.copyto(fixed[:, 0, 1], np.rint(v * (1 << SHIFT)), casting='unsafe')
             for name, polys in zip(self._layers, views):
                 if polys:
                     cv2.fillPoly(img, polys, self._paint[name], cv2.LINE_AA, SHIFT)
