@@ -5,7 +5,8 @@ In:  /vision/home_robots, /vision/opponents, /vision/ball (SENSOR_SUB, assembled
 Out: /robot_N/path (RELIABLE; cell centres from the robot's cell to the goal cell, frame
      `field`, stamp of the image used; an empty path when there is none),
      /planner/potential (OccupancyGrid: one robot's potentials, see `potential_robot`),
-     /planner/status (DiagnosticArray: per robot the plan's status, path length, time).
+     /planner/status (DiagnosticArray: per robot the plan's status, path length, time);
+     these two only while someone listens (volatile, for people and recorders).
 Replans every robot that has a goal on every new image, and one robot on its new goal.
 Inputs are taken and outputs published serialized (soccer_msgs_py.cdr: the bytes rclpy would
 make from the same messages): a path's 30 PoseStamped objects cost more than its plan.

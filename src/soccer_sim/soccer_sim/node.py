@@ -1,8 +1,9 @@
 """`soccer-sim`: the simulator node. Replaces the overhead camera and the robots' radio.
 
-Publishes /clock, /camera/image_raw + /camera/camera_info (25 Hz of sim time, same stamp),
-/camera/pose (latched), /sim/ground_truth (with every image, its stamp) and /game/score;
-listens for the RF byte stream on a TCP port (`rf_port`, for pyserial `socket://` URLs).
+Publishes /clock (while someone listens), /camera/image_raw + /camera/camera_info (25 Hz of
+sim time, same stamp), /camera/pose (latched), /sim/ground_truth (with every image, its stamp)
+and /game/score, the per-frame ones serialized (soccer_msgs_py.cdr); listens for the RF byte
+stream on a TCP port (`rf_port`, for pyserial `socket://` URLs).
 
 Time: the simulator is the clock. Without `lockstep` a steady (wall) timer advances the
 world at `real_time_factor`; with `lockstep:=true` nothing moves until `step_frame()` is called

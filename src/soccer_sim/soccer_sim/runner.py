@@ -12,8 +12,8 @@ the same match as a fast one, just slower, and a seeded run repeats.
 
 The nodes' ROS clocks are set by the runner itself, to the simulator's time after each slice
 (what their TimeSource does on each /clock message), instead of through /clock: four /clock
-messages a frame taken by five nodes were a fifth of the runner's ROS overhead. The simulator
-still publishes /clock for recorders and other tools.
+messages a frame taken by four nodes were 16 of the 45 executor dispatches of a frame. The
+simulator still publishes /clock while a recorder or another tool listens.
 
 The summary dict has the keys of `soccer-match`'s summary (score, goals, duration, frames,
 dropped, compute_latency, record, ...) plus `profile`: wall time per node's callbacks.
@@ -27,6 +27,8 @@ from typing import Any, Callable
 
 from rclpy.clock import ClockType
 from rclpy.time import Time
+
+from soccer_msgs_py import topics
 
 from .match_config import (ROBOT_IDS, Disturbances, MatchConfig, free_domain, free_tcp_port,
                            node_parameters)
@@ -176,7 +178,7 @@ class LockstepMatch:
         if clock.clock_type != ClockType.ROS_TIME or not clock.ros_time_is_active:
             return  # not on sim time: nothing to drive
         for sub in list(node.subscriptions):
-            if sub.topic_name == '/clock':
+            if sub.topic_name == topics.CLOCK:
                 node.destroy_subscription(sub)
         sim = self.nodes.get('sim')
         if sim is not None:

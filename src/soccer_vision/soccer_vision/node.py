@@ -7,7 +7,8 @@ or the default camera of its size, is used). Every image gets all four outputs.
 Images and infos are taken serialized (`raw`): the pipeline reads the pixels straight from
 the received bytes (no message object, no copy), and an info is deserialized only when it
 differs from the last one in more than its stamp. The outputs go out serialized as well
-(soccer_msgs_py.cdr: the bytes rclpy would make from the same messages).
+(soccer_msgs_py.cdr: the bytes rclpy would make from the same messages). /vision/status and
+/vision/debug_image are built only while someone listens.
 """
 from __future__ import annotations
 
