@@ -225,3 +225,48 @@ def test_killed_node_stops_every_robot_within_150_ms_and_the_stack_recovers(ros_
         after = m.sim_world().home_poses()
         assert moving
         assert max(math.hypot(a.x - b.x, a.y - b.y) for a, b in zip(before, after)) > 0.05
+
+
+def test_bridge_ticks_on_its_own_grid_and_counts_match_the_messages(ros_context):
+    """The runner drives the nodes' clocks and skips slices with nothing due: the bridge's
+    25 ms timer must still fire once per period, in the first 10 ms slice at or after each
+    multiple of 25 ms (never twice, never late), and the frames the summary counts for the
+    planner and the bridge must be the paths and commands actually on the topics."""
+    from rclpy.node import Node
+    from soccer_msgs_py import topics
+    from soccer_msgs_py.qos import RELIABLE
+    from nav_msgs.msg import Path
+    from std_msgs.msg import UInt8MultiArray
+    with _stack(ros_context, opponent='chasers', seed=4) as m:
+        bridge = m.nodes['rf_bridge']
+        assert not [s for n in m.nodes.values() for s in n.subscriptions
+                    if s.topic_name == topics.CLOCK]  # the runner sets the clocks
+        ticks: list[int] = []
+        tm = bridge.timer
+        inner = tm.callback
+        tm.callback = lambda *a: (ticks.append(bridge.get_clock().now().nanoseconds), inner(*a))
+        seen = {'paths': 0, 'commands': 0}
+        probe = Node('test_counter', context=m.context)
+        for i in range(3):
+            probe.create_subscription(Path, topics.robot_path(i),
+                                      lambda d: seen.__setitem__('paths', seen['paths'] + 1),
+                                      RELIABLE, raw=True)
+            probe.create_subscription(UInt8MultiArray, topics.robot_command(i),
+                                      lambda d: seen.__setitem__('commands', seen['commands'] + 1),
+                                      RELIABLE, raw=True)
+        m.executor.add_node(probe)
+        m.spin_for(0.2)
+        paths0, cmds0 = m.frames_of('planner'), m.frames_of('rf_bridge')
+        t0 = m.sim_world().time_ns
+        for _ in range(50):
+            assert m.step()
+        t1 = m.sim_world().time_ns
+        slice_ns, period = 10_000_000, 25_000_000
+        expected = sorted({-(-k * period // slice_ns) * slice_ns   # ceil to the slice grid
+                           for k in range(t0 // period + 1, t1 // period + 1)})
+        assert ticks == expected
+        # each clock reads the simulator's time at the frame's end
+        assert all(n.get_clock().now().nanoseconds == t1 for k, n in m.nodes.items() if k != 'sim')
+        assert m.frames_of('planner') - paths0 == seen['paths'] > 0
+        assert m.frames_of('rf_bridge') - cmds0 == seen['commands'] == 150
+        probe.destroy_node()
