@@ -4,9 +4,10 @@ Why: building a Python message object field by field, and rclpy turning it into 
 costs more per frame than some of the algorithms (a 30-pose nav_msgs/Path: about 0.3 ms to
 build, 0.1 ms to serialize). rclpy publishers take `bytes` (published as they are) and
 subscriptions made with `raw=True` hand the callback `bytes`, so a node can skip the objects
-altogether. The bytes are the very ones rclpy would make, so every other subscriber (a
-recorder, foxglove, `ros2 topic echo`) still sees normal typed messages; tests/test_cdr.py
-checks both directions against `rclpy.serialization`.
+altogether. The bytes are the ones rclpy would make (but for alignment padding, which rclpy
+leaves uninitialised and this module zeroes), so every other subscriber (a recorder,
+foxglove, `ros2 topic echo`) still sees normal typed messages; tests/test_cdr.py checks both
+directions against `rclpy.serialization`.
 
 The format is XCDR1 ("plain CDR"), as ROS 2's Fast DDS and Cyclone DDS send it: a 4-byte
 encapsulation header (0x00 0x01 for little endian, 0x00 0x00 options), then the fields in
@@ -34,7 +35,6 @@ _U32 = struct.Struct('<I')
 _STAMP = struct.Struct('<iI')
 _D3 = struct.Struct('<3d')
 _D7 = struct.Struct('<7d')
-_IDENTITY = (0.0, 0.0, 0.0, 1.0)
 
 
 def ns_to_stamp(ns: int) -> Stamp:
@@ -225,13 +225,6 @@ class Reader:
 
     def pose(self) -> Pose7:
         return self.unpack('7d', 56, 8)
-
-    def poses(self, n: int) -> list[Pose7]:
-        """n contiguous geometry_msgs/Pose, as tuples of Python floats."""
-        if n == 0:
-            return []
-        flat = self.unpack(f'{7 * n}d', 56 * n, 8)
-        return [flat[i:i + 7] for i in range(0, 7 * n, 7)]
 
 
 def header_stamp(data: bytes) -> Stamp:
