@@ -168,6 +168,25 @@ def in_play(pipelines: dict, seeds=(1, 2, 3), frames: int = 1500) -> dict:
     return {'robots': robots, **counts}
 
 
+def _core_loop_ab(rev: str, old_cls, frames: int = 300, rounds: int = 3) -> list[dict]:
+    """Vision's ms per frame inside bench_stack.core_loop (physics, render, vision, strategy,
+    planner in turn), with the pipeline of rev and the current one swapped in, alternating."""
+    import bench_stack
+    import soccer_vision.pipeline as current
+    times: dict[str, list[float]] = {rev: [], 'now': []}
+    new_cls = current.VisionPipeline
+    try:
+        for _ in range(rounds):
+            for name, cls in ((rev, old_cls), ('now', new_cls)):
+                current.VisionPipeline = cls
+                times[name].append(bench_stack.core_loop(frames)['ms_per_frame']['vision'])
+    finally:
+        current.VisionPipeline = new_cls
+    o, n = statistics.median(times[rev]), statistics.median(times['now'])
+    return [{'benchmark': 'vision', 'figure': f'A/B in core_loop: vision ms now vs {rev}',
+             'value': n, 'unit': 'ms', 'reference': o, 'ratio': n / o}]
+
+
 def against(rev: str, frames: int = 20, repeats: int = 5) -> list[dict]:
     """A/B in one process: the pipeline of revision rev and the current one, alternating on
     the same frames (each sees the same load). Also how far their reports are apart, and
@@ -212,6 +231,7 @@ def against(rev: str, frames: int = 20, repeats: int = 5) -> list[dict]:
                     {'benchmark': 'vision', 'figure': f'A/B {res}: largest position change',
                      'value': apart * 1e3, 'unit': 'mm', 'reference': 1.0, 'ratio': apart * 1e3},
                 ]
+        rows += _core_loop_ab(rev, old_cls)
         play = in_play({rev: old_cls, 'now': VisionPipeline})
         n_all, n_goal = play['robots']
         for name in (rev, 'now'):
