@@ -161,6 +161,25 @@ def test_forward_goes_round_a_ball_it_is_in_front_of():
     assert req.kind == B.GO_TO and abs(req.target[1] - ball[1]) > 0.1  # beside, not through it
 
 
+def test_defend_heads_for_where_a_pushed_ball_will_be():
+    """A ball rolling toward our goal: Defend aims behind where the ball will be when the robot
+    gets there (distance at full speed, at most BALL_LEAD_MAX), not behind where it is now."""
+    wt = WorldTracker()
+    robot = (-0.5, -0.4, 0.0)
+    m = _running_ball(wt, robot, (0.1, 0.2), (-0.3, 0.0))
+    ball = m.ball.centre
+    t = min(C.BALL_LEAD_MAX, dist(m.robots[2].centre, ball) / C.ROBOT_SHOOT_SPEED)
+    lead = (ball[0] - 0.3 * t, ball[1])
+    assert C.BALL_LEAD_MAX > 0 and Ro.lead_ball(m.robots[2], m) == pytest.approx(lead, abs=1e-3)
+    req = Ro.role_defend(m.robots[2], m, {})
+    aim = Ro.take_score_aim(m)
+    expect = Ro.approach_point(m.robots[2], lead, Ro.behind_ball(lead, aim), aim)
+    assert req.kind == B.GO_TO and req.target == pytest.approx(expect, abs=2e-3)
+    # A ball at rest is approached where it lies.
+    still = model(home=[(-0.83, 0, 0), (0.0, -0.3, 0.0), robot], ball=ball)
+    assert Ro.lead_ball(still.robots[2], still) == ball
+
+
 def test_defend_drags_the_ball_upfield():
     ball = (-0.4, 0.1)
     aim = Ro.take_score_aim(model(ball=ball))
@@ -274,16 +293,38 @@ def test_take_enemy_target_clear_of_opponent_then_opponent_turn():
     assert Ro.role_take_enemy(m.robots[1], m, {}).kind == B.OPPONENT_TURN
 
 
+def test_wait_ball_covers_the_line_to_our_goal_when_the_ball_is_in_our_third():
+    """Near our goal N2 stands between the ball and our goal's centre (ours: the chasers push
+    the ball along that line), in front of the keeper, not upfield of the ball."""
+    home = [(-0.83, 0, 0), (-0.2, -0.3, 0), (0.0, 0.35, 0.0)]
+    ball = (C.WAIT_COVER_X - 0.2, 0.3)
+    m = model(home=home, ball=ball)
+    t = Ro.wait_ball_target(m.robots[2], ball)
+    goal = (FIELD.home_goal_x, 0.0)
+    # On the segment ball -> goal centre (cross product ~ 0), nearer the goal than the ball.
+    cross = (goal[0] - ball[0]) * (t[1] - ball[1]) - (goal[1] - ball[1]) * (t[0] - ball[0])
+    assert abs(cross) < 1e-9 and dist(t, goal) < dist(ball, goal)
+    assert dist(t, ball) == pytest.approx(C.WAIT_COVER_D)
+    # A ball deep in our half: the point stays clear of the keeper's line.
+    deep = (FIELD.home_goal_x + 0.12, 0.25)
+    t = Ro.wait_ball_target(m.robots[2], deep)
+    assert t[0] >= FIELD.home_goal_x + C.KEEPER_LINE + C.WAIT_COVER_KEEPER_GAP - 1e-9
+    # Upfield of WAIT_COVER_X the thesis's point h1 ahead of the ball holds.
+    up = (C.WAIT_COVER_X + 0.05, -0.1)
+    assert Ro.wait_ball_target(m.robots[2], up) == pytest.approx((up[0] + C.WAIT_H1, 0.35))
+
+
 def test_wait_ball_point_ahead_in_our_half_behind_in_theirs_and_stable():
-    m = model(home=[(-0.83, 0, 0), (-0.2, -0.3, 0), (0.0, 0.35, 0.0)], ball=(-0.4, -0.1))
-    t = Ro.wait_ball_target(m.robots[2], (-0.4, -0.1))
-    assert t == pytest.approx((-0.4 + C.WAIT_H1, 0.35))
+    bx = max(-0.4, C.WAIT_COVER_X + 0.01)   # upfield of the cover zone
+    m = model(home=[(-0.83, 0, 0), (-0.2, -0.3, 0), (0.0, 0.35, 0.0)], ball=(bx, -0.1))
+    t = Ro.wait_ball_target(m.robots[2], (bx, -0.1))
+    assert t == pytest.approx((bx + C.WAIT_H1, 0.35))
     t = Ro.wait_ball_target(m.robots[2], (0.5, -0.1))
     assert t == pytest.approx((0.5 - C.WAIT_H2, 0.35))
     mem: dict = {}
     r1 = Ro.role_wait_ball(m.robots[2], m, mem)
     first = mem['target']
-    m2 = model(home=[(-0.83, 0, 0), (-0.2, -0.3, 0), (0.0, 0.35, 0.0)], ball=(-0.35, -0.05))
+    m2 = model(home=[(-0.83, 0, 0), (-0.2, -0.3, 0), (0.0, 0.35, 0.0)], ball=(bx + 0.05, -0.05))
     Ro.role_wait_ball(m2.robots[2], m2, mem)
     assert mem['target'] == first                  # ball still in the safe area
     m3 = model(home=[(-0.83, 0, 0), (-0.2, -0.3, 0), (0.0, 0.35, 0.0)], ball=(0.3, -0.05))

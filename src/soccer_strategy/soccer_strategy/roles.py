@@ -88,6 +88,18 @@ def approach_point(robot: RobotState, ball: Point, behind: Point, toward: Point)
     return q
 
 
+def lead_ball(robot: RobotState, world: WorldModel) -> Point:
+    """Where a moving ball will be when the robot gets there (ours: going for where the ball
+    is now, a robot runs after a ball the chasers push, never in front of it). The time is
+    the robot's distance at full speed, at most BALL_LEAD_MAX; kept inside the field."""
+    ball = world.ball
+    if C.BALL_LEAD_MAX <= 0 or ball.line is None:
+        return ball.centre
+    t = min(C.BALL_LEAD_MAX, dist(robot.centre, ball.centre) / C.ROBOT_SHOOT_SPEED)
+    return clamp_inside((ball.centre[0] + ball.velocity[0] * t, ball.centre[1] + ball.velocity[1] * t),
+                        C.BALL_RADIUS)
+
+
 def is_behind(robot: RobotState, ball: Point, toward: Point) -> bool:
     """The robot is in the cone behind the ball (toward `toward`), near enough to act."""
     u = _unit((toward[0] - ball[0], toward[1] - ball[1]))
@@ -129,7 +141,16 @@ def ball_approaching(robot: RobotState, world: WorldModel) -> bool:
 
 def wait_ball_target(robot: RobotState, ball: Point) -> Point:
     """Robot Wait Ball (5.2.2.8): h1 ahead of the ball in our half, h2 behind it in theirs,
-    at the robot's own y; kept off the walls, the keep area and the ball."""
+    at the robot's own y; kept off the walls, the keep area and the ball. Ours: with the ball
+    deep in our half (x < WAIT_COVER_X), on the line from the ball to our goal's centre."""
+    if ball[0] < C.WAIT_COVER_X:
+        # Ours: there the second player covers the line from the ball to our goal (the
+        # chasers push along it) instead of waiting upfield for a clearance; in self-play
+        # this halved the goals conceded (docs/strategy.md).
+        u = _unit((HOME_GOAL[0] - ball[0], HOME_GOAL[1] - ball[1]))
+        t = (ball[0] + C.WAIT_COVER_D * u[0], ball[1] + C.WAIT_COVER_D * u[1])
+        t = (max(t[0], FIELD.home_goal_x + C.KEEPER_LINE + C.WAIT_COVER_KEEPER_GAP), t[1])
+        return clamp_inside(t, 0.06)
     if ball[0] < 0:
         tx = ball[0] + C.WAIT_H1
     else:
@@ -193,7 +214,8 @@ def role_forward(robot: RobotState, world: WorldModel, mem: Memory) -> B.Request
             return B.Request(B.DO_ANGLE, face=B.FACE_BALL)
         # Ours: get in line before shooting (arrive closer than the usual cell).
         return B.Request(B.GO_TO, target=behind, arrive=C.ARRIVE_DISTANCE / 4)
-    return B.Request(B.GO_TO, target=approach_point(robot, ball, behind, aim))
+    lead = lead_ball(robot, world)
+    return B.Request(B.GO_TO, target=approach_point(robot, lead, behind_ball(lead, aim), aim))
 
 
 def role_defend(robot: RobotState, world: WorldModel, mem: Memory) -> B.Request:
@@ -207,7 +229,8 @@ def role_defend(robot: RobotState, world: WorldModel, mem: Memory) -> B.Request:
             drag = clamp_inside((ball[0] + C.DRAG_AHEAD * u[0], ball[1] + C.DRAG_AHEAD * u[1]))
             return B.Request(B.GO_TO, target=drag, direct=True)
         return B.Request(B.DO_ANGLE, face=B.FACE_BALL)
-    return B.Request(B.GO_TO, target=approach_point(robot, ball, behind, aim))
+    lead = lead_ball(robot, world)
+    return B.Request(B.GO_TO, target=approach_point(robot, lead, behind_ball(lead, aim), aim))
 
 
 def keeper_clearance(robot: RobotState, world: WorldModel, kx: float) -> B.Request | None:
