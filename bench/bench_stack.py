@@ -66,12 +66,7 @@ def core_loop(frames: int, seed: int = 1, opponent: str = 'chasers', width: int 
         for i, cmd in out.commands.items():
             w.receive_frame(i, cmd.way, cmd.power)
         t4 = clock()
-        paths = {}
-        for i, goal in out.goals.items():
-            if goal is not None and snap.home[i].active:
-                pr = planner.plan(snap, i, goal)
-                if pr.cells:
-                    paths[i] = list(pr.points)
+        paths = planner.paths(snap, out.goals)
         t5 = clock()
         t['physics'] += t1 - t0
         t['render'] += t2 - t1

@@ -159,12 +159,7 @@ def in_play(pipelines: dict, seeds=(1, 2, 3), frames: int = 1500) -> dict:
             out = strategy.update(snap, paths, w.time)
             for i, cmd in out.commands.items():
                 w.receive_frame(i, cmd.way, cmd.power)
-            paths = {}
-            for i, goal in out.goals.items():
-                if goal is not None and snap.home[i].active:
-                    plan = planner.plan(snap, i, goal)
-                    if plan.cells:
-                        paths[i] = list(plan.points)
+            paths = planner.paths(snap, out.goals)
     return {'robots': robots, **counts}
 
 

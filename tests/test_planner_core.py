@@ -340,3 +340,13 @@ def test_at_goal_inside_an_obstacle_band(planner):
     assert r.cells == [rc] and r.status.startswith('at goal')
     assert 'goal on obstacle value 45' in r.status
     assert r.potential[rc[1], rc[0]] == 1
+
+
+def test_paths_plans_every_seen_robot_with_a_goal_and_nothing_else():
+    planner = Planner()
+    w = world((-0.4, 0.3), others=[(0.0, 0.0)])            # robot 1 seen, robot 2 not
+    assert w.home[1].active and not w.home[2].active
+    goals = {0: (0.5, -0.2), 1: None, 2: (0.3, 0.3)}
+    out = planner.paths(w, goals)
+    assert set(out) == {0}
+    assert out[0] == list(planner.plan(w, 0, goals[0]).points)

@@ -101,12 +101,7 @@ def play(seed: int, opponent: str, duration: float, keeper_id: int = 0,
                 for i, cmd in in_flight.popleft().items():
                     w.receive_frame(i, cmd.way, cmd.power)
         # The planner answers this image's goals; the strategy sees the paths next image.
-        paths = {}
-        for i, goal in out.goals.items():
-            if goal is not None and world.home[i].active:
-                res = planner.plan(world, i, goal)
-                if res.cells:
-                    paths[i] = list(res.points)
+        paths = planner.paths(world, out.goals)
         if trace is not None:
             for i, rs in out.status.robots.items():
                 trace[(rs.role, rs.behaviour)] += 1

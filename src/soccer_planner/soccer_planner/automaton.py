@@ -14,7 +14,7 @@ ring 100, free cells it never reached 0 (as the thesis leaves them).
 from __future__ import annotations
 
 import math
-from typing import Callable, Sequence
+from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -109,6 +109,18 @@ class Planner:
         return self.stamper.grid_with(pts)[:, :self.grid.columns]
 
     # --- the plan ---------------------------------------------------------------------------
+    def paths(self, world: WorldSnapshot, goals: Mapping[int, tuple[float, float] | None]
+              ) -> dict[int, list[tuple[float, float]]]:
+        """The path (cell centres) to its goal of every seen robot that has one and can get
+        there: what the strategy reads next image (self-play, benchmarks)."""
+        out: dict[int, list[tuple[float, float]]] = {}
+        for i, goal in goals.items():
+            if goal is not None and 0 <= i < len(world.home) and world.home[i].active:
+                res = self.plan(world, i, goal)
+                if res.cells:
+                    out[i] = list(res.points)
+        return out
+
     def plan(self, world: WorldSnapshot, robot: int,
              goal: tuple[float, float] | None) -> PlanResult:
         g = self.grid
