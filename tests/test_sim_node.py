@@ -248,3 +248,43 @@ def test_advance_to_ns_slices_a_frame_and_publishes_frames_it_reaches(lockstep):
     assert [stamp_to_ns(m.header.stamp) for m in probe.got['truth']] == [40_000_000, 80_000_000, 120_000_000]
     clocks = [stamp_to_ns(m.clock) for m in probe.got['clock']]
     assert clocks == sorted(clocks) and clocks[-1] == 125_000_000
+
+
+def test_time_starts_only_once_the_image_has_its_readers(ros_context):
+    """start_image_subscribers: no simulated time passes (no frame is lost) until that many
+    readers of the image are matched; then it runs on the wall clock."""
+    from soccer_sim.node import SimNode
+    sim = SimNode(context=ros_context, parameter_overrides=[
+        Parameter('rf_port', value=0), Parameter('noise', value=0.0),
+        Parameter('opponent', value='idle'), Parameter('start_image_subscribers', value=1)])
+    ex = SingleThreadedExecutor(context=ros_context)
+    ex.add_node(sim)
+    try:
+        assert not spin_until(ex, lambda: sim.world.time_ns > 0, 0.6)
+        assert sim.frames == 0
+        probe = Probe(ros_context)
+        ex.add_node(probe.node)
+        assert spin_until(ex, lambda: len(probe.got['image']) >= 3, 20.0)
+        # The first image it published is the first the reader got: nothing went unread.
+        assert stamp_to_ns(probe.got['image'][0].header.stamp) == sim._frame_ns
+        ex.remove_node(probe.node)
+        probe.node.destroy_node()
+    finally:
+        ex.remove_node(sim)
+        sim.destroy_node()
+        ex.shutdown()
+
+
+def test_time_starts_anyway_after_start_timeout(ros_context):
+    from soccer_sim.node import SimNode
+    sim = SimNode(context=ros_context, parameter_overrides=[
+        Parameter('rf_port', value=0), Parameter('noise', value=0.0), Parameter('opponent', value='idle'),
+        Parameter('start_clock_subscribers', value=3), Parameter('start_timeout', value=0.3)])
+    ex = SingleThreadedExecutor(context=ros_context)
+    ex.add_node(sim)
+    try:
+        assert spin_until(ex, lambda: sim.world.time_ns > int(0.2e9), 10.0)
+    finally:
+        ex.remove_node(sim)
+        sim.destroy_node()
+        ex.shutdown()

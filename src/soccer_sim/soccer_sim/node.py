@@ -60,6 +60,12 @@ class SimNode(Node):
             'lockstep': declare(self, 'lockstep', False, 'move only when step_frame() is called'),
             'clock_period': declare(self, 'clock_period', 0.005, 'sim seconds between /clock messages'),
             'wall_period': declare(self, 'wall_period', 0.005, 'wall seconds between loop ticks'),
+            'start_image_subscribers': declare(self, 'start_image_subscribers', 0,
+                                               'time starts once this many readers of the image are matched'),
+            'start_clock_subscribers': declare(self, 'start_clock_subscribers', 0,
+                                               'time starts once this many readers of /clock are matched'),
+            'start_timeout': declare(self, 'start_timeout', 30.0,
+                                     'wall seconds to wait for those readers before starting anyway'),
             'rf_host': declare(self, 'rf_host', '127.0.0.1', 'address of the RF receiver socket'),
             'rf_port': declare(self, 'rf_port', DEFAULT_RF_PORT, 'TCP port of the RF receiver (0: any)'),
             'top_speed': declare(self, 'top_speed', d.top_speed, 'wheel speed at power 10 (m/s)'),
@@ -82,6 +88,8 @@ class SimNode(Node):
         self.params = p
         if p['width'] <= 0 or p['height'] <= 0:
             raise StartupError(f'image size must be positive, got {p["width"]}x{p["height"]}')
+        if p['start_image_subscribers'] < 0 or p['start_clock_subscribers'] < 0 or p['start_timeout'] < 0:
+            raise StartupError('start_image_subscribers, start_clock_subscribers and start_timeout must be >= 0')
         for k in ('camera_rate', 'real_time_factor', 'clock_period', 'wall_period', 'camera_height'):
             if not p[k] > 0:
                 raise StartupError(f'{k} must be positive, got {p[k]}')
@@ -131,6 +139,12 @@ class SimNode(Node):
         self.lockstep = bool(p['lockstep'])
         self._rtf = float(p['real_time_factor'])
         self._wall0: float | None = None   # set on the first tick (start-up is not lag)
+        # Wait for the stack's readers to be matched before time starts: a node on the graph
+        # is not yet matched to a publisher made after it, and frames sent before that are
+        # lost (a short match under-counted its first seconds).
+        self._start_need = (int(p['start_image_subscribers']), int(p['start_clock_subscribers']))
+        self._start_timeout = float(p['start_timeout'])
+        self._start_deadline: float | None = None
         self._sim0_ns = 0
         self._behind_warned = 0.0
         if not self.lockstep:
@@ -161,6 +175,8 @@ class SimNode(Node):
         """Wall-driven loop: catch sim time up with the wall clock times real_time_factor."""
         now = time.monotonic()
         if self._wall0 is None:
+            if not self._readers_matched(now):
+                return
             self._wall0, self._sim0_ns = now, self.world.time_ns
         target = self._sim0_ns + int((now - self._wall0) * self._rtf * 1e9)
         max_lag_ns = int(MAX_LAG_WALL_S * self._rtf * 1e9)
@@ -174,6 +190,20 @@ class SimNode(Node):
             self._wall0 = now
             self._sim0_ns = target
         self.advance_to_ns(target)
+
+    def _readers_matched(self, now: float) -> bool:
+        if self._start_deadline is None:
+            self._start_deadline = now + self._start_timeout
+        have = (self._pub_image.get_subscription_count(), self._pub_clock.get_subscription_count())
+        if all(h >= n for h, n in zip(have, self._start_need)):
+            return True
+        if now >= self._start_deadline:
+            self.get_logger().warning(
+                f'starting without all readers: image {have[0]}/{self._start_need[0]}, '
+                f'/clock {have[1]}/{self._start_need[1]} after {self._start_timeout:g} s')
+            self._start_need = (0, 0)
+            return True
+        return False
 
     def _advance_to(self, t_ns: int) -> None:
         """Steps the world to t_ns in clock periods, applying RF frames at their arrival time."""
