@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from soccer_sim.runner import LockstepMatch, RunConfig
+from soccer_sim.world import free_ball_spots
 
 pytestmark = pytest.mark.timeout(600)
 
@@ -165,11 +166,15 @@ def test_robot_goes_around_an_obstacle_to_its_goal(ros_context):
 def test_one_minute_against_idle_scores(ros_context):
     with _stack(ros_context, opponent='idle', seed=1, duration=60.0) as m:
         s = m.run()
+        w = m.sim_world()
     assert s['duration'] == pytest.approx(60.0, abs=0.05)
     assert s['score'][0] >= 1, s
     assert s['goals'][0]['team'] == 'home' and 0 < s['goals'][0]['time'] <= 60.0
     assert s['dropped']['unanswered'] == 0
     assert s['frames']['sim'] == 1500 and s['frames']['strategy'] >= 1490
+    # The referee's free balls, as the simulator counted them (idle opponents: none pin it).
+    assert len(s['free_balls']) == len(w.free_balls)
+    assert all(fb['to'] in [list(p) for p in free_ball_spots()] for fb in s['free_balls'])
 
 
 def _play_until_moving(m: LockstepMatch, max_frames: int = 125) -> None:

@@ -14,12 +14,13 @@ pytestmark = pytest.mark.timeout(600)
 
 
 def test_table_counts_goals_wins_draws_losses():
-    rs = [{'opponent': 'idle', 'score': [2, 0]}, {'opponent': 'idle', 'score': [1, 1]},
+    rs = [{'opponent': 'idle', 'score': [2, 0]},
+          {'opponent': 'idle', 'score': [1, 1], 'free_balls': [{'time': 12.0}, {'time': 40.0}]},
           {'opponent': 'chasers', 'score': [0, 3]}, {'opponent': 'chasers', 'score': [0, 0],
                                                      'error': 'RuntimeError: x'}]
     rows = {r['opponent']: r for r in table(rs, ['idle', 'chasers'])}
     assert rows['idle'] == {'opponent': 'idle', 'matches': 2, 'goals_for': 3, 'goals_against': 1,
-                            'wins': 1, 'draws': 1, 'losses': 0, 'errors': 0}
+                            'wins': 1, 'draws': 1, 'losses': 0, 'free_balls': 2, 'errors': 0}
     assert rows['chasers']['matches'] == 1 and rows['chasers']['losses'] == 1
     assert rows['chasers']['errors'] == 1
 

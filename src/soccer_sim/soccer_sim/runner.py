@@ -439,6 +439,10 @@ class LockstepMatch:
         return {
             'score': score,
             'goals': [{'team': g['team'], 'time': round(float(g['time']), 3)} for g in w.goals],
+            # The referee's free balls (a ball stuck 10 s; docs/sim.md): how much of the match
+            # was deadlock.
+            'free_balls': [{'time': round(float(f['time']), 3), 'from': [round(v, 3) for v in f['from']],
+                            'to': [round(v, 3) for v in f['to']]} for f in w.free_balls],
             'result': result_of(score),
             'duration': round(self.sim_time, 3),
             'requested_duration': self.cfg.duration,

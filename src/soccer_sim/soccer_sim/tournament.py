@@ -42,7 +42,7 @@ def _play(job: dict) -> dict:
 
 
 def table(results: list[dict], opponents: list[str]) -> list[dict]:
-    """One row per opponent policy: matches, goals for/against, wins, draws, losses."""
+    """One row per opponent policy: matches, goals for/against, wins, draws, losses, free balls."""
     rows = []
     for opp in opponents:
         rs = [r for r in results if r['opponent'] == opp and not r.get('error')]
@@ -52,16 +52,19 @@ def table(results: list[dict], opponents: list[str]) -> list[dict]:
                      'wins': sum(r['score'][0] > r['score'][1] for r in rs),
                      'draws': sum(r['score'][0] == r['score'][1] for r in rs),
                      'losses': sum(r['score'][0] < r['score'][1] for r in rs),
+                     'free_balls': sum(len(r.get('free_balls') or ()) for r in rs),
                      'errors': sum(1 for r in results if r['opponent'] == opp and r.get('error'))})
     return rows
 
 
 def format_table(rows: list[dict]) -> str:
-    head = f"{'opponent':<10} {'matches':>7} {'for':>5} {'against':>7} {'wins':>5} {'draws':>5} {'losses':>6}"
+    head = (f"{'opponent':<10} {'matches':>7} {'for':>5} {'against':>7} {'wins':>5} {'draws':>5} "
+            f"{'losses':>6} {'free balls':>10}")
     lines = [head, '-' * len(head)]
     for r in rows:
         lines.append(f"{r['opponent']:<10} {r['matches']:>7} {r['goals_for']:>5} "
-                     f"{r['goals_against']:>7} {r['wins']:>5} {r['draws']:>5} {r['losses']:>6}"
+                     f"{r['goals_against']:>7} {r['wins']:>5} {r['draws']:>5} {r['losses']:>6} "
+                     f"{r['free_balls']:>10}"
                      + (f"   ({r['errors']} failed)" if r['errors'] else ''))
     return '\n'.join(lines)
 
