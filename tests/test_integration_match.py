@@ -97,9 +97,12 @@ def test_match_plays_records_and_summarises(tmp_path, ros_domain):
     assert set(s['exit_codes'].values()) == {0}, s['exit_codes']
     f = s['frames']
     assert f['sim'] == 200                  # 25 Hz for 8 s of simulated time
-    # What the match's monitor saw: DDS discovery of a new process can take it a few
-    # seconds on a loaded machine, so these count from then on.
-    assert f['monitor_images'] > 0 and f['vision'] >= 25 and f['strategy'] >= 25
+    # The simulator held its time until vision, the monitor and the recorder read its image,
+    # so the match's first seconds are not lost to discovery (they were: 50 of 125 images
+    # answered in a 5 s match before the wait).
+    assert s['clock_wait_s'] is not None and s['clock_wait_s'] >= 0
+    assert f['monitor_images'] >= 0.9 * f['sim'] and f['vision'] >= 0.9 * f['sim']
+    assert f['strategy'] >= 0.9 * f['sim']
     assert s['dropped']['vision'] <= 0.1 * f['vision']
     assert f['planner'] > 0 and f['rf_bridge'] > 0
     assert s['compute_latency']['samples'] > 0
@@ -110,6 +113,7 @@ def test_match_plays_records_and_summarises(tmp_path, ros_domain):
                   '/strategy/status', '/robot_0/command', '/clock', '/game/score'):
         assert counts.get(topic, 0) > 0, f'{topic} not recorded: {sorted(counts)}'
     assert f['recorder'] == sum(counts.values())
+    assert counts['/camera/image_raw'] >= 0.9 * f['sim']     # the recorder's first images too
     assert 'score' in text and str(rec) in text  # the printed summary
 
 

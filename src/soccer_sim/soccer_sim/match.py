@@ -159,6 +159,7 @@ class Match:
         self.play_start: float | None = None
         self.cpu_start: dict[str, float | None] = {}
         self.startup_s: float | None = None
+        self.clock_start: float | None = None   # wall time at which simulated time first moved
 
     def say(self, text: str) -> None:
         print(f'{PROG}: {text}', file=self.out, flush=True)
@@ -299,6 +300,9 @@ class Match:
                 t = 0.0 if self.hw_start is None else now - self.hw_start
             else:
                 t = monitor.sim_time
+                if t > 0 and self.clock_start is None:
+                    # The simulator holds time until its readers are matched (docs/sim.md).
+                    self.clock_start = now
             self.played = t
             if t >= cfg.duration:
                 self.end_reason = 'duration reached'
@@ -311,7 +315,7 @@ class Match:
                 return 1
             if cfg.progress and now - last_progress >= (0.5 if tty else 10.0):
                 last_progress = now
-                t0 = self.play_start or wall0
+                t0 = self.clock_start or self.play_start or wall0
                 rtf = t / (now - t0) if now > t0 else None
                 line = progress_line(t, cfg.duration, monitor.goals.score, monitor.frames(), rtf)
                 print(('\r' + line + '   ') if tty else line, end='' if tty else '\n',
@@ -322,6 +326,9 @@ class Match:
                  domain: int, log_dir: Path, rf_port: int, own_cpu: float) -> dict:
         cfg = self.cfg
         sim_time = monitor.sim_time if not cfg.hardware else self.played
+        wait = (self.clock_start - self.play_start
+                if self.clock_start is not None and self.play_start is not None else 0.0)
+        played_wall = wall - wait
         frames = monitor.frames()
         if cfg.hardware:  # the images came from the capture node
             frames = {('capture' if k == 'sim' else k): v for k, v in frames.items()}
@@ -355,7 +362,11 @@ class Match:
             'monitor_cpu_seconds': round(own_cpu, 3),
             'wall_time': round(wall, 3),
             'startup_s': round(self.startup_s, 3) if self.startup_s is not None else None,
-            'real_time_factor': round(sim_time / wall, 3) if wall > 0 else None,
+            # Simulated seconds per wall second from the moment simulated time started (after
+            # the simulator's wait for its readers, `clock_wait_s`).
+            'real_time_factor': round(sim_time / played_wall, 3) if played_wall > 0 else None,
+            'clock_wait_s': (round(self.clock_start - self.play_start, 3)
+                             if self.clock_start is not None and self.play_start is not None else None),
             'record': str(Path(cfg.record).resolve()) if cfg.record else None,
             'end': self.end_reason,
             'failed': self.failed_child,

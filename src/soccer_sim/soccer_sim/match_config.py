@@ -92,9 +92,11 @@ def node_parameters(cfg: MatchConfig, rf_port: int) -> dict[str, dict[str, Any]]
            # /clock at 100 Hz: the finest timer of the stack is the bridge's 10 ms tick, and
            # every sim-time node takes every /clock message (200 Hz cost ~0.1 core each).
            'clock_period': CLOCK_PERIOD_S,
-           # Time starts when vision and the monitor read the image and the four sim-time
-           # nodes and the monitor read /clock (the recorder finds topics as they appear).
-           'start_image_subscribers': 2, 'start_clock_subscribers': 5}
+           # Time starts when vision, the monitor (and the recorder) read the image and the
+           # four sim-time nodes, the monitor (and the recorder) read /clock: the recorder
+           # subscribes as topics appear, so counting it alone could leave the monitor out.
+           'start_image_subscribers': 2 + bool(cfg.record),
+           'start_clock_subscribers': 5 + bool(cfg.record)}
     sim.update(cfg.disturbances.sim_parameters())
     port = cfg.serial_port if cfg.hardware else f'socket://127.0.0.1:{rf_port}'
     sim_time = not cfg.hardware
