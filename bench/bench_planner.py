@@ -22,7 +22,6 @@ many times faster the automaton is); for the scaling rows, ratio = time growth /
 from __future__ import annotations
 
 import argparse
-import platform
 import random
 import statistics
 import sys
@@ -171,12 +170,9 @@ def main() -> None:
     args = ap.parse_args()
     t0 = time.perf_counter()
     rows = run(args.quick)
-    print(f'# {platform.processor() or platform.machine()}, Python {platform.python_version()}, '
-          f'{time.perf_counter() - t0:.0f} s')
-    print(f"{'figure':48} {'value':>10} {'unit':4} {'reference':>10} {'ratio':>8}")
-    for r in rows:
-        print(f"{r['figure']:48} {r['value']:10.4g} {r['unit']:4} {r['reference']:10.4g} "
-              f"{r['ratio']:8.3g}")
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from run_all import print_rows
+    print_rows(rows, f'{time.perf_counter() - t0:.0f} s, quick={args.quick}')
 
 
 if __name__ == '__main__':

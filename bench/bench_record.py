@@ -249,10 +249,9 @@ def main() -> None:
     if args.role == 'sink':
         return sink()
     rows = run(args.quick, args.seconds, args.compression)
-    print(f'{"benchmark":<22} {"figure":<50} {"value":>9} {"unit":<14} {"reference":>9} {"ratio":>6}')
-    for row in rows:
-        print(f'{row["benchmark"]:<22} {row["figure"]:<50} {row["value"]!s:>9} {row["unit"]:<14} '
-              f'{row["reference"]!s:>9} {row["ratio"]!s:>6}')
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from run_all import print_rows
+    print_rows(rows, f'quick={args.quick}')
     d = LAST_DETAILS
     print(f'dropped per topic: {d["dropped"] or "none"}')
     print(f'published messages: {d["published"]} ({d["images"]} images, '

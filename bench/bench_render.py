@@ -150,10 +150,9 @@ def run(quick: bool = False) -> list[dict]:
 def main() -> None:
     quick = '--quick' in sys.argv
     rows = against(sys.argv[sys.argv.index('--against') + 1]) if '--against' in sys.argv else run(quick)
-    print(f'{"benchmark":10} {"figure":44} {"value":>10} {"unit":9} {"reference":>10} {"ratio":>8}')
-    for r in rows:
-        print(f'{r["benchmark"]:10} {r["figure"]:44} {r["value"]:10.4f} {r["unit"]:9} '
-              f'{r["reference"]:10.4f} {r["ratio"]:8.4f}')
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from run_all import print_rows
+    print_rows(rows, f'quick={quick}')
 
 
 if __name__ == '__main__':

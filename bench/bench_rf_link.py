@@ -28,6 +28,7 @@ import os
 import random
 import sys
 import time
+from pathlib import Path
 from typing import Callable
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -226,10 +227,9 @@ def main() -> None:
               f'{1000 * s["gap"]:7.1f}ms {1000 * s["gap_rx"]:6.1f}ms {1000 * s["age50"]:6.1f}ms '
               f'{1000 * s["age95"]:6.1f}ms {100 * s["superseded"]:9.1f}%')
     print()
-    print(f'{"benchmark":<38} {"figure":<46} {"value":>9} {"reference":>9} {"ratio":>7}')
-    for r in rows:
-        print(f'{r["benchmark"]:<38} {r["figure"]:<46} {r["value"]:>7} {r["unit"]:<2}'
-              f'{r["reference"]:>8} {r["ratio"]:>7}')
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from run_all import print_rows
+    print_rows(rows, f'quick={a.quick}')
 
 
 if __name__ == '__main__':

@@ -23,6 +23,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -283,11 +284,9 @@ def main() -> None:
                     help='only an A/B of speed and results against the pipeline of git revision REV')
     args = ap.parse_args()
     rows = against(args.against) if args.against else run(args.quick)
-    width = max(len(r['figure']) for r in rows)
-    print(f'{"figure":{width}s} {"value":>10s} {"unit":>8s} {"reference":>10s} {"ratio":>7s}')
-    for r in rows:
-        print(f'{r["figure"]:{width}s} {r["value"]:10.4g} {r["unit"]:>8s} {r["reference"]:10.4g} '
-              f'{r["ratio"]:7.3g}')
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from run_all import print_rows
+    print_rows(rows, f'quick={args.quick}' + (f', against {args.against}' if args.against else ''))
 
 
 if __name__ == '__main__':

@@ -74,6 +74,12 @@ def machine() -> str:
     return f'{platform.node()}: {os.cpu_count()} cores {cpu}, Python {platform.python_version()}'
 
 
+def print_rows(rows: list[dict], note: str = '') -> None:
+    """One benchmark's rows as `run_all` prints them all (each bench_*.py's own `main`)."""
+    print(f'# {machine()}; {time.strftime("%Y-%m-%d %H:%M")}' + (f'; {note}' if note else ''))
+    print(format_table([{c: r.get(c) for c in COLUMNS} for r in rows]))
+
+
 def run_all(quick: bool = False, only: list[str] | None = None) -> list[dict]:
     rows: list[dict] = []
     for path in discover(only):
