@@ -39,6 +39,17 @@ def parse_diagnostics(msg: DiagnosticArray) -> dict[str, dict[str, str]]:
     return {s.name: {kv.key: kv.value for kv in s.values} for s in msg.status}
 
 
+def subscribe_outputs(node: Node) -> None:
+    """What both the monitor and the runner's observer take: ground truth, vision and strategy
+    outputs serialized (their stamps are all that is read), and the bridge's /rf/status, into
+    the node's `_on_truth`, `_on_vision`, `_on_strategy` and `_on_rf`."""
+    node.create_subscription(PoseArray, topics.SIM_GROUND_TRUTH, node._on_truth, ANY_SUB, raw=True)
+    node.create_subscription(PoseArray, topics.VISION_HOME, node._on_vision, ANY_SUB, raw=True)
+    node.create_subscription(DiagnosticArray, topics.STRATEGY_STATUS, node._on_strategy, ANY_SUB,
+                             raw=True)
+    node.create_subscription(DiagnosticArray, topics.RF_STATUS, node._on_rf, ANY_SUB)
+
+
 class MatchMonitor(Node):
     def __init__(self, robot_ids=(0, 1, 2), keep_stamps: int = 100_000, **kwargs) -> None:
         super().__init__('soccer_match_monitor', **kwargs)
@@ -63,13 +74,7 @@ class MatchMonitor(Node):
         self.create_subscription(Image, topics.CAMERA_IMAGE, self._on_image, SENSOR_SUB, raw=True)
         # Raw where a stamp or a count is all the monitor needs (no deserialising: the
         # monitor shares the machine with the nodes it measures).
-        self.create_subscription(PoseArray, topics.SIM_GROUND_TRUTH, self._on_truth, ANY_SUB,
-                                 raw=True)
-        self.create_subscription(PoseArray, topics.VISION_HOME, self._on_vision, ANY_SUB,
-                                 raw=True)
-        self.create_subscription(DiagnosticArray, topics.STRATEGY_STATUS, self._on_strategy,
-                                 ANY_SUB, raw=True)
-        self.create_subscription(DiagnosticArray, topics.RF_STATUS, self._on_rf, ANY_SUB)
+        subscribe_outputs(self)
         for n in robot_ids:
             self.create_subscription(Path, topics.robot_path(n), self._on_path, ANY_SUB,
                                      raw=True)

@@ -10,12 +10,9 @@ from __future__ import annotations
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import PoseArray
 from rclpy.node import Node
 
-from soccer_msgs_py import topics
-
-from .match_monitor import ANY_SUB, cdr_header_stamp_ns, parse_diagnostics
+from .match_monitor import cdr_header_stamp_ns, parse_diagnostics, subscribe_outputs
 from .match_stats import dropped
 
 
@@ -29,15 +26,7 @@ class StackObserver(Node):
         self._strategy_set: set[int] = set()
         self.rf_status: dict[str, dict[str, str]] = {}
         self.rf_history: list[dict[str, dict[str, str]]] = []
-        # Raw (serialized) where only the stamp or a count is needed: deserialising a path
-        # of 30 poses into Python objects costs more than the planner's plan.
-        self.create_subscription(PoseArray, topics.SIM_GROUND_TRUTH, self._on_truth, ANY_SUB,
-                                 raw=True)
-        self.create_subscription(PoseArray, topics.VISION_HOME, self._on_vision, ANY_SUB,
-                                 raw=True)
-        self.create_subscription(DiagnosticArray, topics.STRATEGY_STATUS, self._on_strategy,
-                                 ANY_SUB, raw=True)
-        self.create_subscription(DiagnosticArray, topics.RF_STATUS, self._on_rf, ANY_SUB)
+        subscribe_outputs(self)
 
     def _on_truth(self, data: bytes) -> None:
         self.truth_stamps.append(cdr_header_stamp_ns(data))
