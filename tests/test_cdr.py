@@ -156,9 +156,8 @@ def test_path(case):
     poses = [rpose() for _ in range(n)]
     msg = Path(header=header_msg(s, f), poses=[PoseStamped(header=header_msg(s, f), pose=pose_msg(p))
                                                for p in poses])
-    typed = msg
-    ref = serialize_message(typed)
-    assert same(cdr.encode_path(s, f, poses), typed)
+    ref = serialize_message(msg)
+    assert same(cdr.encode_path(s, f, poses), msg)
     got = cdr.decode_path(ref)
     assert (got.stamp, got.frame_id) == (s, f) and bits(got.poses) == bits(poses)
     assert got.pose_stamps == [s] * n and got.pose_frames == [f] * n
@@ -167,9 +166,8 @@ def test_path(case):
     stamps, frames = [rstamp() for _ in poses], [rstr() for _ in poses]
     msg = Path(header=header_msg(s, f), poses=[PoseStamped(header=header_msg(a, b), pose=pose_msg(p))
                                                for a, b, p in zip(stamps, frames, poses)])
-    typed = msg
-    ref = serialize_message(typed)
-    assert same(cdr.encode_path(s, f, poses, stamps, frames), typed)
+    ref = serialize_message(msg)
+    assert same(cdr.encode_path(s, f, poses, stamps, frames), msg)
     got = cdr.decode_path(ref)
     assert got.pose_stamps == stamps and got.pose_frames == frames
     assert bits(got.poses) == bits(poses)
@@ -186,9 +184,8 @@ def test_image(case):
     big = int(RNG.integers(0, 2))
     msg = Image(header=header_msg(s, f), height=h, width=w, encoding=str(enc), is_bigendian=big,
                 step=step, data=data.tobytes())
-    typed = msg
-    ref = serialize_message(typed)
-    assert same(cdr.encode_image(s, f, h, w, str(enc), step, data, big), typed)
+    ref = serialize_message(msg)
+    assert same(cdr.encode_image(s, f, h, w, str(enc), step, data, big), msg)
     got = cdr.decode_image(ref)
     assert got[:7] == (s, f, h, w, enc, big, step) and bytes(got.data) == data.tobytes()
 
@@ -241,11 +238,10 @@ def test_camera_info(case):
                      d=list(d), k=list(k), r=list(r), p=list(p), binning_x=bx, binning_y=by,
                      roi=RegionOfInterest(x_offset=roi[0], y_offset=roi[1], height=roi[2],
                                           width=roi[3], do_rectify=roi[4]))
-    typed = msg
-    ref = serialize_message(typed)
+    ref = serialize_message(msg)
     info = cdr.CameraInfoFields(s, f, h, w, model, d, k, r, p, bx, by, roi)
     ours = cdr.encode_camera_info(info)
-    assert same(ours, typed)
+    assert same(ours, msg)
     assert bits(list(cdr.decode_camera_info(ref))) == bits(list(info))
     s2 = rstamp()
     msg.header.stamp = time_msg(s2)
@@ -263,9 +259,8 @@ def test_diagnostic_array(case):
                          hardware_id=st.hardware_id,
                          values=[KeyValue(key=k, value=v) for k, v in st.values])
         for st in status])
-    typed = msg
-    ref = serialize_message(typed)
-    assert same(cdr.encode_diagnostic_array(s, f, status), typed)
+    ref = serialize_message(msg)
+    assert same(cdr.encode_diagnostic_array(s, f, status), msg)
     assert cdr.decode_diagnostic_array(ref) == (s, f, status)
 
 
@@ -278,9 +273,8 @@ def test_uint8_multi_array(case):
     msg = UInt8MultiArray(layout=MultiArrayLayout(
         dim=[MultiArrayDimension(label=a, size=b, stride=c) for a, b, c in dims], data_offset=off),
         data=data)
-    typed = msg
-    ref = serialize_message(typed)
-    assert same(cdr.encode_uint8_multi_array(data, dims, off), typed)
+    ref = serialize_message(msg)
+    assert same(cdr.encode_uint8_multi_array(data, dims, off), msg)
     assert cdr.decode_uint8_multi_array(ref) == (dims, off, data)
 
 
@@ -295,14 +289,13 @@ def test_occupancy_grid(case):
     msg.info = MapMetaData(map_load_time=time_msg(t), resolution=res, width=w, height=h,
                            origin=pose_msg(origin))
     msg.data = cells.tolist()
-    typed = msg
-    ref = serialize_message(typed)
+    ref = serialize_message(msg)
     info = cdr.GridInfo(t, res, w, h, origin)
-    assert same(cdr.encode_occupancy_grid(s, f, info, cells), typed)
-    assert same(cdr.encode_occupancy_grid(s, f, info, cells.tolist()), typed)
+    assert same(cdr.encode_occupancy_grid(s, f, info, cells), msg)
+    assert same(cdr.encode_occupancy_grid(s, f, info, cells.tolist()), msg)
     # a 2-D array in any memory order goes row by row
     grid = cells.reshape(h, w)
-    assert same(cdr.encode_occupancy_grid(s, f, info, np.asfortranarray(grid)), typed)
+    assert same(cdr.encode_occupancy_grid(s, f, info, np.asfortranarray(grid)), msg)
     s2, f2, info2, cells2 = cdr.decode_occupancy_grid(ref)
     assert (s2, f2) == (s, f) and bits(list(info2)) == bits(list(info))
     assert np.array_equal(cells2, cells)

@@ -24,6 +24,21 @@ def _stamp_key(h) -> int:
     return convert.stamp_to_ns(h.stamp)
 
 
+# The vision outputs a test driver keeps, each by its image stamp.
+OUTPUTS = {'home': (PoseArray, topics.VISION_HOME), 'opp': (PoseArray, topics.VISION_OPPONENTS),
+           'ball': (PointStamped, topics.VISION_BALL), 'status': (DiagnosticArray, topics.VISION_STATUS),
+           'debug': (Image, topics.VISION_DEBUG_IMAGE)}
+
+
+def keep_by_stamp(node: Node, got: dict[str, dict[int, object]], *names: str) -> None:
+    """Subscribes `node` to the named outputs, keeping each message in got[name][stamp]."""
+    for name in names:
+        typ, topic = OUTPUTS[name]
+        got.setdefault(name, {})
+        node.create_subscription(typ, topic, lambda m, k=name: got[k].__setitem__(_stamp_key(m.header), m),
+                                 qos.SENSOR_SUB)
+
+
 def test_node_answers_every_image_with_all_outputs(ros_domain, ros_context):
     cam = make_camera(320, 240, DISTORTION)  # distortion travels in CameraInfo
     scene = random_scene(np.random.default_rng(3))
@@ -33,15 +48,8 @@ def test_node_answers_every_image_with_all_outputs(ros_domain, ros_context):
     ex = SingleThreadedExecutor(context=ros_context)
     ex.add_node(node)
     try:
-        got: dict[str, dict[int, object]] = {k: {} for k in ('home', 'opp', 'ball', 'status', 'debug')}
-        node.create_subscription(PoseArray, topics.VISION_HOME,
-                                 lambda m: got['home'].__setitem__(_stamp_key(m.header), m), qos.SENSOR_SUB)
-        node.create_subscription(PoseArray, topics.VISION_OPPONENTS,
-                                 lambda m: got['opp'].__setitem__(_stamp_key(m.header), m), qos.SENSOR_SUB)
-        node.create_subscription(PointStamped, topics.VISION_BALL,
-                                 lambda m: got['ball'].__setitem__(_stamp_key(m.header), m), qos.SENSOR_SUB)
-        node.create_subscription(DiagnosticArray, topics.VISION_STATUS,
-                                 lambda m: got['status'].__setitem__(_stamp_key(m.header), m), qos.SENSOR_SUB)
+        got: dict[str, dict[int, object]] = {'debug': {}}
+        keep_by_stamp(node, got, 'home', 'opp', 'ball', 'status')
         pub_img = node.create_publisher(Image, topics.CAMERA_IMAGE, qos.SENSOR_PUB)
         pub_info = node.create_publisher(CameraInfo, topics.CAMERA_INFO, qos.SENSOR_PUB)
         pub_pose = node.create_publisher(PoseStamped, topics.CAMERA_POSE, qos.LATCHED)
@@ -85,8 +93,7 @@ def test_node_answers_every_image_with_all_outputs(ros_domain, ros_context):
         assert float(keys['processing_ms']) > 0 and int(keys['home']) == 3
 
         # the debug image: only produced once someone listens, then with the image's stamp
-        node.create_subscription(Image, topics.VISION_DEBUG_IMAGE,
-                                 lambda m: got['debug'].__setitem__(_stamp_key(m.header), m), qos.SENSOR_SUB)
+        keep_by_stamp(node, got, 'debug')
         end = time.monotonic() + 60.0
         while not got['debug'] and time.monotonic() < end:
             send()
@@ -135,13 +142,8 @@ def _vision_in_process(ros_context):
     ex = SingleThreadedExecutor(context=ros_context)
     ex.add_node(vision)
     ex.add_node(drv)
-    got: dict[str, dict[int, object]] = {'home': {}, 'ball': {}, 'status': {}}
-    drv.create_subscription(PoseArray, topics.VISION_HOME,
-                            lambda m: got['home'].__setitem__(_stamp_key(m.header), m), qos.SENSOR_SUB)
-    drv.create_subscription(PointStamped, topics.VISION_BALL,
-                            lambda m: got['ball'].__setitem__(_stamp_key(m.header), m), qos.SENSOR_SUB)
-    drv.create_subscription(DiagnosticArray, topics.VISION_STATUS,
-                            lambda m: got['status'].__setitem__(_stamp_key(m.header), m), qos.SENSOR_SUB)
+    got: dict[str, dict[int, object]] = {}
+    keep_by_stamp(drv, got, 'home', 'ball', 'status')
     pubs = (drv.create_publisher(Image, topics.CAMERA_IMAGE, qos.SENSOR_PUB),
             drv.create_publisher(CameraInfo, topics.CAMERA_INFO, qos.SENSOR_PUB))
     return vision, drv, ex, got, pubs

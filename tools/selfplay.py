@@ -53,8 +53,7 @@ class RfLink:
         self.w = world
         # The bridge node's settings: its tick is one frame, a frame may go half a tick early.
         self.sched = LinkScheduler(max_age=BRIDGE_MAX_AGE_S, lead=rf.FRAME_TIME_S / 2.0)
-        self.tick_ns = int(round(rf.FRAME_TIME_S * 1e9))
-        self.frame_ns = self.tick_ns
+        self.frame_ns = int(round(rf.FRAME_TIME_S * 1e9))   # a frame on the wire, and a tick
         self.next_tick = 0
         self.landing: list[tuple[int, int, int, int]] = []   # (time_ns, robot, way, power)
 
@@ -74,7 +73,7 @@ class RfLink:
                 for sent in self.sched.poll(t_next / 1e9):
                     start_ns = int(round(sent.start * 1e9))
                     self.landing.append((start_ns + self.frame_ns, sent.robot, sent.way, sent.power))
-                self.next_tick += self.tick_ns
+                self.next_tick += self.frame_ns
             if t_next >= end:
                 break
 

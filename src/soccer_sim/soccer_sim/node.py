@@ -201,7 +201,6 @@ class SimNode(Node):
             self.get_logger().warning(
                 f'starting without all readers: image {have[0]}/{self._start_need[0]}, '
                 f'/clock {have[1]}/{self._start_need[1]} after {self._start_timeout:g} s')
-            self._start_need = (0, 0)
             return True
         return False
 

@@ -386,12 +386,12 @@ class SimWorld:
         self._still_since = (now, spot[0], spot[1])
 
     def _free_ball_spot(self, x: float, y: float) -> tuple[float, float]:
-        """The spot of the ball's quarter, else the nearest spot no robot stands on."""
+        """The spot of the ball's quarter, else the nearest one no robot stands on, those in
+        the ball's half first (a free ball does not change ends)."""
         clear = self._robot_radius + self.config.ball.radius + 0.01
         robots = [r.body.position for r in self.home + self.opponents]
         spots = sorted(free_ball_spots(self.config.field),
-                       key=lambda s: (math.copysign(1.0, s[0]) != math.copysign(1.0, x or 1.0),
-                                      math.hypot(s[0] - x, s[1] - y)))
+                       key=lambda s: ((s[0] > 0) != (x >= 0), math.hypot(s[0] - x, s[1] - y)))
         for s in spots:
             if all(math.hypot(s[0] - p[0], s[1] - p[1]) >= clear for p in robots):
                 return s
