@@ -45,23 +45,22 @@ def _cpu_seconds(pid: int) -> float:
 
 # --- roles run as child processes ---------------------------------------------------------
 def publisher(seconds: float) -> None:
+    import cv2
     import numpy as np
     import rclpy
+    from geometry_msgs.msg import PointStamped, PoseArray
     from rclpy.node import Node
     from rclpy.qos import QoSProfile, ReliabilityPolicy
-    from geometry_msgs.msg import PointStamped, PoseArray
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import CameraInfo, Image
     from std_msgs.msg import UInt8MultiArray
 
     from soccer_msgs_py.camera import CameraModel
-    from soccer_msgs_py.convert import (camera_to_info, command_to_msg, ns_to_stamp,
-                                        world_to_msgs)
+    from soccer_msgs_py.convert import camera_to_info, command_to_msg, ns_to_stamp, world_to_msgs
     from soccer_msgs_py.dds import use_project_profile
     from soccer_msgs_py.qos import RELIABLE, SENSOR_PUB
-    from soccer_msgs_py.recording.topdown import MatchState, TopDown
     from soccer_msgs_py.types import Ball, Command, RobotPose, WorldSnapshot
-    import cv2
+    from soccer_recording.topdown import MatchState, TopDown
 
     use_project_profile()
     rclpy.init()
@@ -94,7 +93,7 @@ def publisher(seconds: float) -> None:
     end = time.monotonic() + 60
     while time.monotonic() < end and not all(p.get_subscription_count() >= 2 for p in pubs.values()):
         time.sleep(0.05)
-    counts = {t: 0 for t in pubs}
+    counts = dict.fromkeys(pubs, 0)
     image_bytes = 0
     t0 = time.monotonic()
     k = 0
@@ -147,8 +146,9 @@ def sink() -> None:
     """The reference: subscribes raw to the same topics like the recorder, keeps nothing."""
     import rclpy
     from rclpy.node import Node
+
     from soccer_msgs_py.dds import use_project_profile
-    from soccer_msgs_py.recording.rosqos import message_class, subscription_qos
+    from soccer_recording.rosqos import message_class, subscription_qos
 
     use_project_profile()
     rclpy.init()
@@ -177,7 +177,7 @@ def sink() -> None:
 # --- the benchmark ------------------------------------------------------------------------
 def run(quick: bool = False, seconds: float | None = None, compression: str = 'zstd') -> list[dict]:
     from soccer_msgs_py.dds import use_project_profile
-    from soccer_msgs_py.recording.bagfile import BagReader
+    from soccer_recording.bagfile import BagReader
     seconds = seconds or (20.0 if quick else 600.0)
     env = use_project_profile(dict(os.environ))
     env['ROS_DOMAIN_ID'] = str(180 + os.getpid() % 20)

@@ -22,9 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-
 from soccer_msgs_py.camera import CameraModel
-from soccer_sim.render import Renderer
+from soccer_sim.renderer import Renderer
 from soccer_sim.world import SimConfig, SimWorld
 
 TARGET_MS = 1.5

@@ -28,8 +28,8 @@ import os
 import random
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, 'src', 'soccer_rf_bridge'))
@@ -63,8 +63,8 @@ class RoundRobin(LinkScheduler):
 def make_load(kind: str, rng: random.Random, duration: float, hold: float = 0.3):
     """[(time, robot, (way, power))] of every command message."""
     phase = rng.uniform(0.0, IMAGE_S)
-    cur = {r: (8, 5) for r in ROBOTS}
-    until = {r: 0.0 for r in ROBOTS}
+    cur = dict.fromkeys(ROBOTS, (8, 5))
+    until = dict.fromkeys(ROBOTS, 0.0)
     out = []
     t = phase
     while t < duration:

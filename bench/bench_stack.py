@@ -18,13 +18,12 @@
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 ROOT = Path(__file__).resolve().parent.parent
 FRAME = 0.04
@@ -36,7 +35,7 @@ def core_loop(frames: int, seed: int = 1, opponent: str = 'chasers', width: int 
     from soccer_msgs_py.camera import CameraModel
     from soccer_msgs_py.types import WorldSnapshot
     from soccer_planner.automaton import Planner
-    from soccer_sim.render import Renderer
+    from soccer_sim.renderer import Renderer
     from soccer_sim.world import SimConfig, SimWorld
     from soccer_strategy.strategy import Strategy
     from soccer_vision.pipeline import VisionPipeline
@@ -82,13 +81,13 @@ def core_loop(frames: int, seed: int = 1, opponent: str = 'chasers', width: int 
 
 def runner_loop(frames: int, seed: int = 1, opponent: str = 'chasers', width: int = 320,
                 height: int = 240, executor: str = 'events') -> dict:
-    from soccer_sim.runner import LockstepMatch, RunConfig
+    from soccer_bringup.lockstep import LockstepMatch, RunConfig
     cfg = RunConfig(duration=frames * FRAME, seed=seed, opponent=opponent, width=width,
                     height=height, executor=executor, log_level='warn')
     with LockstepMatch(cfg) as m:
         for _ in range(10):  # warm-up: first callbacks, discovery
             m.step()
-        m.timer.seconds = {k: 0.0 for k in m.timer.seconds}
+        m.timer.seconds = dict.fromkeys(m.timer.seconds, 0.0)
         m.step_seconds, m.frames_stepped, m.compute = 0.0, 0, []
         m.cpu0 = time.process_time()
         t0 = time.perf_counter()

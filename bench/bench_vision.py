@@ -8,7 +8,7 @@ sub-pixel centres, undistortion and height projection) against a plain OpenCV pi
 the same frames (the test renderer's, and the simulator's as a match sees them), timed
 interleaved frame by frame so both see the same machine load:
 cvtColor to HSV, inRange and connectedComponentsWithStats per colour, undistortPoints of
-the centroids. Accuracy: the test renderer's frames (tests/vision_render.py), scored against
+the centroids. Accuracy: the test renderer's frames (tests/support/vision_render.py), scored against
 its ground truth; the reference of an accuracy row is the issue's target.
 """
 from __future__ import annotations
@@ -29,11 +29,12 @@ import cv2
 import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(ROOT, 'tests'))
+sys.path.insert(0, os.path.join(ROOT, 'tests', 'support'))
 
-from soccer_vision.pipeline import VisionPipeline  # noqa: E402
 from vision_render import DISTURBANCES, VisionRenderer, make_camera, random_scene  # noqa: E402
 from vision_score import evaluate  # noqa: E402
+
+from soccer_vision.pipeline import VisionPipeline  # noqa: E402
 
 # HSV ranges (OpenCV hue 0..180) of the reference: red, blue, yellow, magenta.
 HSV_RANGES = [((0, 120, 60), (8, 255, 255)), ((105, 120, 60), (130, 255, 255)),
@@ -60,7 +61,7 @@ def opencv_reference(rgb: np.ndarray, k: np.ndarray, d: np.ndarray) -> list:
 def _sim_frames(size: tuple[int, int], frames: int) -> list[np.ndarray]:
     """The simulator's images (what the match's vision sees): seed 1, every 0.2 s of play."""
     from soccer_msgs_py.camera import CameraModel
-    from soccer_sim.render import Renderer
+    from soccer_sim.renderer import Renderer
     from soccer_sim.world import SimConfig, SimWorld
     w = SimWorld(SimConfig(seed=1, opponent='chasers'))
     ren = Renderer(CameraModel.default(*size), seed=1)
@@ -130,7 +131,7 @@ def in_play(pipelines: dict, seeds=(1, 2, 3), frames: int = 1500) -> dict:
     from soccer_msgs_py.camera import CameraModel
     from soccer_msgs_py.types import WorldSnapshot
     from soccer_planner.automaton import Planner
-    from soccer_sim.render import Renderer
+    from soccer_sim.renderer import Renderer
     from soccer_sim.world import SimConfig, SimWorld
     from soccer_strategy.strategy import Strategy
     counts = {name: [0, 0] for name in pipelines}
@@ -168,6 +169,7 @@ def _core_loop_ab(rev: str, old_cls, frames: int = 300, rounds: int = 3) -> list
     """Vision's ms per frame inside bench_stack.core_loop (physics, render, vision, strategy,
     planner in turn), with the pipeline of rev and the current one swapped in, alternating."""
     import bench_stack
+
     import soccer_vision.pipeline as current
     times: dict[str, list[float]] = {rev: [], 'now': []}
     new_cls = current.VisionPipeline

@@ -3,13 +3,10 @@ from __future__ import annotations
 
 import itertools
 import os
-import sys
 
 import pytest
 
-sys.path.insert(0, os.path.dirname(__file__))
-
-from soccer_msgs_py.dds import use_project_profile  # noqa: E402
+from soccer_msgs_py.dds import use_project_profile
 
 use_project_profile()
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')

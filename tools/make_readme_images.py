@@ -7,7 +7,7 @@ import pathlib
 import cv2
 
 from soccer_msgs_py.camera import CameraModel
-from soccer_sim.render import Renderer
+from soccer_sim.renderer import Renderer
 from soccer_sim.world import SimConfig, SimWorld
 from soccer_vision.debug import draw_debug
 from soccer_vision.pipeline import VisionPipeline

@@ -3,7 +3,7 @@
 <package format="3">
   <name>soccer_msgs_py</name>
   <version>0.1.0</version>
-  <description>Shared layer of the soccer stack: geometry, constants, domain types, message conversions, QoS, the RF protocol, recording tools.</description>
+  <description>Shared layer of the soccer stack: geometry, constants, domain types, message conversions, QoS, the RF protocol, the CDR codec, the node runner.</description>
   <maintainer email="maintainers@soccer-stack.org">Soccer stack maintainers</maintainer>
   <license>Apache-2.0</license>
 
@@ -16,8 +16,6 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-opencv</exec_depend>
-  <exec_depend>python3-zstandard</exec_depend>
-  <exec_depend>python3-lz4</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -15,14 +15,7 @@ setup(
     zip_safe=False,
     maintainer='Soccer stack maintainers',
     maintainer_email='maintainers@soccer-stack.org',
-    description='Shared layer of the soccer stack: geometry, constants, domain types, message conversions, QoS, the RF protocol, recording tools.',
+    description='Shared layer of the soccer stack: geometry, constants, domain types, message conversions, QoS, the RF protocol, the CDR codec, the node runner.',
     license='Apache-2.0',
     python_requires='>=3.10',
-    entry_points={
-        'console_scripts': [
-            'soccer-record = soccer_msgs_py.recording.record:main',
-            'soccer-replay = soccer_msgs_py.recording.replay:main',
-            'soccer-render = soccer_msgs_py.recording.render:main',
-        ],
-    },
 )

@@ -3,22 +3,21 @@
 <package format="3">
   <name>soccer_sim</name>
   <version>0.1.0</version>
-  <description>pymunk simulator replacing the camera and the radio; the one-command match.</description>
+  <description>pymunk simulator replacing the camera and the radio.</description>
   <maintainer email="maintainers@soccer-stack.org">Soccer stack maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>soccer_msgs_py</exec_depend>
-  <exec_depend>soccer_vision</exec_depend>
-  <exec_depend>soccer_planner</exec_depend>
-  <exec_depend>soccer_strategy</exec_depend>
-  <exec_depend>soccer_rf_bridge</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-opencv</exec_depend>
+  <exec_depend>python3-pymunk</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -14,14 +14,12 @@ setup(
     zip_safe=False,
     maintainer='Soccer stack maintainers',
     maintainer_email='maintainers@soccer-stack.org',
-    description='pymunk simulator replacing the camera and the radio; the one-command match.',
+    description='pymunk simulator replacing the camera and the radio.',
     license='Apache-2.0',
     python_requires='>=3.10',
     entry_points={
         'console_scripts': [
             'soccer-sim = soccer_sim.node:main',
-            'soccer-match = soccer_sim.match:main',
-            'soccer-tournament = soccer_sim.tournament:main',
         ],
     },
 )

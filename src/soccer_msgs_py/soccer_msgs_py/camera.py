@@ -55,12 +55,12 @@ class CameraModel:
     @classmethod
     def default(cls, width: int = DEFAULT_WIDTH, height: int = DEFAULT_HEIGHT_PX,
                 distortion: tuple[float, float, float, float, float] = (0.0,) * 5,
-                camera_height: float = DEFAULT_HEIGHT) -> 'CameraModel':
+                camera_height: float = DEFAULT_HEIGHT) -> CameraModel:
         f = width * DEFAULT_HEIGHT / DEFAULT_FLOOR_SPAN
         return cls(width, height, f, f, (width - 1) / 2.0, (height - 1) / 2.0,
                    tuple(float(d) for d in distortion), (0.0, 0.0, camera_height))
 
-    def with_pose(self, position, orientation) -> 'CameraModel':
+    def with_pose(self, position, orientation) -> CameraModel:
         return replace(self, position=tuple(map(float, position)),
                        orientation=tuple(map(float, orientation)))
 

@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 import math
-from typing import Iterable, Sequence
+from collections.abc import Iterable, Sequence
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, PointStamped, Pose, PoseArray, PoseStamped, Quaternion
@@ -10,11 +10,11 @@ from nav_msgs.msg import Path
 from sensor_msgs.msg import CameraInfo
 from std_msgs.msg import Header, UInt8MultiArray
 
-from . import cdr
 from .camera import CameraModel
 from .geometry import NUM_HOME_ROBOTS, quaternion_to_yaw, yaw_to_quaternion
 from .topics import CAMERA_FRAME, FIELD_FRAME
 from .types import NAN, Ball, Command, RobotPose, WorldSnapshot
+from .wire import cdr
 
 
 # --- time ------------------------------------------------------------------------------

@@ -8,9 +8,9 @@ returned once its last byte is in.
 from __future__ import annotations
 
 import json
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from importlib import resources
-from typing import Iterable, Iterator
 
 _TABLE = json.loads(resources.files(__package__).joinpath('data/rf_table.json').read_text())
 

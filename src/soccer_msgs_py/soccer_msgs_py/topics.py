@@ -1,5 +1,33 @@
-"""Topic names of INTERFACES.md; per-robot topics are built by the functions below."""
+"""Every name the stack spells: topics (INTERFACES.md), node names, default ports, robot ids.
+
+Per-robot topics are built by the functions below. Nothing else in the project writes these
+strings or numbers.
+"""
 from __future__ import annotations
+
+from enum import Enum
+
+from .geometry import NUM_HOME_ROBOTS
+
+
+class NodeName(str, Enum):
+    """Node names: also the keys of parameter files and of `soccer-match --params NAME=FILE`."""
+    SIM = 'soccer_sim'
+    VISION = 'soccer_vision'
+    PLANNER = 'soccer_planner'
+    STRATEGY = 'soccer_strategy'
+    RF_BRIDGE = 'soccer_rf_bridge'
+    RECORD = 'soccer_record'
+    REPLAY = 'soccer_replay'
+    CAMERA_CAPTURE = 'soccer_camera_capture'
+    MATCH_MONITOR = 'soccer_match_monitor'
+
+
+ROBOT_IDS: tuple[int, ...] = tuple(range(NUM_HOME_ROBOTS))
+
+RF_HOST = '127.0.0.1'      # where the simulator's radio receivers listen
+RF_PORT = 7424             # the blue (home) team's radio (INTERFACES.md, RF link)
+RF_PORT_OPPONENT = 7425    # the yellow team's radio (INTERFACES.md, Two teams)
 
 CAMERA_IMAGE = '/camera/image_raw'
 CAMERA_INFO = '/camera/camera_info'

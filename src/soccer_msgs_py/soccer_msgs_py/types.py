@@ -24,7 +24,7 @@ class RobotPose:
         return math.isfinite(self.x) and math.isfinite(self.y)
 
     @classmethod
-    def lost(cls) -> 'RobotPose':
+    def lost(cls) -> RobotPose:
         return cls()
 
 

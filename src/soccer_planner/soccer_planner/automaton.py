@@ -14,7 +14,7 @@ ring 100, free cells it never reached 0 (as the thesis leaves them).
 from __future__ import annotations
 
 import math
-from typing import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -22,8 +22,15 @@ from soccer_msgs_py.geometry import GRID, GridGeometry
 from soccer_msgs_py.types import WorldSnapshot
 
 from .descent import Descent
-from .obstacles import (THESIS_OBSTACLE_VALUES, WALL, Stamper, base_grid, default_band_widths,
-                        make_template, obstacle_points)
+from .obstacles import (
+    THESIS_OBSTACLE_VALUES,
+    WALL,
+    Stamper,
+    base_grid,
+    default_band_widths,
+    make_template,
+    obstacle_points,
+)
 from .wave import BitBoard, WaveResult, continue_wave, free_wave, spread
 
 Cell = tuple[int, int]

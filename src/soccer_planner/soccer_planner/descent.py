@@ -11,7 +11,7 @@ the goal in at most (robot's value - 1) steps: no loop is possible.
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 # Moore neighbourhood (thesis 4.2.1) as (di, dj); the order only settles exact ties of angle.
 MOORE: tuple[tuple[int, int], ...] = ((1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1),

@@ -8,7 +8,7 @@ Out: /robot_N/path (RELIABLE; cell centres from the robot's cell to the goal cel
      /planner/status (DiagnosticArray: per robot the plan's status, path length, time);
      these two only while someone listens (volatile, for people and recorders).
 Replans every robot that has a goal on every new image, and one robot on its new goal.
-Inputs are taken and outputs published serialized (soccer_msgs_py.cdr: the bytes rclpy would
+Inputs are taken and outputs published serialized (soccer_msgs_py.wire.cdr: the bytes rclpy would
 make from the same messages): a path's 30 PoseStamped objects cost more than its plan.
 """
 from __future__ import annotations
@@ -22,11 +22,12 @@ from geometry_msgs.msg import PointStamped, PoseArray
 from nav_msgs.msg import OccupancyGrid, Path
 from rclpy.node import Node
 
-from soccer_msgs_py import cdr, convert, qos, topics
+from soccer_msgs_py import convert, qos, topics
 from soccer_msgs_py.assembly import BALL, HOME, OPPONENTS, WorldAssembler
 from soccer_msgs_py.geometry import NUM_HOME_ROBOTS, FieldGeometry, GridGeometry
 from soccer_msgs_py.node_runner import StartupError, declare, run_node
 from soccer_msgs_py.types import WorldSnapshot
+from soccer_msgs_py.wire import cdr
 
 from .automaton import Planner, PlanResult
 from .obstacles import THESIS_OBSTACLE_VALUES, default_band_widths
@@ -63,7 +64,7 @@ class PlannerNode(Node):
         except ValueError as e:
             raise StartupError(str(e)) from e
         self.robots = robots
-        self.goals: dict[int, tuple[float, float] | None] = {r: None for r in robots}
+        self.goals: dict[int, tuple[float, float] | None] = dict.fromkeys(robots)
         self.world: WorldSnapshot | None = None
         self.world_ns = 0
         self.assembler = WorldAssembler()

@@ -11,7 +11,7 @@ value, so the bit-board wave (wave.py) can shift rows sideways without wrapping.
 from __future__ import annotations
 
 import math
-from typing import Iterable, Sequence
+from collections.abc import Iterable, Sequence
 
 import numpy as np
 

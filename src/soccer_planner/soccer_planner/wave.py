@@ -24,7 +24,7 @@ Cases the thesis leaves open (documented in docs/planner.md):
 """
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import select
 import threading
-from typing import Callable
+from collections.abc import Callable
 
 import serial
 

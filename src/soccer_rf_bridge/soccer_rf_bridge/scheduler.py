@@ -27,8 +27,8 @@ Two parts:
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import Iterable, Sequence
 
 from soccer_msgs_py import rf_protocol as rf
 

@@ -2,7 +2,7 @@
 
 Publishes /clock (while someone listens), /camera/image_raw + /camera/camera_info (25 Hz of
 sim time, same stamp), /camera/pose (latched), /sim/ground_truth (with every image, its stamp)
-and /game/score, the per-frame ones serialized (soccer_msgs_py.cdr); listens for the RF byte
+and /game/score, the per-frame ones serialized (soccer_msgs_py.wire.cdr); listens for the RF byte
 stream on a TCP port (`rf_port`, for pyserial `socket://` URLs).
 
 Time: the simulator is the clock. Without `lockstep` a steady (wall) timer advances the
@@ -20,20 +20,25 @@ from geometry_msgs.msg import PoseArray, PoseStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import UInt8MultiArray
 
-from rclpy.serialization import serialize_message
-
-from soccer_msgs_py import cdr, topics
+from soccer_msgs_py import topics
 from soccer_msgs_py.camera import DEFAULT_HEIGHT, DEFAULT_RATE_HZ, CameraModel
-from soccer_msgs_py.convert import (camera_pose_msg, camera_to_info, image_to_cdr, ns_to_stamp,
-                                    poses_to_cdr)
+from soccer_msgs_py.convert import (
+    camera_pose_msg,
+    camera_to_info,
+    image_to_cdr,
+    ns_to_stamp,
+    poses_to_cdr,
+)
 from soccer_msgs_py.node_runner import StartupError, declare, run_node
 from soccer_msgs_py.qos import LATCHED, SENSOR_PUB
+from soccer_msgs_py.wire import cdr
 
-from .render import Renderer
+from .renderer import Renderer
 from .rf_receiver import RfServer
 from .world import OPPONENT_POLICIES, SimConfig, SimWorld
 
@@ -129,7 +134,7 @@ class SimNode(Node):
         self._pub_score = self.create_publisher(UInt8MultiArray, topics.GAME_SCORE, LATCHED)
         self._pub_pose = self.create_publisher(PoseStamped, topics.CAMERA_POSE, LATCHED)
         self._pub_pose.publish(camera_pose_msg(self.camera, ns_to_stamp(0)))
-        # Every frame's topics go out serialized (soccer_msgs_py.cdr: the same bytes rclpy
+        # Every frame's topics go out serialized (soccer_msgs_py.wire.cdr: the same bytes rclpy
         # would make, without building message objects); CameraInfo is serialized once and
         # only its stamp changes.
         self._info_cdr = serialize_message(camera_to_info(self.camera, ns_to_stamp(0)))

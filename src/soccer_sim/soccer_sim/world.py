@@ -22,8 +22,17 @@ import numpy as np
 import pymunk
 
 from soccer_msgs_py import rf_protocol
-from soccer_msgs_py.geometry import (BALL, COVER, FIELD, NUM_HOME_ROBOTS, NUM_OPPONENTS,
-                                     BallGeometry, CoverGeometry, FieldGeometry, normalize_angle)
+from soccer_msgs_py.geometry import (
+    BALL,
+    COVER,
+    FIELD,
+    NUM_HOME_ROBOTS,
+    NUM_OPPONENTS,
+    BallGeometry,
+    CoverGeometry,
+    FieldGeometry,
+    normalize_angle,
+)
 from soccer_msgs_py.types import Ball, RobotPose, WorldSnapshot
 
 OPPONENT_POLICIES = ('idle', 'chasers')

@@ -9,8 +9,8 @@ commanded to); a stalled robot backs off for BACK_OFF_TIME (ours) before the nex
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 from soccer_msgs_py.geometry import normalize_angle
 from soccer_msgs_py.types import STOP, Command

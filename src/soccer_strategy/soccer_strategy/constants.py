@@ -2,7 +2,7 @@
 
 Where the thesis gives a number it is quoted; where it gives none (or only a figure that is
 missing from the text) the value is ours, marked "ours", and tuned in self-play
-(tools/selfplay.py). Distances the thesis gives in pixels are converted with its own scale:
+(`soccer-selfplay`). Distances the thesis gives in pixels are converted with its own scale:
 320 px span the 40 grid columns (thesis 4.2: 8 px cells), so 1 px = FIELD.length / 320.
 """
 from __future__ import annotations

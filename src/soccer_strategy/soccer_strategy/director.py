@@ -93,7 +93,7 @@ def decide(world: WorldModel, keeper_id: int = 0, previous: dict[int, str] | Non
     goal = None
     if region in (R.GOAL_HOME, R.GOAL_OPPONENT):
         goal = 'opponent' if region == R.GOAL_HOME else 'home'
-        return Decision(labels, {i: Ro.FORMATION for i in labels}, region, goal)
+        return Decision(labels, dict.fromkeys(labels, Ro.FORMATION), region, goal)
     if NK in by_label:
         roles[by_label[NK]] = Ro.KEEPER
     n1, n2 = by_label.get(N1), by_label.get(N2)

@@ -8,7 +8,7 @@ full), 9 forward right; so for 7 and 9 a smaller power turns sharper ("the other
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 from soccer_msgs_py.geometry import FIELD, normalize_angle
 from soccer_msgs_py.types import STOP, Command

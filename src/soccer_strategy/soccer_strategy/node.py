@@ -3,7 +3,7 @@
 In: /vision/home_robots, /vision/opponents, /vision/ball (assembled by stamp), /robot_N/path,
 /soccer/stop. Out, on every snapshot: /robot_N/goal, /robot_N/command, /strategy/status.
 The vision topics and paths are taken, and the outputs published, serialized
-(soccer_msgs_py.cdr: the same bytes rclpy would make, without message objects).
+(soccer_msgs_py.wire.cdr: the same bytes rclpy would make, without message objects).
 """
 from __future__ import annotations
 
@@ -15,12 +15,13 @@ from nav_msgs.msg import Path
 from rclpy.node import Node
 from std_msgs.msg import Bool, UInt8MultiArray
 
-from soccer_msgs_py import cdr, convert, topics
+from soccer_msgs_py import convert, topics
 from soccer_msgs_py.assembly import BALL, HOME, OPPONENTS, WorldAssembler
 from soccer_msgs_py.geometry import NUM_HOME_ROBOTS
 from soccer_msgs_py.node_runner import StartupError, declare, run_node
 from soccer_msgs_py.qos import LATCHED, RELIABLE, SENSOR_SUB
 from soccer_msgs_py.types import STOP, WorldSnapshot
+from soccer_msgs_py.wire import cdr
 
 from . import constants as C
 from .strategy import Status, Strategy

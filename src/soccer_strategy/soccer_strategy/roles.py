@@ -6,15 +6,24 @@ Each role is a function of (robot, world, memory) giving the behaviour Request f
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 from soccer_msgs_py.geometry import FIELD, normalize_angle
 
 from . import behaviours as B
 from . import constants as C
-from .world_model import (ENEMY_GOAL, HOME_GOAL, Line, Point, RobotState, WorldModel, angle_to,
-                          dist, intersection)
+from .world_model import (
+    ENEMY_GOAL,
+    HOME_GOAL,
+    Line,
+    Point,
+    RobotState,
+    WorldModel,
+    angle_to,
+    dist,
+    intersection,
+)
 
 FORWARD = 'Forward'
 DEFEND = 'Defend'

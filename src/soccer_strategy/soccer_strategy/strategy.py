@@ -10,8 +10,8 @@ lost or seen twice (NaN) make every seen robot Stop; a robot not seen gets no co
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Mapping, Sequence
 
 from soccer_msgs_py.geometry import FIELD, NUM_HOME_ROBOTS
 from soccer_msgs_py.types import STOP, Command, WorldSnapshot
@@ -94,7 +94,7 @@ class Strategy:
         decision = decide(model, self.keeper_id, self._labels)
         self._labels = decision.labels
         commands: dict[int, Command] = {}
-        goals: dict[int, tuple[float, float] | None] = {i: None for i in range(self.n)}
+        goals: dict[int, tuple[float, float] | None] = dict.fromkeys(range(self.n))
         for i in range(self.n):
             robot = model.robots[i] if i < len(model.robots) else None
             rs = RobotStatus()
@@ -126,7 +126,7 @@ class Strategy:
             status.robots[i] = RobotStatus(behaviour=B.STOP_B if i in active else '',
                                            active=i in active)
             self.behaviours[i].current = None
-        return StrategyOutput({i: STOP for i in active}, {i: None for i in range(self.n)}, status)
+        return StrategyOutput(dict.fromkeys(active, STOP), dict.fromkeys(range(self.n)), status)
 
     def _watch_goals(self, model: WorldModel, now: float) -> None:
         """Match score (5.3) and Wait (5.2.2.10): a ball entering a goal, or one that jumps

@@ -33,7 +33,7 @@ class Line:
     direction: Point  # unit vector
 
     @classmethod
-    def through(cls, p: Point, q: Point) -> 'Line':
+    def through(cls, p: Point, q: Point) -> Line:
         dx, dy = q[0] - p[0], q[1] - p[1]
         n = math.hypot(dx, dy)
         if n == 0.0:
@@ -42,7 +42,7 @@ class Line:
         return cls(a, b, a * p[0] + b * p[1], p, (dx / n, dy / n))
 
     @classmethod
-    def from_heading(cls, p: Point, heading: float) -> 'Line':
+    def from_heading(cls, p: Point, heading: float) -> Line:
         return cls.through(p, (p[0] + math.cos(heading), p[1] + math.sin(heading)))
 
     def distance(self, p: Point) -> float:

@@ -13,7 +13,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-
 _BIG = np.iinfo(np.int64).max
 
 
@@ -48,7 +47,7 @@ class Blobs:
     def __len__(self) -> int:
         return int(self.area.size)
 
-    def take(self, idx) -> 'Blobs':
+    def take(self, idx) -> Blobs:
         index = np.arange(len(self))[idx] if self._index is None else self._index[idx]
         return Blobs(self.color[idx], self.area[idx], self.cx[idx], self.cy[idx], self._runs,
                      self.run_blob, index)

@@ -19,16 +19,15 @@ import threading
 import time
 
 import numpy as np
-
 from geometry_msgs.msg import PoseStamped
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image
 
 from soccer_msgs_py import topics
-from soccer_msgs_py.convert import camera_pose_msg, camera_to_info, image_to_msg
-from soccer_msgs_py.qos import LATCHED, SENSOR_PUB
 from soccer_msgs_py.camera import DEFAULT_HEIGHT, DEFAULT_QUATERNION, DEFAULT_RATE_HZ, CameraModel
+from soccer_msgs_py.convert import camera_pose_msg, camera_to_info, image_to_msg
 from soccer_msgs_py.node_runner import StartupError, declare, run_node
+from soccer_msgs_py.qos import LATCHED, SENSOR_PUB
 
 
 def load_camera_info_yaml(path: str, width: int, height: int) -> CameraModel:

@@ -96,7 +96,7 @@ class VisionConfig:
             if len(self.references[n]) != 3 or not all(0 <= v <= 255 for v in self.references[n]):
                 raise ValueError(f'reference of {n} must be 3 values 0..255')
 
-    def with_(self, **kw) -> 'VisionConfig':
+    def with_(self, **kw) -> VisionConfig:
         return replace(self, **kw)
 
 

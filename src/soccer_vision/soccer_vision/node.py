@@ -7,7 +7,7 @@ or the default camera of its size, is used). Every image gets all four outputs.
 Images and infos are taken serialized (`raw`): the pipeline reads the pixels straight from
 the received bytes (no message object, no copy), and an info is deserialized only when it
 differs from the last one in more than its stamp. The outputs go out serialized as well
-(soccer_msgs_py.cdr: the bytes rclpy would make from the same messages). /vision/status and
+(soccer_msgs_py.wire.cdr: the bytes rclpy would make from the same messages). /vision/status and
 /vision/debug_image are built only while someone listens.
 """
 from __future__ import annotations
@@ -20,11 +20,12 @@ from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import CameraInfo, Image
 
-from soccer_msgs_py import cdr, convert, qos, topics
+from soccer_msgs_py import convert, qos, topics
 from soccer_msgs_py.camera import CameraModel
 from soccer_msgs_py.geometry import BALL, NUM_HOME_ROBOTS
 from soccer_msgs_py.node_runner import StartupError, declare, run_node
 from soccer_msgs_py.types import Ball, RobotPose
+from soccer_msgs_py.wire import cdr
 
 from .config import VisionConfig
 from .params import config_to_params, params_to_config

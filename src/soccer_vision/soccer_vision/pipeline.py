@@ -25,8 +25,15 @@ from .blobs import Blobs, Runs, find_blobs, split_pair
 from .classify import WORD_MASK, Classifier
 from .config import VisionConfig
 from .identify import fit_pose, order_left_right, robot_id
-from .refine import (blend_weights, estimate_colours, median_axis1, ring_median,
-                     unmix_weights, weighted_centres, window_index)
+from .refine import (
+    blend_weights,
+    estimate_colours,
+    median_axis1,
+    ring_median,
+    unmix_weights,
+    weighted_centres,
+    window_index,
+)
 
 # Errors reported in /vision/status (INTERFACES.md: ball lost, two balls, more than three
 # opponents, robot lost).

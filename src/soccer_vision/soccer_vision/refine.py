@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import numpy as np
 
-
 _OFFSETS: dict[int, np.ndarray] = {}
 _sum = np.add.reduce  # ndarray.sum() without its Python wrapper (the same reduction)
 

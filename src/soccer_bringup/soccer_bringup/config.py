@@ -1,0 +1,237 @@
+"""What `soccer-match` runs: the options, and each node's command line and parameters.
+
+One place for the parameter names of the other nodes as the match passes them, so that the
+multi-process match and the in-process runner give every node the same settings.
+"""
+from __future__ import annotations
+
+import os
+import random
+import socket
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from soccer_msgs_py.dds import use_project_profile
+
+from .supervisor import ChildSpec
+
+BIN = Path(sys.executable).parent
+DEFAULT_RF_PORT = 7424  # INTERFACES.md: the simulator's receiver, 127.0.0.1:7424
+ROBOT_IDS = (0, 1, 2)
+# How long the RF bridge repeats a command before it sends stop frames (its `max_age`). The
+# issue: a node that dies must leave every robot stopped within 150 ms. The bridge needs up
+# to 10 ms (its tick) to notice and 3 x 25 ms (three robots' stop frames at 2400 baud) to
+# stop all, so 150 - 10 - 75 = 65 ms; 60 ms still spans one late image at 25 Hz (40 ms).
+BRIDGE_MAX_AGE_S = 0.06
+CLOCK_PERIOD_S = 0.01
+
+
+@dataclass
+class Disturbances:
+    """Camera disturbances passed to the simulator's renderer (None = the simulator's default)."""
+    noise: float | None = None
+    gain: float | None = None
+    cast: tuple[float, float, float] | None = None
+    blur: float | None = None
+    distortion: float | None = None
+
+    def sim_parameters(self) -> dict[str, Any]:
+        p: dict[str, Any] = {}
+        if self.noise is not None:
+            p['noise'] = float(self.noise)
+        if self.gain is not None:
+            p['gain'] = float(self.gain)
+        if self.cast is not None:
+            p['colour_cast'] = [float(v) for v in self.cast]
+        if self.blur is not None:
+            p['blur'] = float(self.blur)
+        if self.distortion is not None:
+            p['distortion_k1'] = float(self.distortion)
+        return p
+
+
+@dataclass
+class MatchConfig:
+    duration: float = 60.0          # simulated seconds (wall seconds with --hardware)
+    seed: int = 1
+    opponent: str = 'chasers'
+    width: int = 320                # thesis 1.3: 320x240 at 25 Hz
+    height: int = 240
+    real_time_factor: float = 1.0
+    record: str | None = None
+    summary: str | None = None
+    domain: int | None = None
+    rf_port: int | None = None
+    disturbances: Disturbances = field(default_factory=Disturbances)
+    hardware: bool = False
+    camera_device: str = '0'
+    serial_port: str = '/dev/ttyUSB0'
+    params_files: dict[str, str] = field(default_factory=dict)  # node name -> YAML file
+    log_dir: str | None = None
+    progress: bool = True
+
+
+def ros_value(v: Any) -> str:
+    """A parameter value as `-p name:=value` wants it (YAML)."""
+    if isinstance(v, bool):
+        return 'true' if v else 'false'
+    if isinstance(v, (list, tuple)):
+        return '[' + ','.join(ros_value(x) for x in v) + ']'
+    if isinstance(v, float):
+        return repr(v)
+    return str(v)
+
+
+def node_parameters(cfg: MatchConfig, rf_port: int) -> dict[str, dict[str, Any]]:
+    """Each node's parameters for this match (node name -> {parameter: value})."""
+    sim = {'seed': int(cfg.seed), 'opponent': cfg.opponent, 'width': int(cfg.width),
+           'height': int(cfg.height), 'real_time_factor': float(cfg.real_time_factor),
+           'rf_port': int(rf_port),
+           # /clock at 100 Hz: the finest timer of the stack is the bridge's 10 ms tick, and
+           # every sim-time node takes every /clock message (200 Hz cost ~0.1 core each).
+           'clock_period': CLOCK_PERIOD_S,
+           # Time starts when vision, the monitor (and the recorder) read the image and the
+           # four sim-time nodes, the monitor (and the recorder) read /clock: the recorder
+           # subscribes as topics appear, so counting it alone could leave the monitor out.
+           'start_image_subscribers': 2 + bool(cfg.record),
+           'start_clock_subscribers': 5 + bool(cfg.record)}
+    sim.update(cfg.disturbances.sim_parameters())
+    port = cfg.serial_port if cfg.hardware else f'socket://127.0.0.1:{rf_port}'
+    sim_time = not cfg.hardware
+    params = {
+        'sim': sim,
+        'vision': {'use_sim_time': sim_time},
+        'planner': {'use_sim_time': sim_time},
+        'strategy': {'use_sim_time': sim_time},
+        'rf_bridge': {'use_sim_time': sim_time, 'port': port, 'max_age': BRIDGE_MAX_AGE_S},
+    }
+    if cfg.hardware:
+        del params['sim']
+        params['capture'] = {'device': cfg.camera_device, 'width': int(cfg.width),
+                             'height': int(cfg.height)}
+    return params
+
+
+SCRIPTS = {'sim': 'soccer-sim', 'vision': 'soccer-vision', 'planner': 'soccer-planner',
+           'strategy': 'soccer-strategy', 'rf_bridge': 'soccer-rf-bridge'}
+
+
+def node_argv(name: str, params: dict[str, Any], params_file: str | None = None) -> list[str]:
+    if name == 'capture':
+        cmd = [sys.executable, '-m', 'soccer_vision.capture']
+    else:
+        cmd = [str(BIN / SCRIPTS[name])]
+    cmd.append('--ros-args')
+    if params_file:
+        cmd += ['--params-file', params_file]
+    for k, v in params.items():
+        cmd += ['-p', f'{k}:={ros_value(v)}']
+    return cmd
+
+
+def recorder_argv(out_dir: str, use_sim_time: bool) -> list[str]:
+    cmd = [str(BIN / 'soccer-record'), '-o', out_dir]
+    if use_sim_time:
+        cmd += ['--ros-args', '-p', 'use_sim_time:=true']
+    return cmd
+
+
+CAMERA_SOURCES = ('sim', 'capture')
+
+
+def child_specs(cfg: MatchConfig, rf_port: int) -> list[ChildSpec]:
+    """The match's processes in start order: the recorder first, so it misses nothing; the
+    camera source (simulator or capture) last, once the others listen, so that no frame of
+    the match goes unanswered while a node is still starting."""
+    specs = []
+    if cfg.record:
+        specs.append(ChildSpec('recorder', recorder_argv(cfg.record, not cfg.hardware)))
+    params = node_parameters(cfg, rf_port)
+    for name in sorted(params, key=lambda n: n in CAMERA_SOURCES):
+        specs.append(ChildSpec(name, node_argv(name, params[name], cfg.params_files.get(name))))
+    return specs
+
+
+def match_env(domain: int) -> dict[str, str]:
+    env = use_project_profile(dict(os.environ))
+    env['ROS_DOMAIN_ID'] = str(domain)
+    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    env['PYTHONUNBUFFERED'] = '1'
+    return env
+
+
+# --- free resources ---------------------------------------------------------------------
+def _udp_free(port: int) -> bool:
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        s.bind(('', port))
+        return True
+    except OSError:
+        return False
+    finally:
+        s.close()
+
+
+def domain_in_use(domain: int) -> bool:
+    """True if a DDS participant of this domain lives on this machine.
+
+    RTPS (spec 9.6.1.1): the first participant of domain d takes unicast metatraffic port
+    7400 + 250 d + 10, the next ones +2 each; we look at the first few.
+    """
+    base = 7400 + 250 * domain + 10
+    return not all(_udp_free(base + 2 * p) for p in range(4))
+
+
+def free_domain(rng: random.Random | None = None, low: int = 1, high: int = 200) -> int:
+    """A domain id no participant on this machine uses (random start so parallel runs differ)."""
+    rng = rng or random.Random()
+    ids = list(range(low, high + 1))
+    rng.shuffle(ids)
+    for d in ids:
+        if not domain_in_use(d):
+            return d
+    raise RuntimeError('no free ROS domain id')
+
+
+def default_domain() -> int:
+    env = os.environ.get('ROS_DOMAIN_ID', '').strip()
+    if env:
+        return int(env)
+    return free_domain()
+
+
+def tcp_port_free(port: int) -> bool:
+    s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    try:
+        s.bind(('127.0.0.1', port))
+        return True
+    except OSError:
+        return False
+    finally:
+        s.close()
+
+
+def free_tcp_port() -> int:
+    s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    s.bind(('127.0.0.1', 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
+
+
+def choose_rf_port(requested: int | None) -> int:
+    if requested is not None:
+        return requested
+    return DEFAULT_RF_PORT if tcp_port_free(DEFAULT_RF_PORT) else free_tcp_port()
+
+
+def parse_resolution(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split('x'))
+    except ValueError:
+        raise ValueError(f'resolution must be WxH, e.g. 320x240, got {text!r}') from None
+    if w < 16 or h < 16:
+        raise ValueError(f'resolution too small: {text}')
+    return w, h

@@ -1,0 +1,591 @@
+"""The in-process lockstep runner: the real nodes in one process, on one executor.
+
+    from soccer_bringup.lockstep import RunConfig, run_match
+    summary = run_match(RunConfig(duration=60, seed=1, opponent='idle'))
+
+The simulator node runs with `lockstep:=true`: it only moves when `step_frame()` is called
+(40 ms of play: /clock, image, camera_info, ground truth, score). After each step the runner
+spins the executor until the stack has answered that image: the strategy's /strategy/status
+with the image's stamp (the stamp of what it acted on) has arrived, and the RF bridge has had
+its timer run on the new time; only then is the next frame simulated. So a slow machine plays
+the same match as a fast one, just slower, and a seeded run repeats.
+
+The nodes' ROS clocks are set by the runner itself, to the simulator's time after each slice
+(what their TimeSource does on each /clock message), instead of through /clock: four /clock
+messages a frame taken by four nodes were 16 of the 45 executor dispatches of a frame. The
+simulator still publishes /clock while a recorder or another tool listens.
+
+The summary dict has the keys of `soccer-match`'s summary (score, goals, duration, frames,
+dropped, compute_latency, record, ...) plus `profile`: wall time per node's callbacks.
+"""
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from rclpy.clock import ClockType
+from rclpy.time import Time
+
+from soccer_msgs_py import topics
+
+from .config import (
+    ROBOT_IDS,
+    Disturbances,
+    MatchConfig,
+    free_domain,
+    free_tcp_port,
+    node_parameters,
+)
+from .stats import latency_figures, result_of
+
+FRAME_S = 0.04  # thesis 1.3: 25 Hz camera
+RF_SYNC_TIMEOUT_S = 0.2  # wall seconds to wait for the bridge's bytes in the receiver
+
+
+@dataclass
+class RunConfig:
+    duration: float = 60.0           # simulated seconds
+    seed: int = 1
+    opponent: str = 'chasers'
+    width: int = 320
+    height: int = 240
+    disturbances: Disturbances = field(default_factory=Disturbances)
+    record: str | None = None        # rosbag2 directory, recorded in-process
+    domain: int | None = None        # None: a free one
+    frame_timeout: float = 10.0      # wall seconds the stack may take to answer one frame
+    # 'events' (rclpy's EventsExecutor: no wait set rebuilt per spin, ~3x less overhead here,
+    # and seeded runs repeat exactly) or 'single' (SingleThreadedExecutor).
+    executor: str = 'events'
+    # The frame's 40 ms is played in this many slices, the stack spun between them, so that
+    # the RF bridge's 10 ms timer runs at its own pace on sim time as it does in real time
+    # (its pacing and the stop of robots whose commands went stale are then not quantised
+    # to 40 ms). 1 = one slice per frame.
+    substeps: int = 4
+    extra_parameters: dict[str, dict[str, Any]] = field(default_factory=dict)
+    profile: bool = True             # put the per-node callback times in the summary
+    log_level: str = 'info'          # the nodes' log level when the runner makes the context
+
+
+class CallbackTimer:
+    """Wall time spent in each node's callbacks (wraps them; cheap: two perf_counter calls)."""
+
+    def __init__(self) -> None:
+        self.seconds: dict[str, float] = {}
+        self.calls: dict[str, int] = {}
+        self.total_calls = 0
+        self._wrapped: set[int] = set()
+
+    def wrap_node(self, label: str, node: Any) -> None:
+        """Wraps the node's callbacks not wrapped yet (call again for entities added later)."""
+        self.seconds.setdefault(label, 0.0)
+        self.calls.setdefault(label, 0)
+        for ent in list(node.subscriptions) + list(node.timers):
+            if id(ent) not in self._wrapped:
+                self._wrapped.add(id(ent))
+                ent.callback = self._wrap(label, ent.callback)
+
+    def _wrap(self, label: str, fn: Callable) -> Callable:
+        clock = time.perf_counter
+
+        def timed(*args: Any) -> Any:
+            t0 = clock()
+            try:
+                return fn(*args)
+            finally:
+                self.seconds[label] += clock() - t0
+                self.calls[label] += 1
+                self.total_calls += 1
+        return timed
+
+
+def fine_timer_slack() -> bool:
+    """Asks Linux for 1 ns of timer slack on this thread (PR_SET_TIMERSLACK); True if granted.
+
+    Why: the runner ends every settle with a spin_once that finds nothing to do, and the
+    executor's zero-timeout wait then sleeps out the default 50 us of slack: 70 us per empty
+    spin, 18 us with 1 ns (measured on the project's VM). Only timed waits of this thread
+    change; elsewhere a no-op.
+    """
+    try:
+        import ctypes
+        return ctypes.CDLL(None, use_errno=True).prctl(29, 1, 0, 0, 0) == 0  # PR_SET_TIMERSLACK
+    except (OSError, AttributeError):
+        return False
+
+
+def _parameters(values: dict[str, Any]) -> list:
+    from rclpy.parameter import Parameter
+    return [Parameter(k, value=v) for k, v in values.items()]
+
+
+class LockstepMatch:
+    """Builds the stack in one process. `step()` plays one frame; `close()` ends it."""
+
+    def __init__(self, cfg: RunConfig, context: Any = None) -> None:
+        import rclpy
+        from rclpy.context import Context
+
+        from soccer_msgs_py.dds import use_project_profile
+        use_project_profile()
+        self.cfg = cfg
+        self._own_context = context is None
+        if context is None:
+            context = Context()
+            self.domain = cfg.domain if cfg.domain is not None else free_domain()
+            rclpy.init(args=['--ros-args', '--log-level', cfg.log_level], context=context,
+                       domain_id=self.domain)
+        else:
+            self.domain = context.get_domain_id()
+        self.context = context
+        fine_timer_slack()   # the thread that will spin (see there)
+        self.rf_port = free_tcp_port()
+        mcfg = MatchConfig(duration=cfg.duration, seed=cfg.seed, opponent=cfg.opponent,
+                           width=cfg.width, height=cfg.height, disturbances=cfg.disturbances)
+        self.params = node_parameters(mcfg, self.rf_port)
+        self.params['sim']['lockstep'] = True
+        self.params['sim'].pop('real_time_factor', None)
+        # /clock once per slice is all the nodes need (fewer clock callbacks per frame).
+        self.params['sim']['clock_period'] = FRAME_S / max(1, cfg.substeps)
+        for name, extra in cfg.extra_parameters.items():
+            self.params.setdefault(name, {}).update(extra)
+        self.nodes: dict[str, Any] = {}
+        self.timer = CallbackTimer()
+        self.step_seconds = 0.0
+        self.frames_stepped = 0
+        self.unanswered = 0
+        self.compute: list[float] = []
+        self.recorder = None
+        self._rf_base = 0       # bytes the simulator's receiver had from bridges now gone
+        self._gone = {'planner': 0, 'rf_bridge': 0}   # counts of removed nodes (frames)
+        try:
+            self._build()
+        except BaseException:
+            self.close()
+            raise
+
+    # --- construction -------------------------------------------------------------------
+    def _make(self, name: str) -> Any:
+        ctor = _node_class(name)
+        node = ctor(context=self.context, parameter_overrides=_parameters(self.params[name]))
+        self.nodes[name] = node
+        if name != 'sim':
+            self._drive_clock(node)
+        self.executor.add_node(node)
+        # Always wrapped: the runner knows the stack is idle when a spin runs no callback.
+        self.timer.wrap_node(name, node)
+        self._entities_changed()
+        return node
+
+    def _drive_clock(self, node: Any) -> None:
+        """The runner sets this node's ROS clock (see the module's docstring): its /clock
+        subscription (its TimeSource's) goes, and its clock starts at the current sim time."""
+        clock = node.get_clock()
+        if clock.clock_type != ClockType.ROS_TIME or not clock.ros_time_is_active:
+            return  # not on sim time: nothing to drive
+        for sub in list(node.subscriptions):
+            if sub.topic_name == topics.CLOCK:
+                node.destroy_subscription(sub)
+        sim = self.nodes.get('sim')
+        if sim is not None:
+            clock.set_ros_time_override(Time(nanoseconds=sim.world.time_ns))
+
+    def _entities_changed(self) -> None:
+        """Caches what _settle and _set_time look at (rebuilt when a node comes or goes)."""
+        driven = [(name, node) for name, node in self.nodes.items()
+                  if name != 'sim' and node.get_clock().clock_type == ClockType.ROS_TIME
+                  and node.get_clock().ros_time_is_active]
+        self._clocks = [node.get_clock() for _, node in driven]
+        # Within a frame (the slices) only timers run, so only their nodes' clocks need the
+        # slice times; the others get the frame's time before its messages reach them.
+        self._timer_clocks = [node.get_clock() for _, node in driven if node.timers]
+        self._timers = self._sim_time_timers()
+
+    def _build(self) -> None:
+        from .observer import StackObserver
+        self.executor = _executor(self.cfg.executor, self.context)
+        self.observer = StackObserver(context=self.context, robot_ids=ROBOT_IDS)
+        self.executor.add_node(self.observer)
+        self.timer.wrap_node('observer', self.observer)
+        # The sim first: its RF receiver must listen before the bridge connects.
+        self.sim = self._make('sim')
+        for name in ('vision', 'planner', 'strategy', 'rf_bridge'):
+            self._make(name)
+        if self.cfg.record:
+            from soccer_recording.record import Recorder
+            self.recorder = Recorder(self.observer, self.cfg.record)
+        # Let discovery settle (one context: immediate, but the bridge must connect).
+        end = time.monotonic() + 5.0
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.01)
+            if self._bridge_connected():
+                break
+
+    def _bridge_connected(self) -> bool:
+        bridge = self.nodes.get('rf_bridge')
+        for attr in ('connected', 'is_connected'):
+            v = getattr(bridge, attr, None)
+            if v is not None:
+                return bool(v() if callable(v) else v)
+        return True
+
+    # --- play ------------------------------------------------------------------------------
+    @property
+    def sim_time(self) -> float:
+        return float(self.sim_world().time)
+
+    def sim_world(self) -> Any:
+        return self.sim.world
+
+    def step(self, wait: bool = True) -> bool:
+        """Simulates one frame and spins until the stack has answered it; False on timeout.
+
+        wait=False: only until the frame's own messages are out (a stack missing a node
+        would never answer).
+        """
+        n_truth = len(self.observer.truth_stamps)
+        self._play_slices()
+        t0 = time.perf_counter()
+        self._sync_rf()
+        self.sim.step_frame()
+        t1 = time.perf_counter()
+        self.step_seconds += t1 - t0
+        self.frames_stepped += 1
+        # The image's stamp, from the ground truth published with it.
+        obs = self.observer
+        self._set_time(self.sim_world().time_ns)
+        answered = self._spin_until(lambda: len(obs.truth_stamps) > n_truth)
+        if not wait:
+            self._settle()
+            return answered
+        if answered:
+            stamp_ns = obs.truth_stamps[-1]
+            answered = self._spin_until(lambda: obs.strategy_answered(stamp_ns))
+        if answered:
+            self.compute.append(time.perf_counter() - t1)
+        else:
+            self.unanswered += 1
+        # Everything else this frame caused (paths, commands into the bridge, its writes).
+        self._settle()
+        return answered
+
+    def _play_slices(self) -> None:
+        """All but the last slice of the next frame, the stack settled after each."""
+        n = max(1, self.cfg.substeps)
+        if n == 1:
+            return
+        advance = getattr(self.sim, 'advance_to_ns', None) or self.sim._advance_to
+        t0 = self.sim_world().time_ns
+        frame_ns = int(round(FRAME_S * 1e9))
+        for j in range(1, n):
+            t = t0 + frame_ns * j // n
+            ts = time.perf_counter()
+            self._sync_rf()
+            advance(t)
+            self.step_seconds += time.perf_counter() - ts
+            if self._timer_due_by(t):  # else nothing in the stack can happen in this slice
+                self._set_time(t, self._timer_clocks)
+                self._settle()
+
+    def _timer_due_by(self, t_ns: int) -> bool:
+        """Whether a sim-time timer is due by t_ns. A slice where none is can skip setting
+        the clocks and settling: only timers run within a frame, and each clock jump costs a
+        spin (the executor's own event for it)."""
+        for tm in self._timers:
+            if tm.is_canceled():
+                continue
+            until = tm.time_until_next_call()
+            if until is not None and tm.clock.now().nanoseconds + until <= t_ns:
+                return True
+        return False
+
+    def _sync_rf(self) -> None:
+        """Before sim time moves on, the simulator's receiver has read every byte the bridge
+        has handed to its socket, stamped with the current sim time as the advance would.
+
+        Loopback TCP can hand them over some microseconds after the write (later on a loaded
+        machine); read one step later, they would take effect later and change the match.
+        """
+        bridge, rf = self.nodes.get('rf_bridge'), getattr(self.sim, 'rf', None)
+        link = getattr(bridge, 'link', None)
+        if link is None or rf is None:
+            return
+        want = self._rf_base + link.bytes_written
+        end = None
+        while rf.bytes_total < want:
+            rf.poll(self.sim_world().time)
+            if rf.bytes_total >= want:
+                return
+            now = time.perf_counter()
+            end = end or now + RF_SYNC_TIMEOUT_S
+            if now > end:   # lost (a connection reset): count from here
+                self._rf_base = rf.bytes_total - link.bytes_written
+                return
+
+    def _set_time(self, t_ns: int, clocks: list | None = None) -> None:
+        """Every sim-time node's clock (or those given) to t_ns (what /clock at t_ns does
+        through TimeSource)."""
+        t = Time(nanoseconds=t_ns)
+        for c in self._clocks if clocks is None else clocks:
+            c.set_ros_time_override(t)
+
+    def _sim_time_timers(self) -> list:
+        out = []
+        for name, node in self.nodes.items():
+            if name == 'sim':
+                continue
+            for tm in node.timers:
+                if tm.clock.clock_type == ClockType.ROS_TIME:
+                    out.append(tm)
+        return out
+
+    def _settle(self) -> None:
+        """Spins until no sim-time timer is due and a spin runs no callback: all that this
+        moment of sim time causes has happened (the clocks are set before, by _set_time).
+
+        In-process delivery is synchronous (a message is queued when published), so this
+        makes the order of callbacks, and so a seeded run, repeat. The last, empty, spin is
+        needed even when nothing seems due: it also takes the executor's own event for the
+        clock jump (rclpy's EventsExecutor re-checks a clock's timers on it; two such events
+        left queued would both dispatch the same due timer, a tick too many).
+        """
+        end = time.perf_counter() + self.cfg.frame_timeout
+        timers = self._timers
+        if self.recorder is not None:
+            self.timer.wrap_node('observer', self.observer)  # the recorder's new subscriptions
+        while time.perf_counter() < end:
+            if any(tm.is_ready() for tm in timers if not tm.is_canceled()):
+                self.executor.spin_once(timeout_sec=0.05)
+                continue
+            n = self.timer.total_calls
+            self.executor.spin_once(timeout_sec=0.0)
+            if self.timer.total_calls == n:
+                return
+
+    def _spin_until(self, cond: Callable[[], bool]) -> bool:
+        end = time.perf_counter() + self.cfg.frame_timeout
+        while not cond():
+            if time.perf_counter() > end:
+                return False
+            self.executor.spin_once(timeout_sec=0.05)
+        return True
+
+    def spin_for(self, wall_s: float) -> None:
+        end = time.perf_counter() + wall_s
+        while time.perf_counter() < end:
+            self.executor.spin_once(timeout_sec=0.01)
+
+    def robots_stopped(self) -> bool:
+        """True when no home robot's wheels are commanded (its frame ran out, or a stop)."""
+        from soccer_msgs_py.rf_protocol import wheels
+        w = self.sim_world()
+        return all(not w.command_active(i) or wheels(*w.home[i].command) == (0, 0)
+                   for i in range(len(w.home)))
+
+    def remove_node(self, name: str) -> None:
+        """Takes a node out of the stack (as if its process died): destroyed, no goodbye."""
+        node = self.nodes.pop(name)
+        self.executor.remove_node(node)
+        link = getattr(node, 'link', None) if name == 'rf_bridge' else None
+        if link is not None:
+            self._rf_base += link.bytes_written   # still to be read from the closed socket
+        if name in self._gone:
+            self._gone[name] += self._node_count(name, node)
+        node.destroy_node()
+        self._entities_changed()
+
+    def add_node(self, name: str) -> Any:
+        """(Re)starts a node of the stack, with the match's parameters."""
+        return self._make(name)
+
+    def run(self, progress: Callable[[dict], None] | None = None,
+            every_s: float = 1.0) -> dict:
+        self.cpu0 = time.process_time()
+        wall0 = time.perf_counter()
+        last = wall0
+        n_frames = int(math.ceil(self.cfg.duration / FRAME_S - 1e-9))
+        for _ in range(n_frames):
+            self.step()
+            now = time.perf_counter()
+            if progress is not None and now - last >= every_s:
+                last = now
+                progress(self.brief(now - wall0))
+        return self.summary(time.perf_counter() - wall0)
+
+    @staticmethod
+    def _node_count(name: str, node: Any) -> int:
+        return int(getattr(node, 'plans' if name == 'planner' else 'commands_in', 0))
+
+    def frames_of(self, name: str) -> int:
+        """Paths the planner published / commands the bridge received, restarts included."""
+        node = self.nodes.get(name)
+        return self._gone[name] + (self._node_count(name, node) if node is not None else 0)
+
+    def brief(self, wall: float) -> dict:
+        w = self.sim_world()
+        return {'time': self.sim_time, 'duration': self.cfg.duration, 'score': list(w.score),
+                'wall': wall, 'frames': self.frames_stepped}
+
+    def summary(self, wall: float) -> dict:
+        w = self.sim_world()
+        cpu = time.process_time() - getattr(self, 'cpu0', 0.0)
+        played = self.frames_stepped * FRAME_S
+        score = [int(v) for v in w.score]
+        obs = self.observer
+        frames = {'sim': self.frames_stepped, 'vision': obs.counts['vision'],
+                  'planner': self.frames_of('planner'), 'strategy': obs.counts['strategy'],
+                  'rf_bridge': self.frames_of('rf_bridge')}
+        busy = dict(self.timer.seconds)
+        busy['sim_step'] = self.step_seconds
+        accounted = sum(busy.values())
+        profile = {k: round(v, 4) for k, v in busy.items()}
+        profile['executor_and_other'] = round(max(0.0, wall - accounted), 4)
+        per_frame_ms = {k: round(1000.0 * v / max(1, self.frames_stepped), 3)
+                        for k, v in profile.items()}
+        return {
+            'score': score,
+            'goals': [{'team': g['team'], 'time': round(float(g['time']), 3)} for g in w.goals],
+            # The referee's free balls (a ball stuck 10 s; docs/sim.md): how much of the match
+            # was deadlock.
+            'free_balls': [{'time': round(float(f['time']), 3), 'from': [round(v, 3) for v in f['from']],
+                            'to': [round(v, 3) for v in f['to']]} for f in w.free_balls],
+            'result': result_of(score),
+            'duration': round(self.sim_time, 3),
+            'requested_duration': self.cfg.duration,
+            'seed': self.cfg.seed,
+            'opponent': self.cfg.opponent,
+            'resolution': f'{self.cfg.width}x{self.cfg.height}',
+            'mode': 'in-process',
+            'frames': frames,
+            'dropped': {'unanswered': self.unanswered, 'vision': obs.dropped()['vision'],
+                        'strategy': obs.dropped()['strategy']},
+            'compute_latency': latency_figures(self.compute),
+            'air_latency': obs.air_latency(),
+            'air_latency_note': 'command age on simulated time (lockstep)',
+            'wall_time': round(wall, 3),
+            'real_time_factor': round(self.sim_time / wall, 3) if wall > 0 else None,
+            # This process's CPU time (all its threads): less disturbed than wall time when
+            # other programs share the machine.
+            'cpu_time': round(cpu, 3),
+            'real_time_factor_cpu': round(played / cpu, 3) if cpu > 0 else None,
+            **({'profile_seconds': profile, 'profile_ms_per_frame': per_frame_ms}
+               if self.cfg.profile else {}),
+            'record': self.cfg.record,
+            'end': 'duration reached' if self.sim_time >= self.cfg.duration - 1e-9 else 'stopped',
+            'domain': self.domain,
+        }
+
+    def close(self) -> None:
+        import rclpy
+        if self.recorder is not None:
+            try:
+                self.recorder.close()
+            except Exception:
+                pass
+            self.recorder = None
+        ex = getattr(self, 'executor', None)
+        for node in list(self.nodes.values()):
+            try:
+                if ex is not None:
+                    ex.remove_node(node)
+                node.destroy_node()
+            except Exception:
+                pass
+        self.nodes.clear()
+        if getattr(self, 'observer', None) is not None:
+            try:
+                self.observer.destroy_node()
+            except Exception:
+                pass
+        if ex is not None:
+            try:
+                ex.shutdown()
+            except Exception:
+                pass
+        if self._own_context:
+            rclpy.try_shutdown(context=self.context)
+
+    def __enter__(self) -> LockstepMatch:
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+
+def _node_class(name: str) -> Any:
+    if name == 'sim':
+        from soccer_sim.node import SimNode
+        return SimNode
+    if name == 'vision':
+        from soccer_vision.node import VisionNode
+        return VisionNode
+    if name == 'planner':
+        from soccer_planner.node import PlannerNode
+        return PlannerNode
+    if name == 'strategy':
+        from soccer_strategy.node import StrategyNode
+        return StrategyNode
+    if name == 'rf_bridge':
+        from soccer_rf_bridge.node import RfBridgeNode
+        return RfBridgeNode
+    raise KeyError(name)
+
+
+def _executor(kind: str, context: Any) -> Any:
+    if kind == 'events':
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor(context=context)
+    from rclpy.executors import SingleThreadedExecutor
+    return SingleThreadedExecutor(context=context)
+
+
+def run_match(cfg: RunConfig | None = None, progress: Callable[[dict], None] | None = None,
+              **overrides: Any) -> dict:
+    """Plays one lockstep match in this process and returns its summary."""
+    cfg = cfg or RunConfig()
+    for k, v in overrides.items():
+        setattr(cfg, k, v)
+    with LockstepMatch(cfg) as m:
+        return m.run(progress)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """`python -m soccer_bringup.lockstep`: one lockstep match, its summary printed (and as JSON)."""
+    import argparse
+    import json
+    import sys
+
+    from .config import parse_resolution
+    from .match import format_summary
+    p = argparse.ArgumentParser(prog='python -m soccer_bringup.lockstep',
+                                description='One lockstep in-process match (faster than real time).')
+    p.add_argument('--duration', type=float, default=60.0)
+    p.add_argument('--seed', type=int, default=1)
+    p.add_argument('--opponent', choices=('idle', 'chasers'), default='chasers')
+    p.add_argument('--resolution', default='320x240')
+    p.add_argument('--record', metavar='DIR')
+    p.add_argument('--summary', metavar='FILE')
+    p.add_argument('--executor', choices=('events', 'single'), default='events')
+    a = p.parse_args(argv)
+    w, h = parse_resolution(a.resolution)
+    cfg = RunConfig(duration=a.duration, seed=a.seed, opponent=a.opponent, width=w, height=h,
+                    record=a.record, executor=a.executor, log_level='warn')
+
+    def progress(b: dict) -> None:
+        print(f"\rt {b['time']:6.1f}/{b['duration']:.0f} s  score {b['score'][0]}:{b['score'][1]}"
+              f"  x{b['time'] / max(b['wall'], 1e-9):.2f}", end='', file=sys.stderr, flush=True)
+    s = run_match(cfg, progress)
+    print(file=sys.stderr)
+    if a.summary:
+        with open(a.summary, 'w') as f:
+            json.dump(s, f, indent=2)
+    print(format_summary(s))
+    print('profile    ms per frame: ' + ', '.join(f'{k} {v:.2f}' for k, v in
+                                                 sorted(s.get('profile_ms_per_frame', {}).items(),
+                                                        key=lambda kv: -kv[1])))
+
+
+if __name__ == '__main__':
+    main()

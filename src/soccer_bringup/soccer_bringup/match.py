@@ -1,0 +1,448 @@
+"""`soccer-match`: the whole stack in one command.
+
+Starts the recorder, simulator, vision, planner, strategy and RF bridge as separate processes
+on simulated time, in one DDS domain, the bridge wired to the simulator's `socket://` receiver
+as it would be to a serial port. Shows time and score while it runs; at the end (or Ctrl-C)
+stops every child cleanly, the recorder last, and prints the summary (also written as JSON).
+A child that dies stops the match: it says which and why, and exits non-zero.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import signal
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+from soccer_msgs_py.camera import DEFAULT_RATE_HZ as CAMERA_RATE_HZ
+
+from .config import (
+    Disturbances,
+    MatchConfig,
+    child_specs,
+    choose_rf_port,
+    default_domain,
+    match_env,
+    parse_resolution,
+)
+from .stats import latency_figures, percentile, progress_line, result_of
+from .supervisor import Supervisor
+
+PROG = 'soccer-match'
+# A stack that produces no sim time for this long (wall seconds) has hung.
+STALL_TIMEOUT_S = 60.0
+# Nodes starting on a loaded 2-core machine may take a while (imports, discovery).
+READY_TIMEOUT_S = 60.0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog=PROG, description=__doc__.split('\n\n')[0])
+    p.add_argument('--duration', type=float, default=60.0,
+                   help='match length in simulated seconds (wall seconds with --hardware)')
+    p.add_argument('--seed', type=int, default=1)
+    p.add_argument('--opponent', choices=('idle', 'chasers'), default='chasers')
+    p.add_argument('--resolution', default='320x240', help='camera WxH (default 320x240)')
+    p.add_argument('--real-time-factor', type=float, default=1.0,
+                   help='simulated seconds per wall second the simulator aims for')
+    p.add_argument('--record', metavar='DIR', help='record every topic to this rosbag2 (MCAP) dir')
+    p.add_argument('--summary', metavar='FILE', help='write the summary as JSON here')
+    p.add_argument('--domain', type=int, help='ROS domain id (default: ROS_DOMAIN_ID or a free one)')
+    p.add_argument('--rf-port', type=int, help='TCP port of the simulated radio (default 7424 or a free one)')
+    g = p.add_argument_group('camera disturbances (simulator)')
+    g.add_argument('--noise', type=float, help='pixel noise standard deviation (grey levels)')
+    g.add_argument('--gain', type=float, help='lighting gain (1.0 = none, 0.7 = 30%% darker)')
+    g.add_argument('--cast', help='colour cast as R,G,B gains, e.g. 1.1,1.0,0.9')
+    g.add_argument('--blur', type=float, help='blur sigma in pixels')
+    g.add_argument('--distortion', type=float, help='radial distortion k1 of the lens')
+    h = p.add_argument_group('real hardware')
+    h.add_argument('--hardware', action='store_true',
+                   help='no simulator: camera from OpenCV capture, bridge on a serial port')
+    h.add_argument('--camera-device', default='0', help='OpenCV capture device index or URL')
+    h.add_argument('--serial-port', default='/dev/ttyUSB0', help="the radio's serial port")
+    p.add_argument('--params', action='append', default=[], metavar='NODE=FILE',
+                   help='a --params-file for one node (sim, vision, planner, strategy, rf_bridge, capture)')
+    p.add_argument('--log-dir', help="where the children's output goes (default: a temp dir)")
+    p.add_argument('--no-progress', action='store_true', help='no progress line')
+    return p
+
+
+def config_from_args(a: argparse.Namespace) -> MatchConfig:
+    w, h = parse_resolution(a.resolution)
+    cast = None
+    if a.cast:
+        cast = tuple(float(v) for v in a.cast.split(','))
+        if len(cast) != 3:
+            raise ValueError('--cast needs three numbers R,G,B')
+    params = {}
+    for item in a.params:
+        name, _, path = item.partition('=')
+        if not path:
+            raise ValueError(f'--params wants NODE=FILE, got {item!r}')
+        params[name] = path
+    if a.duration <= 0:
+        raise ValueError('--duration must be positive')
+    if a.real_time_factor <= 0:
+        raise ValueError('--real-time-factor must be positive')
+    return MatchConfig(duration=a.duration, seed=a.seed, opponent=a.opponent, width=w, height=h,
+                       real_time_factor=a.real_time_factor, record=a.record, summary=a.summary,
+                       domain=a.domain, rf_port=a.rf_port,
+                       disturbances=Disturbances(a.noise, a.gain, cast, a.blur, a.distortion),
+                       hardware=a.hardware, camera_device=a.camera_device,
+                       serial_port=a.serial_port, params_files=params, log_dir=a.log_dir,
+                       progress=not a.no_progress)
+
+
+def recorded_messages(record: str | None) -> int | None:
+    """Messages in the finished recording (from its metadata.yaml), None if unreadable."""
+    if not record:
+        return None
+    try:
+        import yaml
+        meta = yaml.safe_load((Path(record) / 'metadata.yaml').read_text())
+        return int(meta['rosbag2_bagfile_information']['message_count'])
+    except Exception:
+        return None
+
+
+def _window_values(rf_history: list[dict], key: str) -> list[float]:
+    out = []
+    for status in rf_history:
+        v = status.get('rf_bridge', {}).get(key)
+        try:
+            f = float(v)
+        except (TypeError, ValueError):
+            continue
+        if math.isfinite(f):
+            out.append(f)
+    return out
+
+
+def air_latency(rf_history: list[dict], compute: dict | None = None) -> dict:
+    """Air latency from the bridge's /rf/status windows (about one a second).
+
+    The bridge measures command age: from a command's arrival to the first byte of its frame
+    on the wire. Per window it gives a median and a p95; here the median over the windows of
+    each, the worst window's p95, the link use and the longest refresh gap. With the compute
+    latency (image to command) added, `image_to_air_*` estimates image to first byte.
+    """
+    ages50 = _window_values(rf_history, 'age_median_ms')
+    ages95 = _window_values(rf_history, 'age_p95_ms')
+    use = _window_values(rf_history, 'link_use')
+    gaps = _window_values(rf_history, 'refresh_max_ms')
+    if not (ages50 or use):
+        return {}
+    out: dict[str, Any] = {
+        'command_age_p50_ms': percentile(ages50, 50),
+        'command_age_p95_ms': percentile(ages95, 50),
+        'command_age_worst_p95_ms': max(ages95) if ages95 else None,
+        'link_use': percentile(use, 50),
+        'refresh_max_ms': max(gaps) if gaps else None,
+        'windows': len(rf_history),
+    }
+    if compute and compute.get('p50_ms') is not None and out['command_age_p50_ms'] is not None:
+        out['image_to_air_p50_ms'] = compute['p50_ms'] + out['command_age_p50_ms']
+        out['image_to_air_p95_ms'] = compute['p95_ms'] + (out['command_age_p95_ms'] or 0.0)
+    return {k: (round(v, 3) if isinstance(v, float) else v) for k, v in out.items()}
+
+
+class Match:
+    """One multi-process match; `run()` returns the process exit status."""
+
+    def __init__(self, cfg: MatchConfig, out=sys.stderr) -> None:
+        self.cfg = cfg
+        self.out = out
+        self.stop_requested = threading.Event()
+        self.end_reason = ''
+        self.failed_child: str | None = None
+        self.summary: dict[str, Any] = {}
+        self.hw_start: float | None = None
+        self.played = 0.0
+        self.play_start: float | None = None
+        self.cpu_start: dict[str, float | None] = {}
+        self.startup_s: float | None = None
+        self.clock_start: float | None = None   # wall time at which simulated time first moved
+
+    def say(self, text: str) -> None:
+        print(f'{PROG}: {text}', file=self.out, flush=True)
+
+    def run(self) -> int:
+        import rclpy
+        from rclpy.context import Context
+        from rclpy.experimental import EventsExecutor
+
+        from .monitor import MatchMonitor
+
+        cfg = self.cfg
+        domain = cfg.domain if cfg.domain is not None else default_domain()
+        rf_port = choose_rf_port(cfg.rf_port)
+        if cfg.record and Path(cfg.record).exists():
+            self.say(f'cannot start: recording directory {cfg.record} exists already')
+            return 2
+        if cfg.record:
+            Path(cfg.record).parent.mkdir(parents=True, exist_ok=True)
+        log_dir = Path(cfg.log_dir or tempfile.mkdtemp(prefix='soccer-match-'))
+        env = match_env(domain)
+        os.environ.update({k: env[k] for k in ('FASTRTPS_DEFAULT_PROFILES_FILE',
+                                               'RMW_IMPLEMENTATION') if k in env})
+        os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+        sup = Supervisor(log_dir, env)
+        ctx = Context()
+        rclpy.init(context=ctx, domain_id=domain)
+        monitor = MatchMonitor(context=ctx)
+        # The events executor: the monitor shares the 2 cores with the nodes it measures, and
+        # it rebuilds no wait set per message (a third of the CPU of the plain executor).
+        executor = EventsExecutor(context=ctx)
+        executor.add_node(monitor)
+        self.say(f'domain {domain}, logs in {log_dir}' + (f', recording to {cfg.record}' if cfg.record else ''))
+        wall0 = time.monotonic()
+        cpu0 = os.times()
+        rc = 0
+        try:
+            try:
+                specs = child_specs(cfg, rf_port)
+                self.say('starting ' + ', '.join(sp.name for sp in specs))
+                for spec in specs[:-1]:
+                    sup.start(spec)
+                rc = self._wait_ready(sup, monitor, executor, len(specs) - 1)
+                if rc == 0:
+                    spec = specs[-1]
+                    # The match's wall time and CPU count from here (the camera source's
+                    # start, its own start-up included; the others' start-up not).
+                    self.cpu_start = {c.name: c.cpu_seconds() for c in sup.children}
+                    self.play_start = time.monotonic()
+                    sup.start(spec)
+            except OSError as e:  # a console script missing: the install is broken
+                self.end_reason = f'cannot start {spec.name}: {e}'
+                self.failed_child = spec.name
+                self.say(self.end_reason)
+                rc = 2
+            if rc == 0 and not self.stop_requested.is_set():
+                rc = self._watch(sup, monitor, executor, wall0)
+                if cfg.progress and getattr(self.out, 'isatty', lambda: False)():
+                    print(file=self.out)  # end the progress line
+            t_end = time.monotonic()
+        finally:
+            self.say('stopping' + (f' ({self.end_reason})' if self.end_reason else ''))
+            cpu_final = {c.name: c.cpu_seconds() for c in sup.children}
+            sup.stop_all(last=('recorder',))
+            # Last messages in flight.
+            for _ in range(5):
+                executor.spin_once(timeout_sec=0.01)
+        codes = {c.name: c.popen.returncode for c in sup.children}
+        unclean = [c for c in sup.children if c.popen.returncode not in (0, None)
+                   and c.name != self.failed_child]
+        if unclean and rc == 0:
+            self.say('children that did not stop cleanly: '
+                     + ', '.join(f'{c.name} ({c.why()})' for c in unclean))
+            rc = 1
+        # CPU and wall time of the match itself: from its first image (the nodes' start-up,
+        # imports and discovery, is not the stack's running cost).
+        start = self.play_start if self.play_start is not None else wall0
+        wall = t_end - start
+        cpu = {n: round(v - (self.cpu_start.get(n) or 0.0), 3) for n, v in cpu_final.items()
+               if v is not None}
+        stack_cpu = sum(v for n, v in cpu.items() if n != 'recorder')
+        if self.play_start is not None:
+            self.startup_s = self.play_start - wall0
+        self.summary = self._summary(monitor, wall, cpu, stack_cpu, codes, domain, log_dir,
+                                     rf_port, os.times().user - cpu0.user)
+        executor.shutdown()
+        monitor.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+        self._report()
+        return rc
+
+    def _report_dead(self, dead) -> int:
+        self.failed_child = dead.name
+        self.end_reason = f'{dead.name} died ({dead.why()})'
+        self.say(f'{dead.name} died ({dead.why()}); its last output:')
+        for line in (dead.tail().splitlines() or ['(none)']):
+            print(f'  {dead.name}| {line}', file=self.out)
+        return 1
+
+    def _wait_ready(self, sup: Supervisor, monitor, executor, count: int) -> int:
+        """Waits until `count` nodes besides the monitor are on the graph (DDS discovery)."""
+        end = time.monotonic() + READY_TIMEOUT_S
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+            dead = sup.dead()
+            if dead is not None:
+                return self._report_dead(dead)
+            if self.stop_requested.is_set():
+                self.end_reason = 'interrupted'
+                return 0
+            others = [n for n in monitor.get_node_names() if n != monitor.get_name()]
+            if len(others) >= count:
+                return 0
+        self.say(f'nodes not all up after {READY_TIMEOUT_S:.0f} s: starting anyway')
+        return 0
+
+    def _watch(self, sup: Supervisor, monitor, executor, wall0: float) -> int:
+        cfg = self.cfg
+        last_progress = 0.0
+        last_sim, last_advance = -1.0, time.monotonic()
+        tty = self.out.isatty() if hasattr(self.out, 'isatty') else False
+        while True:
+            executor.spin_once(timeout_sec=0.05)
+            now = time.monotonic()
+            dead = sup.dead()
+            if dead is not None:
+                if cfg.progress and tty:
+                    print(file=self.out)
+                return self._report_dead(dead)
+            if self.stop_requested.is_set():
+                self.end_reason = 'interrupted'
+                return 0
+            if cfg.hardware:
+                # Wall time, counted from the stack's first answer (starting takes seconds).
+                if self.hw_start is None and (monitor.counts['strategy'] > 0
+                                              or now - wall0 > STALL_TIMEOUT_S):
+                    self.hw_start = now
+                t = 0.0 if self.hw_start is None else now - self.hw_start
+            else:
+                t = monitor.sim_time
+                if t > 0 and self.clock_start is None:
+                    # The simulator holds time until its readers are matched (docs/sim.md).
+                    self.clock_start = now
+            self.played = t
+            if t >= cfg.duration:
+                self.end_reason = 'duration reached'
+                return 0
+            if t > last_sim:
+                last_sim, last_advance = t, now
+            elif now - last_advance > STALL_TIMEOUT_S:
+                self.end_reason = f'no simulated time for {STALL_TIMEOUT_S:.0f} s'
+                self.say(f'stack stalled: {self.end_reason}')
+                return 1
+            if cfg.progress and now - last_progress >= (0.5 if tty else 10.0):
+                last_progress = now
+                t0 = self.clock_start or self.play_start or wall0
+                rtf = t / (now - t0) if now > t0 else None
+                line = progress_line(t, cfg.duration, monitor.goals.score, monitor.frames(), rtf)
+                print(('\r' + line + '   ') if tty else line, end='' if tty else '\n',
+                      file=self.out, flush=True)
+        # not reached
+
+    def _summary(self, monitor, wall: float, cpu: dict, stack_cpu: float, codes: dict,
+                 domain: int, log_dir: Path, rf_port: int, own_cpu: float) -> dict:
+        cfg = self.cfg
+        sim_time = monitor.sim_time if not cfg.hardware else self.played
+        wait = (self.clock_start - self.play_start
+                if self.clock_start is not None and self.play_start is not None else 0.0)
+        played_wall = wall - wait
+        frames = monitor.frames()
+        if cfg.hardware:  # the images came from the capture node
+            frames = {('capture' if k == 'sim' else k): v for k, v in frames.items()}
+        else:
+            # The simulator renders one image per camera period of simulated time; the
+            # monitor may discover it a little after its first images.
+            frames['monitor_images'] = frames['sim']
+            frames['sim'] = max(frames['sim'], int(sim_time * CAMERA_RATE_HZ + 1e-6))
+        rec_msgs = recorded_messages(cfg.record)
+        if rec_msgs is not None:
+            frames['recorder'] = rec_msgs
+        score = list(monitor.goals.score)
+        compute = latency_figures(monitor.compute_lat.latencies)
+        return {
+            'score': score,
+            'goals': monitor.goals.goals,
+            'result': result_of(score),
+            'duration': round(sim_time, 3),
+            'requested_duration': cfg.duration,
+            'seed': cfg.seed,
+            'opponent': cfg.opponent,
+            'resolution': f'{cfg.width}x{cfg.height}',
+            'mode': 'hardware' if cfg.hardware else 'multi-process',
+            'frames': frames,
+            'dropped': monitor.dropped(),
+            'compute_latency': compute,
+            'vision_latency': latency_figures(monitor.vision_lat.latencies),
+            'air_latency': air_latency(monitor.rf_history, compute),
+            'cpu_seconds': cpu,
+            'cpu_cores': round(stack_cpu / wall, 3) if wall > 0 else None,
+            'monitor_cpu_seconds': round(own_cpu, 3),
+            'wall_time': round(wall, 3),
+            'startup_s': round(self.startup_s, 3) if self.startup_s is not None else None,
+            # Simulated seconds per wall second from the moment simulated time started (after
+            # the simulator's wait for its readers, `clock_wait_s`).
+            'real_time_factor': round(sim_time / played_wall, 3) if played_wall > 0 else None,
+            'clock_wait_s': (round(self.clock_start - self.play_start, 3)
+                             if self.clock_start is not None and self.play_start is not None else None),
+            'record': str(Path(cfg.record).resolve()) if cfg.record else None,
+            'end': self.end_reason,
+            'failed': self.failed_child,
+            'exit_codes': codes,
+            'domain': domain,
+            'rf_port': rf_port,
+            'logs': str(log_dir),
+        }
+
+    def _report(self) -> None:
+        s = self.summary
+        if self.cfg.summary:
+            Path(self.cfg.summary).parent.mkdir(parents=True, exist_ok=True)
+            Path(self.cfg.summary).write_text(json.dumps(s, indent=2) + '\n')
+        print(file=self.out)
+        print(format_summary(s), file=self.out, flush=True)
+
+
+def format_summary(s: dict) -> str:
+    goals = ', '.join(f"{g['team']} {g['time']:.1f}s" for g in s.get('goals', [])) or 'none'
+    cl, vl = s.get('compute_latency', {}), s.get('vision_latency', {})
+
+    def lat(d: dict) -> str:
+        if not d or d.get('p50_ms') is None:
+            return 'n/a'
+        return f"p50 {d['p50_ms']:.1f} ms, p95 {d['p95_ms']:.1f} ms ({d['samples']} frames)"
+    lines = [
+        f"score      {s['score'][0]}:{s['score'][1]}  ({s.get('result', '')}, "
+        f"{s.get('opponent', '')} opponents, seed {s.get('seed')})",
+        f"goals      {goals}",
+        f"duration   {s['duration']:.1f} s simulated in {s.get('wall_time', 0):.1f} s wall"
+        f" (x{s.get('real_time_factor') or 0:.2f})",
+        'frames     ' + ', '.join(f'{k} {v}' for k, v in s.get('frames', {}).items()),
+        'dropped    ' + ', '.join(f'{k} {v}' for k, v in s.get('dropped', {}).items()),
+        f"compute    image -> strategy output: {lat(cl)}",
+    ]
+    if 'vision_latency' in s:
+        lines.append(f"vision     image -> vision output:   {lat(vl)}")
+    air = s.get('air_latency') or {}
+    if air:
+        lines.append('air        ' + ', '.join(f'{k} {v}' for k, v in air.items()))
+    if s.get('cpu_cores') is not None:
+        lines.append(f"cpu        {s['cpu_cores']:.2f} cores for the stack: "
+                     + ', '.join(f'{k} {v:.1f}s' for k, v in s.get('cpu_seconds', {}).items()))
+    lines.append(f"record     {s.get('record') or '(not recorded)'}")
+    lines.append(f"end        {s.get('end', '')}")
+    return '\n'.join(lines)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        cfg = config_from_args(args)
+    except ValueError as e:
+        parser.error(str(e))
+    match = Match(cfg)
+
+    def on_signal(signum: int, _frame: Any) -> None:
+        match.stop_requested.set()
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    try:
+        rc = match.run()
+    except KeyboardInterrupt:
+        rc = 130
+    sys.exit(rc)
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,145 @@
+"""The match's own observer node: counts frames per node and measures latencies.
+
+It listens the way any user's tool would, through the topics of INTERFACES.md: /clock, the
+camera image (raw CDR, only its stamp is read), ground truth, vision, paths, commands, the
+strategy's status (its header stamp is the stamp of the image it was made from) and the RF
+bridge's status (the bridge's own measure of command age to the first byte on the wire).
+"""
+from __future__ import annotations
+
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseArray
+from nav_msgs.msg import Path
+from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Image
+from std_msgs.msg import UInt8MultiArray
+
+from soccer_msgs_py import topics
+from soccer_msgs_py.qos import SENSOR_SUB
+from soccer_msgs_py.wire import cdr
+
+from .stats import GoalLog, StampMatcher, dropped
+
+# Best effort matches every publisher (reliable or not); deep enough for bursts.
+ANY_SUB = QoSProfile(depth=50, history=HistoryPolicy.KEEP_LAST,
+                     reliability=ReliabilityPolicy.BEST_EFFORT)
+
+
+def cdr_header_stamp_ns(data: bytes) -> int:
+    """The header stamp of a serialized message that starts with std_msgs/Header (12 bytes
+    read: it beats deserialising a 230 kB image)."""
+    return cdr.header_stamp_ns(data)
+
+
+def parse_diagnostics(msg: DiagnosticArray) -> dict[str, dict[str, str]]:
+    """{status name: {key: value}} of one DiagnosticArray."""
+    return {s.name: {kv.key: kv.value for kv in s.values} for s in msg.status}
+
+
+def subscribe_outputs(node: Node) -> None:
+    """What both the monitor and the runner's observer take: ground truth, vision and strategy
+    outputs serialized (their stamps are all that is read), and the bridge's /rf/status, into
+    the node's `_on_truth`, `_on_vision`, `_on_strategy` and `_on_rf`."""
+    node.create_subscription(PoseArray, topics.SIM_GROUND_TRUTH, node._on_truth, ANY_SUB, raw=True)
+    node.create_subscription(PoseArray, topics.VISION_HOME, node._on_vision, ANY_SUB, raw=True)
+    node.create_subscription(DiagnosticArray, topics.STRATEGY_STATUS, node._on_strategy, ANY_SUB,
+                             raw=True)
+    node.create_subscription(DiagnosticArray, topics.RF_STATUS, node._on_rf, ANY_SUB)
+
+
+class MatchMonitor(Node):
+    def __init__(self, robot_ids=(0, 1, 2), keep_stamps: int = 100_000, **kwargs) -> None:
+        super().__init__('soccer_match_monitor', **kwargs)
+        self.wall = time.monotonic
+        self.sim_time = 0.0
+        self.clock_seen = False
+        self.goals = GoalLog()
+        self.image_stamps: list[int] = []
+        self.truth_stamps: list[int] = []
+        self.vision_stamps: list[int] = []
+        self.strategy_stamps: list[int] = []
+        self.counts = {'sim': 0, 'vision': 0, 'planner': 0, 'strategy': 0, 'commands': 0,
+                       'rf_status': 0}
+        self.vision_lat = StampMatcher()
+        self.compute_lat = StampMatcher()
+        self.rf_status: dict[str, dict[str, str]] = {}
+        self.rf_history: list[dict[str, dict[str, str]]] = []
+        self._keep = keep_stamps
+        self.create_subscription(Clock, topics.CLOCK, self._on_clock, ANY_SUB, raw=True)
+        self.create_subscription(UInt8MultiArray, topics.GAME_SCORE, self._on_score, ANY_SUB,
+                                 raw=True)
+        self.create_subscription(Image, topics.CAMERA_IMAGE, self._on_image, SENSOR_SUB, raw=True)
+        # Raw where a stamp or a count is all the monitor needs (no deserialising: the
+        # monitor shares the machine with the nodes it measures).
+        subscribe_outputs(self)
+        for n in robot_ids:
+            self.create_subscription(Path, topics.robot_path(n), self._on_path, ANY_SUB,
+                                     raw=True)
+            self.create_subscription(UInt8MultiArray, topics.robot_command(n), self._on_command,
+                                     ANY_SUB, raw=True)
+
+    # --- callbacks -----------------------------------------------------------------------
+    def _on_clock(self, data: bytes) -> None:
+        sec, nsec = cdr.decode_clock(data)   # 200 a second: taken serialized
+        self.sim_time = sec + nsec * 1e-9
+        self.clock_seen = True
+
+    def _on_score(self, raw: bytes) -> None:
+        data = cdr.decode_uint8_multi_array(raw)[2]
+        if len(data) >= 2:
+            self.goals.update(data[0], data[1], self.sim_time)
+
+    def _on_image(self, data: bytes) -> None:
+        stamp = cdr_header_stamp_ns(data)
+        self._append(self.image_stamps, stamp)
+        self.counts['sim'] += 1
+        now = self.wall()
+        self.vision_lat.source(stamp, now)
+        self.compute_lat.source(stamp, now)
+
+    def _on_truth(self, data: bytes) -> None:
+        self._append(self.truth_stamps, cdr_header_stamp_ns(data))
+
+    def _on_vision(self, data: bytes) -> None:
+        stamp = cdr_header_stamp_ns(data)
+        self._append(self.vision_stamps, stamp)
+        self.counts['vision'] += 1
+        self.vision_lat.answer(stamp, self.wall())
+
+    def _on_strategy(self, data: bytes) -> None:
+        stamp = cdr_header_stamp_ns(data)
+        self._append(self.strategy_stamps, stamp)
+        self.counts['strategy'] += 1
+        self.compute_lat.answer(stamp, self.wall())
+
+    def _on_rf(self, msg: DiagnosticArray) -> None:
+        self.counts['rf_status'] += 1
+        self.rf_status = parse_diagnostics(msg)
+        self.rf_history.append(self.rf_status)
+        del self.rf_history[:-400]
+
+    def _on_path(self, _data: bytes) -> None:
+        self.counts['planner'] += 1
+
+    def _on_command(self, _data: bytes) -> None:
+        self.counts['commands'] += 1
+
+    def _append(self, lst: list[int], stamp: int) -> None:
+        lst.append(stamp)
+        if len(lst) > self._keep:
+            del lst[: len(lst) - self._keep]
+
+    # --- figures ----------------------------------------------------------------------
+    def frames(self) -> dict[str, int]:
+        return {'sim': self.counts['sim'], 'vision': self.counts['vision'],
+                'planner': self.counts['planner'], 'strategy': self.counts['strategy'],
+                'rf_bridge': self.counts['commands']}
+
+    def dropped(self) -> dict[str, int]:
+        produced = set(self.image_stamps) | set(self.truth_stamps)
+        return {'vision': dropped(produced, self.vision_stamps),
+                'strategy': dropped(self.vision_stamps, self.strategy_stamps)}

@@ -1,0 +1,140 @@
+"""`soccer-tournament`: N seeded matches against each opponent policy, in parallel.
+
+Each match is a lockstep in-process run (`soccer_bringup.lockstep`) in its own worker process on
+its own ROS domain, so matches neither see nor slow each other's messages. Shows a progress
+bar, then a table of goals for and against, wins, draws and losses per opponent policy.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing as mp
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from .config import parse_resolution
+
+PROG = 'soccer-tournament'
+_worker_domain: int | None = None
+
+
+def _init_worker(domains: Any) -> None:
+    global _worker_domain
+    _worker_domain = domains.get()
+
+
+def _play(job: dict) -> dict:
+    from .lockstep import RunConfig, run_match
+    cfg = RunConfig(duration=job['duration'], seed=job['seed'], opponent=job['opponent'],
+                    width=job['width'], height=job['height'], domain=_worker_domain,
+                    profile=False, log_level='warn')
+    t0 = time.monotonic()
+    try:
+        s = run_match(cfg)
+        s['error'] = None
+    except Exception as e:  # one broken match must not end the tournament
+        s = {'score': [0, 0], 'goals': [], 'error': f'{type(e).__name__}: {e}'}
+    s.update(seed=job['seed'], opponent=job['opponent'], wall_time=time.monotonic() - t0)
+    return s
+
+
+def table(results: list[dict], opponents: list[str]) -> list[dict]:
+    """One row per opponent policy: matches, goals for/against, wins, draws, losses, free balls."""
+    rows = []
+    for opp in opponents:
+        rs = [r for r in results if r['opponent'] == opp and not r.get('error')]
+        gf = sum(r['score'][0] for r in rs)
+        ga = sum(r['score'][1] for r in rs)
+        rows.append({'opponent': opp, 'matches': len(rs), 'goals_for': gf, 'goals_against': ga,
+                     'wins': sum(r['score'][0] > r['score'][1] for r in rs),
+                     'draws': sum(r['score'][0] == r['score'][1] for r in rs),
+                     'losses': sum(r['score'][0] < r['score'][1] for r in rs),
+                     'free_balls': sum(len(r.get('free_balls') or ()) for r in rs),
+                     'errors': sum(1 for r in results if r['opponent'] == opp and r.get('error'))})
+    return rows
+
+
+def format_table(rows: list[dict]) -> str:
+    head = (f"{'opponent':<10} {'matches':>7} {'for':>5} {'against':>7} {'wins':>5} {'draws':>5} "
+            f"{'losses':>6} {'free balls':>10}")
+    lines = [head, '-' * len(head)]
+    for r in rows:
+        lines.append(f"{r['opponent']:<10} {r['matches']:>7} {r['goals_for']:>5} "
+                     f"{r['goals_against']:>7} {r['wins']:>5} {r['draws']:>5} {r['losses']:>6} "
+                     f"{r['free_balls']:>10}"
+                     + (f"   ({r['errors']} failed)" if r['errors'] else ''))
+    return '\n'.join(lines)
+
+
+def progress_bar(done: int, total: int, results: list[dict], width: int = 30) -> str:
+    filled = int(width * done / total) if total else width
+    by_opp: dict[str, list[int]] = {}
+    for r in results:
+        gf_ga = by_opp.setdefault(r['opponent'], [0, 0])
+        gf_ga[0] += r['score'][0]
+        gf_ga[1] += r['score'][1]
+    goals = '  '.join(f'vs {k} {v[0]}:{v[1]}' for k, v in by_opp.items())
+    return f"[{'#' * filled}{'.' * (width - filled)}] {done}/{total} matches  {goals}"
+
+
+def main(argv: list[str] | None = None) -> None:
+    p = argparse.ArgumentParser(prog=PROG, description=__doc__.split('\n\n')[0])
+    p.add_argument('--matches', type=int, default=5, help='matches per opponent policy')
+    p.add_argument('--duration', type=float, default=120.0, help='simulated seconds per match')
+    p.add_argument('--opponents', default='idle,chasers', help='comma-separated policies')
+    p.add_argument('--seed', type=int, default=1, help='first seed (match k has seed+k)')
+    p.add_argument('--resolution', default='320x240')
+    p.add_argument('--jobs', type=int, default=os.cpu_count() or 1, help='parallel matches')
+    p.add_argument('--json', metavar='FILE', help='write every match summary and the table')
+    a = p.parse_args(argv)
+    try:
+        w, h = parse_resolution(a.resolution)
+    except ValueError as e:
+        p.error(str(e))
+    opponents = [o.strip() for o in a.opponents.split(',') if o.strip()]
+    bad = [o for o in opponents if o not in ('idle', 'chasers')]
+    if bad or a.matches < 1 or a.jobs < 1:
+        p.error(f'bad --opponents {bad}' if bad else '--matches and --jobs must be >= 1')
+    jobs = [{'opponent': o, 'seed': a.seed + k, 'duration': a.duration, 'width': w, 'height': h}
+            for o in opponents for k in range(a.matches)]
+    from .config import domain_in_use
+    n_workers = min(a.jobs, len(jobs))
+    ctx = mp.get_context('spawn')  # a fresh interpreter per worker: no inherited DDS state
+    domains = ctx.Queue()
+    free = [d for d in range(100, 230) if not domain_in_use(d)][:n_workers]
+    if len(free) < n_workers:
+        print(f'{PROG}: not enough free ROS domains', file=sys.stderr)
+        sys.exit(2)
+    for d in free:
+        domains.put(d)
+    results: list[dict] = []
+    tty = sys.stderr.isatty()
+    t0 = time.monotonic()
+    print(progress_bar(0, len(jobs), results), file=sys.stderr, end='\r' if tty else '\n', flush=True)
+    try:
+        with ctx.Pool(n_workers, initializer=_init_worker, initargs=(domains,)) as pool:
+            for r in pool.imap_unordered(_play, jobs):
+                results.append(r)
+                print(progress_bar(len(results), len(jobs), results), file=sys.stderr,
+                      end='\r' if tty else '\n', flush=True)
+    except KeyboardInterrupt:
+        print(f'\n{PROG}: interrupted after {len(results)} matches', file=sys.stderr)
+    if tty:
+        print(file=sys.stderr)
+    rows = table(results, opponents)
+    for r in sorted(results, key=lambda r: (r['opponent'], r['seed'])):
+        if r.get('error'):
+            print(f"{PROG}: {r['opponent']} seed {r['seed']} failed: {r['error']}", file=sys.stderr)
+    print(f'{len(results)} matches of {a.duration:.0f} s simulated, {a.resolution}, '
+          f'{time.monotonic() - t0:.0f} s wall on {n_workers} workers')
+    print(format_table(rows))
+    if a.json:
+        Path(a.json).write_text(json.dumps({'table': rows, 'matches': results}, indent=2) + '\n')
+    sys.exit(1 if any(r.get('error') for r in results) or len(results) < len(jobs) else 0)
+
+
+if __name__ == '__main__':
+    main()

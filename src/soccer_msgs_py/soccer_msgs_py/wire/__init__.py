@@ -1,0 +1,1 @@
+"""The hand-written CDR codec of the stack's hot-path messages."""

@@ -1,0 +1,1 @@
+"""Recording of every topic to MCAP, replay, video rendering and regression checks."""

@@ -1,0 +1,122 @@
+"""Top-down drawing of one moment of a match (no rclpy): field, robots, ball, paths, roles.
+
+Drawn to scale from the shared geometry (FIELD, COVER, BALL) with the renderers' PAINT
+colours, so a frame looks like the camera's view without perspective or distortion.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from soccer_msgs_py.colors import ID_PATTERN, PAINT, ColorId
+from soccer_msgs_py.geometry import BALL, COVER, FIELD
+
+HEADER_PX = 36          # band above the field for score and time
+MARGIN_M = 0.06         # floor shown around the walls and goals
+PATH_COLOURS = ((80, 200, 255), (255, 160, 60), (150, 255, 120))  # robots 0, 1, 2 (RGB)
+_PATCH = {ColorId.YELLOW: PAINT['yellow'], ColorId.MAGENTA: PAINT['magenta']}
+
+
+@dataclass
+class MatchState:
+    """What is known at one instant (None / empty = not known)."""
+    time: float | None = None
+    ball: tuple[float, float] | None = None
+    home: list[tuple[float, float, float] | None] = field(default_factory=lambda: [None] * 3)
+    opponents: list[tuple[float, float]] = field(default_factory=list)
+    paths: dict[int, list[tuple[float, float]]] = field(default_factory=dict)
+    roles: dict[int, str] = field(default_factory=dict)
+    score: tuple[int, int] | None = None
+    source: str = ''  # 'ground truth' or 'vision'
+
+
+class TopDown:
+    """Draws MatchState as an RGB image; `px_per_m` sets the size (even width/height)."""
+
+    def __init__(self, px_per_m: float = 300.0) -> None:
+        self.ppm = px_per_m
+        self.x0 = FIELD.half_length + FIELD.goal_depth + MARGIN_M  # metres left of centre
+        self.y0 = FIELD.half_width + MARGIN_M
+        w = int(round(2 * self.x0 * px_per_m))
+        h = int(round(2 * self.y0 * px_per_m)) + HEADER_PX
+        self.width, self.height = w + w % 2, h + h % 2  # even: video codecs want it
+        self._background = self._draw_field()
+
+    def to_px(self, x: float, y: float) -> tuple[int, int]:
+        """Field metres -> pixel (column, row); +y is up the image."""
+        return (int(round((x + self.x0) * self.ppm)),
+                int(round((self.y0 - y) * self.ppm)) + HEADER_PX)
+
+    def _r(self, metres: float, at_least: int = 1) -> int:
+        return max(at_least, int(round(metres * self.ppm)))
+
+    def _draw_field(self) -> np.ndarray:
+        img = np.zeros((self.height, self.width, 3), np.uint8)
+        img[:] = (25, 25, 25)
+        hl, hw, gw, gd = FIELD.half_length, FIELD.half_width, FIELD.goal_width / 2, FIELD.goal_depth
+        cv2.rectangle(img, self.to_px(-hl, hw), self.to_px(hl, -hw), PAINT['floor'], -1)
+        cv2.rectangle(img, self.to_px(-hl - gd, gw), self.to_px(-hl, -gw), PAINT['goal_home'], -1)
+        cv2.rectangle(img, self.to_px(hl, gw), self.to_px(hl + gd, -gw), PAINT['goal_opponent'], -1)
+        wall = PAINT['wall']
+        t = max(2, self._r(0.01))
+        for a, b in (((-hl, hw), (hl, hw)), ((-hl, -hw), (hl, -hw)),
+                     ((-hl, hw), (-hl, gw)), ((-hl, -gw), (-hl, -hw)),
+                     ((hl, hw), (hl, gw)), ((hl, -gw), (hl, -hw))):
+            cv2.line(img, self.to_px(*a), self.to_px(*b), wall, t)
+        line = tuple(int(c * 0.6 + 60) for c in PAINT['floor'])
+        cv2.line(img, self.to_px(0, hw), self.to_px(0, -hw), line, 1)
+        cv2.circle(img, self.to_px(0, 0), self._r(0.2), line, 1)
+        return img
+
+    def draw(self, s: MatchState) -> np.ndarray:
+        img = self._background.copy()
+        for i, pts in sorted(s.paths.items()):
+            if len(pts) >= 2:
+                poly = np.array([self.to_px(x, y) for x, y in pts], np.int32)
+                cv2.polylines(img, [poly], False, PATH_COLOURS[i % len(PATH_COLOURS)], 2,
+                              cv2.LINE_AA)
+        for x, y in s.opponents:
+            c = self.to_px(x, y)
+            cv2.circle(img, c, self._r(COVER.cover_diameter / 2), PAINT['cover'], -1, cv2.LINE_AA)
+            cv2.circle(img, c, self._r(COVER.opponent_patch_diameter / 2), PAINT['yellow'], -1,
+                       cv2.LINE_AA)
+        for i, pose in enumerate(s.home):
+            if pose is not None:
+                self._draw_home(img, i, pose, s.roles.get(i, ''))
+        if s.ball is not None:
+            cv2.circle(img, self.to_px(*s.ball), self._r(BALL.diameter / 2, 3), PAINT['red'], -1,
+                       cv2.LINE_AA)
+        self._draw_header(img, s)
+        return img
+
+    def _draw_home(self, img: np.ndarray, i: int, pose: tuple[float, float, float],
+                   role: str) -> None:
+        x, y, th = pose
+        c, s = math.cos(th), math.sin(th)
+        centre = self.to_px(x, y)
+        cv2.circle(img, centre, self._r(COVER.cover_diameter / 2), PAINT['cover'], -1, cv2.LINE_AA)
+        cv2.circle(img, centre, self._r(COVER.centre_patch_diameter / 2), PAINT['blue'], -1,
+                   cv2.LINE_AA)
+        left, right = ID_PATTERN.get(i, (ColorId.YELLOW, ColorId.YELLOW))
+        for (px, py), colour in ((COVER.left_front, _PATCH[left]), (COVER.right_front, _PATCH[right])):
+            p = self.to_px(x + c * px - s * py, y + s * px + c * py)
+            cv2.circle(img, p, self._r(COVER.front_patch_diameter / 2), colour, -1, cv2.LINE_AA)
+        tip = self.to_px(x + c * COVER.cover_diameter * 0.8, y + s * COVER.cover_diameter * 0.8)
+        cv2.line(img, centre, tip, (255, 255, 255), 2, cv2.LINE_AA)
+        label = f'{i} {role}'.strip()
+        org = (centre[0] + self._r(0.05), centre[1] - self._r(0.05))
+        cv2.putText(img, label, org, cv2.FONT_HERSHEY_SIMPLEX, 0.45, (0, 0, 0), 3, cv2.LINE_AA)
+        cv2.putText(img, label, org, cv2.FONT_HERSHEY_SIMPLEX, 0.45, (255, 255, 255), 1, cv2.LINE_AA)
+
+    def _draw_header(self, img: np.ndarray, s: MatchState) -> None:
+        score = '-:-' if s.score is None else f'{s.score[0]}:{s.score[1]}'
+        t = '--' if s.time is None else f'{s.time:7.2f} s'
+        text = f'home {score} opponent    t = {t}'
+        cv2.putText(img, text, (10, HEADER_PX - 11), cv2.FONT_HERSHEY_SIMPLEX, 0.6,
+                    (255, 255, 255), 1, cv2.LINE_AA)
+        if s.source:
+            cv2.putText(img, s.source, (self.width - 130, HEADER_PX - 11),
+                        cv2.FONT_HERSHEY_SIMPLEX, 0.45, (170, 170, 170), 1, cv2.LINE_AA)

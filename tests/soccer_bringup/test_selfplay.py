@@ -1,0 +1,57 @@
+"""Self-play's radio model against the 2400-baud link it stands for."""
+from __future__ import annotations
+
+import pytest
+
+from soccer_msgs_py import rf_protocol as rf
+from soccer_sim.world import SimConfig, SimWorld
+
+
+def load_selfplay():
+    from soccer_bringup import selfplay
+    return selfplay
+
+
+def test_rf_link_paces_frames_and_lands_them_when_their_last_byte_is_sent():
+    sp = load_selfplay()
+    w = SimWorld(SimConfig(seed=1, opponent='idle', kickoff_jitter=0.0))
+    link = sp.RfLink(w)
+    landed: list[tuple[int, int, int, int]] = []
+    receive = w.receive_frame
+    w.receive_frame = lambda r, way, p: (landed.append((w.time_ns, r, way, p)), receive(r, way, p))
+    sent = []
+    poll = link.sched.poll
+    link.sched.poll = lambda now: [sent.append(f) or f for f in poll(now)]
+    issued = {}
+    for k in range(50):                                   # 2 s of 25 Hz commands
+        for r in range(3):
+            cmd = (8, 10) if r == 1 else (4 if (k // 5) % 2 else 6, 3)
+            link.command(r, *cmd)
+            issued.setdefault((r, cmd), w.time)
+        link.advance(0.04)
+    in_flight = [f for f in sent if f.start + rf.FRAME_TIME_S > w.time + 1e-9]
+    assert sent and len(landed) + len(in_flight) == len(sent) and len(in_flight) <= 1
+    # Each frame lands one frame time (6 bytes at 2400 baud) after its first byte.
+    for f, (t_ns, r, way, p) in zip(sent, landed):
+        assert (r, way, p) == (f.robot, f.way, f.power)
+        assert t_ns * 1e-9 == pytest.approx(f.start + rf.FRAME_TIME_S, abs=1e-6)
+    # Never faster than the wire: at most 40 frames in any second.
+    starts = [f.start for f in sent]
+    for i, s in enumerate(starts):
+        assert sum(1 for x in starts[i:] if x < s + 1.0) <= 1.0 / rf.FRAME_TIME_S + 1
+    # No robot waits longer than its 100 ms timeout between frames once running.
+    for r in range(3):
+        times = [t for t, q, _, _ in landed if q == r]
+        assert max(b - a for a, b in zip(times, times[1:])) * 1e-9 <= rf.TIMEOUT_S + 1e-6
+    # A command is never on the air before it was issued.
+    for f in sent:
+        assert f.start >= issued[(f.robot, (f.way, f.power))] - 1e-9
+    # And the robots obey: robot 1, driven at 8/10, went forward.
+    assert w.home_poses()[1].x > -0.30 + 0.6
+
+
+def test_selfplay_plays_a_short_match_with_either_radio_model():
+    sp = load_selfplay()
+    for link in ('rf', 'frames'):
+        r = sp.play(1, 'idle', 20.0, link=link)
+        assert r['score'][0] >= 1 and r['score'][1] == 0, (link, r)

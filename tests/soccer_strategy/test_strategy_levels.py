@@ -1,0 +1,560 @@
+"""Behaviours (5.2.1), roles (5.2.2), director (5.3) and safety of the strategy core, on
+scripted worlds with a fake clock."""
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from soccer_msgs_py.geometry import FIELD
+from soccer_msgs_py.types import STOP, Ball, Command, RobotPose, WorldSnapshot
+from soccer_strategy import behaviours as B
+from soccer_strategy import constants as C
+from soccer_strategy import director as Dr
+from soccer_strategy import regions as R
+from soccer_strategy import roles as Ro
+from soccer_strategy.strategy import Strategy
+from soccer_strategy.world_model import WorldTracker, dist
+
+DT = 0.04  # 25 Hz
+
+
+def snap(t=0.0, home=None, opponents=(), ball=(0.3, 0.2)):
+    home = home if home is not None else [(-0.83, 0.0, math.pi / 2), (-0.2, -0.3, 0.0), (-0.2, 0.3, 0.0)]
+    return WorldSnapshot(stamp=t, home=tuple(RobotPose(*h) if h else RobotPose() for h in home),
+                         opponents=tuple(opponents), ball=Ball(*ball) if ball else Ball())
+
+
+def model(**kw):
+    return WorldTracker().update(snap(**kw))
+
+
+# --- behaviour manager: locks ------------------------------------------------------------------
+LOCKED = [
+    (B.Request(B.SHOOT), C.SHOOT_TIME, Command(8, 10)),
+    (B.Request(B.TURN, side=B.LEFT), C.TURN_TIME, Command(4, 10)),
+    (B.Request(B.TURN, side=B.RIGHT), C.TURN_TIME, Command(6, 10)),
+    (B.Request(B.FORWARD_TURN, side=B.LEFT), C.FORWARD_TURN_TIME, Command(7, 1)),
+    (B.Request(B.FORWARD_TURN, side=B.RIGHT), C.FORWARD_TURN_TIME, Command(9, 1)),
+    (B.Request(B.DO_ANGLE, face=math.pi), C.DO_ANGLE_TIME, None),
+    (B.Request(B.GO_TO, target=(0.6, -0.5)), C.GOTO_TIME, None),
+]
+
+
+@pytest.mark.parametrize('req,lock,cmd', LOCKED, ids=lambda v: getattr(v, 'kind', ''))
+def test_behaviour_holds_for_its_time_and_not_longer(req, lock, cmd):
+    bm = B.BehaviourManager()
+    # A robot that does not move (the fake world does not change) but within the stall time.
+    m = model(home=[(-0.83, 0, math.pi / 2), (0.0, 0.0, 0.0), (-0.2, 0.3, 0)], ball=(-0.5, -0.5))
+    r = m.robots[1]
+    bm.select(req, r, m, 0.0)
+    got = bm.command(r, m, None, 0.0)
+    if cmd is not None:
+        assert got == cmd
+    t = 0.0
+    while t + DT < lock - 1e-9:
+        t += DT
+        assert bm.select(B.Request(B.STOP_B), r, m, t).kind == req.kind, t
+    assert bm.select(B.Request(B.STOP_B), r, m, lock).kind == B.STOP_B
+    assert bm.command(r, m, None, lock) == STOP
+
+
+def test_do_angle_ends_when_aligned_and_turns_the_short_way():
+    bm = B.BehaviourManager()
+    m = model(home=[(-0.83, 0, 0), (0.0, 0.0, 0.0), (-0.2, 0.3, 0)], ball=(0.0, 0.4))
+    r = m.robots[1]
+    bm.select(B.Request(B.DO_ANGLE, face=B.FACE_BALL), r, m, 0.0)
+    assert bm.command(r, m, None, 0.0).way == 4           # ball on the left: turn left
+    m2 = model(home=[(-0.83, 0, 0), (0.0, 0.0, math.pi / 2), (-0.2, 0.3, 0)], ball=(0.0, 0.4))
+    assert bm.command(m2.robots[1], m2, None, 0.1) == STOP  # aligned: done
+    assert bm.select(B.Request(B.SHOOT), m2.robots[1], m2, 0.12).kind == B.SHOOT
+
+
+@pytest.mark.parametrize('ball,region,turn,fwd', [
+    ((0.1, 0.05), 'A1', 4, 7), ((0.1, -0.05), 'A2', 6, 9),
+    ((-0.1, 0.05), 'B1', 6, 9), ((-0.1, -0.05), 'B2', 4, 7)])
+def test_opponent_turns_by_region_of_figure_5_8(ball, region, turn, fwd):
+    m = model(home=[(-0.83, 0, 0), (0.0, 0.0, 0.0), (-0.2, 0.3, 0)], ball=ball)
+    r = m.robots[1]
+    assert B.opponent_turn_region(r, ball) == region
+    bm = B.BehaviourManager()
+    bm.select(B.Request(B.OPPONENT_TURN), r, m, 0.0)
+    assert bm.command(r, m, None, 0.0) == Command(turn, 10)
+    bm = B.BehaviourManager()
+    bm.select(B.Request(B.FORWARD_OPPONENT_TURN), r, m, 0.0)
+    assert bm.command(r, m, None, 0.0) == Command(fwd, C.FORWARD_TURN_POWER)
+    # The side is chosen when it starts and kept while it runs, wherever the ball goes.
+    m2 = model(home=[(-0.83, 0, 0), (0.0, 0.0, 0.0), (-0.2, 0.3, 0)], ball=(-ball[0], -ball[1]))
+    assert bm.command(m2.robots[1], m2, None, 0.2).way == fwd
+
+
+def test_keeper_path_way_and_power():
+    m = model(home=[(-0.83, 0.0, math.pi / 2), (0, 0, 0), (0, 0.3, 0)])
+    k = m.robots[0]
+    assert B.keeper_path_command(k, (-0.83, 0.05)) == Command(8, C.KEEPER_SLOW_POWER)
+    assert B.keeper_path_command(k, (-0.83, 0.18)) == Command(8, C.KEEPER_FAST_POWER)
+    assert B.keeper_path_command(k, (-0.83, -0.05)) == Command(2, C.KEEPER_SLOW_POWER)
+    assert pytest.approx(16 * 1.80 / 320) == C.KEEPER_NEAR   # 16 px of the thesis
+
+
+def test_manager_ends_a_behaviour_that_makes_no_progress():
+    bm = B.BehaviourManager()
+    m = model(home=[(-0.83, 0, 0), (0.0, 0.0, 0.0), (-0.2, 0.3, 0)], ball=(-0.5, -0.5))
+    r = m.robots[1]
+    t = 0.0
+    while t < C.STALL_TIME - DT:
+        bm.select(B.Request(B.GO_TO, target=(0.5, 0.0)), r, m, t)
+        assert bm.command(r, m, None, t) == Command(8, 10)
+        assert not bm.stalled
+        t += DT
+    t += 2 * DT
+    bm.select(B.Request(B.GO_TO, target=(0.5, 0.0)), r, m, t)
+    bm.command(r, m, None, t)
+    assert bm.stalled and bm.current.kind == B.BACK_OFF
+    assert bm.command(r, m, None, t + DT) == Command(2, 10)   # backs away from what holds it
+
+
+def test_a_moving_robot_is_not_stalled():
+    bm = B.BehaviourManager()
+    for k in range(60):
+        t = k * DT
+        m = model(home=[(-0.83, 0, 0), (-0.5 + 0.02 * k, 0.0, 0.0), (-0.2, 0.3, 0)], ball=(-0.5, -0.5))
+        bm.select(B.Request(B.GO_TO, target=(0.9, 0.0)), m.robots[1], m, t)
+        bm.command(m.robots[1], m, None, t)
+        assert not bm.stalled
+
+
+# --- roles ---------------------------------------------------------------------------------
+def test_forward_goes_behind_ball_then_faces_then_shoots():
+    ball = (0.5, 0.0)
+    aim = Ro.take_score_aim(model(ball=ball))
+    behind = Ro.behind_ball(ball, aim)
+    assert behind[0] < ball[0] and dist(behind, ball) == pytest.approx(C.BEHIND_BALL)
+    far = model(home=[(-0.83, 0, 0), (0.0, -0.4, 0.0), (-0.2, 0.3, 0)], ball=ball)
+    req = Ro.role_forward(far.robots[1], far, {})
+    assert req.kind == B.GO_TO and req.target == pytest.approx(behind)
+    side = model(home=[(-0.83, 0, 0), (behind[0], behind[1], math.pi / 2), (-0.2, 0.3, 0)], ball=ball)
+    assert Ro.role_forward(side.robots[1], side, {}) == B.Request(B.DO_ANGLE, face=B.FACE_BALL)
+    facing = model(home=[(-0.83, 0, 0), (behind[0], behind[1], 0.0), (-0.2, 0.3, 0)], ball=ball)
+    assert Ro.role_forward(facing.robots[1], facing, {}).kind == B.SHOOT
+
+
+def test_forward_aims_at_the_goal_corner_away_from_their_keeper():
+    m = model(opponents=[(0.85, 0.1)], ball=(0.4, 0.0))
+    assert Ro.take_score_aim(m) == (FIELD.opponent_goal_x, -C.GOAL_AIM_OFFSET)
+    m = model(opponents=[(0.85, -0.1)], ball=(0.4, 0.0))
+    assert Ro.take_score_aim(m) == (FIELD.opponent_goal_x, C.GOAL_AIM_OFFSET)
+
+
+def test_forward_panic_shoot_when_ball_between_robot_and_goal():
+    m = model(home=[(-0.83, 0, 0), (0.5, 0.02, 0.05), (-0.2, 0.3, 0)], ball=(0.62, 0.01))
+    assert Ro.role_forward(m.robots[1], m, {}).kind == B.SHOOT
+    # The same ball behind the robot: no shot.
+    m = model(home=[(-0.83, 0, 0), (0.7, 0.02, 0.0), (-0.2, 0.3, 0)], ball=(0.62, 0.01))
+    assert Ro.role_forward(m.robots[1], m, {}).kind != B.SHOOT
+
+
+def test_forward_goes_round_a_ball_it_is_in_front_of():
+    ball = (0.3, 0.0)
+    m = model(home=[(-0.83, 0, 0), (0.45, 0.0, math.pi), (-0.2, 0.3, 0)], ball=ball)
+    req = Ro.role_forward(m.robots[1], m, {})
+    assert req.kind == B.GO_TO and abs(req.target[1] - ball[1]) > 0.1  # beside, not through it
+
+
+def test_defend_heads_for_where_a_pushed_ball_will_be():
+    """A ball rolling toward our goal: Defend aims behind where the ball will be when the robot
+    gets there (distance at full speed, at most BALL_LEAD_MAX), not behind where it is now."""
+    wt = WorldTracker()
+    robot = (-0.5, -0.4, 0.0)
+    m = _running_ball(wt, robot, (0.1, 0.2), (-0.3, 0.0))
+    ball = m.ball.centre
+    t = min(C.BALL_LEAD_MAX, dist(m.robots[2].centre, ball) / C.ROBOT_SHOOT_SPEED)
+    lead = (ball[0] - 0.3 * t, ball[1])
+    assert C.BALL_LEAD_MAX > 0 and Ro.lead_ball(m.robots[2], m) == pytest.approx(lead, abs=1e-3)
+    req = Ro.role_defend(m.robots[2], m, {})
+    aim = Ro.take_score_aim(m)
+    expect = Ro.approach_point(m.robots[2], lead, Ro.behind_ball(lead, aim), aim)
+    assert req.kind == B.GO_TO and req.target == pytest.approx(expect, abs=2e-3)
+    # A ball at rest is approached where it lies.
+    still = model(home=[(-0.83, 0, 0), (0.0, -0.3, 0.0), robot], ball=ball)
+    assert Ro.lead_ball(still.robots[2], still) == ball
+
+
+def test_defend_drags_the_ball_upfield():
+    ball = (-0.4, 0.1)
+    aim = Ro.take_score_aim(model(ball=ball))
+    behind = Ro.behind_ball(ball, aim)
+    heading = math.atan2(ball[1] - behind[1], ball[0] - behind[0])
+    m = model(home=[(-0.83, 0, 0), (behind[0], behind[1], heading), (-0.2, 0.3, 0)], ball=ball)
+    req = Ro.role_defend(m.robots[1], m, {})
+    assert req.kind == B.GO_TO and req.target[0] > ball[0] + 0.2
+    m = model(home=[(-0.83, 0, 0), (behind[0], behind[1], heading + 1.5), (-0.2, 0.3, 0)], ball=ball)
+    assert Ro.role_defend(m.robots[1], m, {}).kind == B.DO_ANGLE
+
+
+def test_keeper_role_three_conditions():
+    kx = FIELD.home_goal_x + C.KEEPER_LINE
+    out = model(home=[(-0.5, 0.3, 0.0), (0, -0.3, 0), (0, 0.3, 0)], ball=(0.0, 0.0))
+    assert Ro.role_keeper(out.robots[0], out, {}).kind == B.GO_TO
+    skew = model(home=[(kx, 0.0, 0.3), (0, -0.3, 0), (0, 0.3, 0)], ball=(0.0, 0.0))
+    req = Ro.role_keeper(skew.robots[0], skew, {})
+    assert req.kind == B.DO_ANGLE and req.face == math.pi / 2
+    there = model(home=[(kx, 0.0, math.pi / 2), (0, -0.3, 0), (0, 0.3, 0)], ball=(0.0, 0.0))
+    assert Ro.role_keeper(there.robots[0], there, {}).kind == B.STOP_B
+    # Ball up the field on the left: the point between goal centre and ball (line equations).
+    ball = (-0.3, 0.3)
+    m = model(home=[(kx, 0.0, math.pi / 2), (0, -0.3, 0), (0, 0.3, 0)], ball=ball)
+    req = Ro.role_keeper(m.robots[0], m, {})
+    expect_y = 0.3 * (kx - FIELD.home_goal_x) / (ball[0] - FIELD.home_goal_x)
+    assert req.kind == B.KEEPER_PATH and req.target == pytest.approx((kx, expect_y))
+    # A target beyond the goal mouth is held at the post.
+    m = model(home=[(kx, 0.0, math.pi / 2), (0, -0.3, 0), (0, 0.3, 0)], ball=(-0.8, -0.6))
+    assert Ro.role_keeper(m.robots[0], m, {}).target[1] == pytest.approx(-FIELD.goal_width / 2)
+
+
+def test_keeper_clears_a_ball_lying_behind_its_line_from_inside_the_goal():
+    """A ball on our goal line in the mouth: the keeper passes it on the goal-centre side,
+    gets behind it (inside the goal) and drives it out up the field."""
+    kx = FIELD.home_goal_x + C.KEEPER_LINE
+    ball = (FIELD.home_goal_x + 0.01, 0.17)
+    inner = model(home=[(kx, 0.09, math.pi / 2), (0, -0.3, 0), (0, 0.3, 0)], ball=ball)
+    req = Ro.role_keeper(inner.robots[0], inner, {})
+    assert req.kind == B.GO_TO and req.direct
+    tx, ty = req.target
+    assert tx < ball[0] - 0.05                      # into the goal, deeper than the ball
+    assert ty < ball[1] - 0.059                     # beside it, clear (robot + ball radii)
+    assert abs(ty) < FIELD.goal_width / 2           # and inside the mouth
+    deep = model(home=[(tx, ty, math.pi / 2), (0, -0.3, 0), (0, 0.3, 0)], ball=ball)
+    req = Ro.role_keeper(deep.robots[0], deep, {})
+    assert req.kind == B.GO_TO and req.target[0] < ball[0] and req.target[1] > ty
+    behind = model(home=[(req.target[0], req.target[1], 0.0), (0, -0.3, 0), (0, 0.3, 0)], ball=ball)
+    req = Ro.role_keeper(behind.robots[0], behind, {})
+    assert req.kind == B.GO_TO and req.direct and req.target[0] > ball[0] + 0.2
+    # A ball in front of the keeper's line is the usual Keeper Place.
+    m = model(home=[(kx, 0.09, math.pi / 2), (0, -0.3, 0), (0, 0.3, 0)], ball=(kx + 0.05, 0.17))
+    assert Ro.role_keeper(m.robots[0], m, {}).kind in (B.KEEPER_PATH, B.STOP_B)
+
+
+@pytest.mark.parametrize('ball,push', [
+    ((-0.6, 0.66), (1.0, 0.0)),      # our side wall: up the field
+    ((0.3, -0.66), (1.0, 0.0)),      # their half, far from their corner: up the field
+    ((0.75, 0.66), (-1.0, 0.0)),     # near their corner: back out of it
+    ((0.87, 0.45), (0.0, -1.0)),     # their end wall: along it toward the goal mouth
+    ((-0.87, -0.45), (0.0, -1.0)),   # our end wall: away from our goal
+])
+def test_ball_in_corner_push_direction(ball, push):
+    m = model(ball=ball)
+    assert m.ball.region in (R.WALL_HOME, R.WALL_OPPONENT)
+    assert Ro.corner_push(m) == pytest.approx(push)
+
+
+def test_take_corner_goes_behind_faces_and_drives_along_the_wall():
+    ball = (-0.6, 0.66)
+    far = model(home=[(-0.83, 0, 0), (0.0, 0.0, 0.0), (0, 0.3, 0)], ball=ball)
+    req = Ro.role_take_corner(far.robots[1], far, {})
+    assert req.kind == B.GO_TO and req.target[0] < ball[0]            # behind it (our side)
+    assert abs(req.target[1]) <= FIELD.half_width - C.CORNER_WALL_MARGIN + 1e-9
+    behind = (ball[0] - C.CORNER_BEHIND, FIELD.half_width - C.CORNER_WALL_MARGIN)
+    side = model(home=[(-0.83, 0, 0), (behind[0], behind[1], -1.5), (0, 0.3, 0)], ball=ball)
+    assert Ro.role_take_corner(side.robots[1], side, {}).kind == B.DO_ANGLE
+    h = math.atan2(ball[1] - behind[1], ball[0] - behind[0])
+    facing = model(home=[(-0.83, 0, 0), (behind[0], behind[1], h), (0, 0.3, 0)], ball=ball)
+    req = Ro.role_take_corner(facing.robots[1], facing, {})
+    assert req.kind == B.GO_TO and req.direct and req.target[0] > ball[0] + 0.2
+
+
+def test_take_corner_turn_when_touching_then_forward_turn_when_stuck():
+    ball = (-0.6, 0.66)
+    wt = WorldTracker()
+    # Touching the ball from the far side (+x): Turn, sweeping it along +x.
+    m = wt.update(snap(home=[(-0.83, 0, 0), (-0.53, 0.63, 0.0), (0, 0.3, 0)], ball=ball))
+    mem: dict = {}
+    req = Ro.role_take_corner(m.robots[1], m, mem)
+    assert req.kind == B.TURN
+    rel = (ball[0] - (-0.53), ball[1] - 0.63)
+    tang = (-rel[1], rel[0]) if req.side == B.LEFT else (rel[1], -rel[0])
+    assert tang[0] > 0
+    # Ball not moved for 2 s: face the ball, then Forward Turn toward its side.
+    m = wt.update(snap(t=C.BALL_STUCK_TIME + 0.1, home=[(-0.83, 0, 0), (-0.53, 0.63, -1.0), (0, 0.3, 0)], ball=ball))
+    assert m.ball.stuck
+    assert Ro.role_take_corner(m.robots[1], m, mem).kind == B.DO_ANGLE
+    face = math.atan2(ball[1] - 0.63, ball[0] + 0.53)
+    m = wt.update(snap(t=C.BALL_STUCK_TIME + 0.2, home=[(-0.83, 0, 0), (-0.53, 0.63, face), (0, 0.3, 0)], ball=ball))
+    assert Ro.role_take_corner(m.robots[1], m, mem).kind == B.FORWARD_TURN
+
+
+def test_take_enemy_target_clear_of_opponent_then_opponent_turn():
+    ball, opp = (-0.2, 0.0), (-0.1, 0.0)
+    m = model(home=[(-0.83, 0, 0), (-0.6, -0.3, 0.0), (0, 0.3, 0)], opponents=[opp], ball=ball)
+    req = Ro.role_take_enemy(m.robots[1], m, {})
+    assert req.kind == B.GO_TO
+    assert dist(req.target, opp) > dist(ball, opp) and req.target[0] < ball[0]
+    m = model(home=[(-0.83, 0, 0), (-0.3, 0.0, 0.0), (0, 0.3, 0)], opponents=[opp], ball=ball)
+    assert Ro.role_take_enemy(m.robots[1], m, {}).kind == B.OPPONENT_TURN
+
+
+def test_wait_ball_covers_the_line_to_our_goal_when_the_ball_is_in_our_third():
+    """Near our goal N2 stands between the ball and our goal's centre (ours: the chasers push
+    the ball along that line), in front of the keeper, not upfield of the ball."""
+    home = [(-0.83, 0, 0), (-0.2, -0.3, 0), (0.0, 0.35, 0.0)]
+    ball = (C.WAIT_COVER_X - 0.2, 0.3)
+    m = model(home=home, ball=ball)
+    t = Ro.wait_ball_target(m.robots[2], ball)
+    goal = (FIELD.home_goal_x, 0.0)
+    # On the segment ball -> goal centre (cross product ~ 0), nearer the goal than the ball.
+    cross = (goal[0] - ball[0]) * (t[1] - ball[1]) - (goal[1] - ball[1]) * (t[0] - ball[0])
+    assert abs(cross) < 1e-9 and dist(t, goal) < dist(ball, goal)
+    assert dist(t, ball) == pytest.approx(C.WAIT_COVER_D)
+    # A ball deep in our half: the point stays clear of the keeper's line.
+    deep = (FIELD.home_goal_x + 0.12, 0.25)
+    t = Ro.wait_ball_target(m.robots[2], deep)
+    assert t[0] >= FIELD.home_goal_x + C.KEEPER_LINE + C.WAIT_COVER_KEEPER_GAP - 1e-9
+    # Upfield of WAIT_COVER_X the thesis's point h1 ahead of the ball holds.
+    up = (C.WAIT_COVER_X + 0.05, -0.1)
+    assert Ro.wait_ball_target(m.robots[2], up) == pytest.approx((up[0] + C.WAIT_H1, 0.35))
+
+
+def test_wait_ball_point_ahead_in_our_half_behind_in_theirs_and_stable():
+    bx = max(-0.4, C.WAIT_COVER_X + 0.01)   # upfield of the cover zone
+    m = model(home=[(-0.83, 0, 0), (-0.2, -0.3, 0), (0.0, 0.35, 0.0)], ball=(bx, -0.1))
+    t = Ro.wait_ball_target(m.robots[2], (bx, -0.1))
+    assert t == pytest.approx((bx + C.WAIT_H1, 0.35))
+    t = Ro.wait_ball_target(m.robots[2], (0.5, -0.1))
+    assert t == pytest.approx((0.5 - C.WAIT_H2, 0.35))
+    mem: dict = {}
+    r1 = Ro.role_wait_ball(m.robots[2], m, mem)
+    first = mem['target']
+    m2 = model(home=[(-0.83, 0, 0), (-0.2, -0.3, 0), (0.0, 0.35, 0.0)], ball=(bx + 0.05, -0.05))
+    Ro.role_wait_ball(m2.robots[2], m2, mem)
+    assert mem['target'] == first                  # ball still in the safe area
+    m3 = model(home=[(-0.83, 0, 0), (-0.2, -0.3, 0), (0.0, 0.35, 0.0)], ball=(0.3, -0.05))
+    Ro.role_wait_ball(m3.robots[2], m3, mem)
+    assert mem['target'] != first                  # out of it: a new point
+    assert r1.kind == B.GO_TO
+    # At the point: face their goal, then stop.
+    tgt = mem['target']
+    m4 = model(home=[(-0.83, 0, 0), (-0.2, -0.3, 0), (tgt[0], tgt[1], 2.0)], ball=(0.3, -0.05))
+    assert Ro.role_wait_ball(m4.robots[2], m4, mem).kind == B.DO_ANGLE
+    h = math.atan2(-tgt[1], FIELD.opponent_goal_x - tgt[0])
+    m5 = model(home=[(-0.83, 0, 0), (-0.2, -0.3, 0), (tgt[0], tgt[1], h)], ball=(0.3, -0.05))
+    assert Ro.role_wait_ball(m5.robots[2], m5, mem).kind == B.STOP_B
+
+
+def _running_ball(wt, robot, start, v, t0=0.0, n=6):
+    m = None
+    for k in range(n):
+        t = t0 + k * DT
+        m = wt.update(snap(t=t, home=[(-0.83, 0, 0), (0.0, -0.3, 0.0), robot],
+                           ball=(start[0] + v[0] * t, start[1] + v[1] * t)))
+    return m
+
+
+def test_hit_running_ball_confirms_when_times_agree_within_500ms():
+    # Robot at (0.3, 0) facing +y; ball rolling along y = 0.3 toward -x at 0.5 m/s.
+    robot = (0.3, 0.0, math.pi / 2)
+    # Crossing at (0.3, 0.3): robot needs 0.3/0.6 = 0.5 s. Ball from x = 0.3 + 0.25 + v*t...
+    wt = WorldTracker()
+    m = _running_ball(wt, robot, (0.6 + 0.1, 0.3), (-0.5, 0.0))
+    ok, p, tb, tr = Ro.hit_running_ball(m.robots[2], m)
+    assert p == pytest.approx((0.3, 0.3), abs=1e-6)
+    assert tr == pytest.approx(0.3 / C.ROBOT_SHOOT_SPEED)
+    assert tb == pytest.approx((m.ball.centre[0] - 0.3) / 0.5, rel=1e-3)
+    assert ok == (abs(tb - tr) <= C.HIT_TOLERANCE)
+    assert ok
+    assert Ro.role_wait_shoot(m.robots[2], m, {}).kind == B.SHOOT
+    # A ball far away (the times differ by more than 500 ms): wait.
+    wt = WorldTracker()
+    m = _running_ball(wt, robot, (0.9, 0.3), (-0.15, 0.0))
+    ok, _, tb, tr = Ro.hit_running_ball(m.robots[2], m)
+    assert not ok and tb - tr > C.HIT_TOLERANCE
+    assert Ro.role_wait_shoot(m.robots[2], m, {}).kind == B.STOP_B
+    # A ball moving away from the crossing: never.
+    wt = WorldTracker()
+    m = _running_ball(wt, robot, (0.1, 0.3), (-0.5, 0.0))
+    assert not Ro.hit_running_ball(m.robots[2], m)[0]
+
+
+def test_role_manager_holds_roles_for_their_time():
+    rm = Ro.RoleManager()
+    assert rm.assign(Ro.FORWARD, 0.0) == Ro.FORWARD
+    assert rm.assign(Ro.DEFEND, C.FORWARD_ROLE_TIME - 0.01) == Ro.FORWARD
+    assert rm.assign(Ro.DEFEND, C.FORWARD_ROLE_TIME) == Ro.DEFEND
+    assert rm.assign(Ro.WAIT_BALL, C.FORWARD_ROLE_TIME + C.ROLE_TIME - 0.01) == Ro.DEFEND
+    assert rm.assign(Ro.WAIT, C.FORWARD_ROLE_TIME + 0.01, force=True) == Ro.WAIT
+
+
+# --- director (5.3) --------------------------------------------------------------------------
+@pytest.mark.parametrize('ball,n1', [((-0.4, 0.3), 2), ((0.4, 0.3), 2), ((-0.4, -0.3), 1), ((0.4, -0.3), 1)])
+def test_labels_by_side_in_regions_3_to_6(ball, n1):
+    # Robot 1 is nearer the upper ball and robot 2 nearer the lower: the side rule wins.
+    m = model(home=[(-0.83, 0, 0), (ball[0], 0.2, 0.0), (ball[0], -0.2, 0.0)], ball=ball)
+    labels = Dr.label_robots(m)
+    assert labels[0] == Dr.NK and labels[n1] == Dr.N1 and labels[3 - n1] == Dr.N2
+
+
+@pytest.mark.parametrize('ball', [(-0.5, 0.67), (0.6, -0.67), (0.87, 0.5)])
+def test_labels_nearest_in_regions_8_and_9(ball):
+    for near in (1, 2):
+        home = [(-0.83, 0, 0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)]
+        home[near] = (ball[0], ball[1] - math.copysign(0.1, ball[1]), 0.0)
+        m = model(home=home, ball=ball)
+        assert m.ball.region in (R.WALL_HOME, R.WALL_OPPONENT)
+        labels = Dr.label_robots(m)
+        assert labels[near] == Dr.N1 and labels[3 - near] == Dr.N2
+
+
+@pytest.mark.parametrize('ball,opps,r1,r2', [
+    ((-0.4, 0.3), [], Ro.DEFEND, Ro.WAIT_BALL),                 # 3
+    ((-0.4, -0.3), [], Ro.DEFEND, Ro.WAIT_BALL),                # 4
+    ((0.4, 0.3), [], Ro.FORWARD, Ro.WAIT_BALL),                 # 5
+    ((0.4, -0.3), [], Ro.FORWARD, Ro.WAIT_BALL),                # 6
+    ((-0.5, 0.67), [], Ro.TAKE_CORNER, Ro.WAIT_BALL),           # 8
+    ((0.5, 0.67), [], Ro.TAKE_CORNER, Ro.WAIT_BALL),            # 9
+])
+def test_director_roles_by_region(ball, opps, r1, r2):
+    m = model(home=[(-0.83, 0, math.pi / 2), (0.0, -0.2, 0.0), (0.0, 0.2, 0.0)], opponents=opps, ball=ball)
+    d = Dr.decide(m)
+    by = {lab: i for i, lab in d.labels.items()}
+    assert d.roles[by[Dr.NK]] == Ro.KEEPER
+    assert d.roles[by[Dr.N1]] == r1 and d.roles[by[Dr.N2]] == r2
+
+
+@pytest.mark.parametrize('ball,opp', [((0.4, 0.3), (0.46, 0.3)), ((-0.4, -0.3), (-0.46, -0.3)),
+                                      ((0.5, 0.67), (0.56, 0.64))])
+def test_director_take_enemy_when_an_opponent_holds_the_ball(ball, opp):
+    home = [(-0.83, 0, math.pi / 2), (0.0, -0.2, 0.0), (0.0, 0.2, 0.0)]
+    wt = WorldTracker()
+    t = 0.0
+    m = wt.update(snap(t=t, home=home, opponents=[opp], ball=ball))
+    # Not yet: an opponent at a ball that has not been held for BALL_STUCK_TIME (ours, 5.4.1).
+    d = Dr.decide(m)
+    by = {lab: i for i, lab in d.labels.items()}
+    assert d.roles[by[Dr.N1]] != Ro.TAKE_ENEMY
+    while t < C.BALL_STUCK_TIME + 0.05:
+        t += DT
+        m = wt.update(snap(t=t, home=home, opponents=[opp], ball=ball))
+    assert m.ball.stuck
+    d = Dr.decide(m)
+    by = {lab: i for i, lab in d.labels.items()}
+    assert d.roles[by[Dr.N1]] == Ro.TAKE_ENEMY and d.roles[by[Dr.N2]] == Ro.WAIT_BALL
+    assert d.roles[by[Dr.NK]] == Ro.KEEPER
+    # An opponent farther than OPPONENT_NEAR, or farther than one of ours, does not count.
+    far = (ball[0] + C.OPPONENT_NEAR + 0.02, ball[1])
+    m2 = wt.update(snap(t=t + DT, home=home, opponents=[far], ball=ball))
+    assert not Dr.opponent_at_ball(m2)
+    home2 = [home[0], (ball[0] - 0.05, ball[1], 0.0), home[2]]
+    m3 = wt.update(snap(t=t + 2 * DT, home=home2, opponents=[opp], ball=ball))
+    assert not Dr.opponent_at_ball(m3)
+
+
+@pytest.mark.parametrize('ball,team', [((-0.95, 0.0), 'opponent'), ((0.95, 0.05), 'home')])
+def test_director_regions_1_and_2_formation_for_all(ball, team):
+    m = model(ball=ball)
+    d = Dr.decide(m)
+    assert d.goal == team and set(d.roles.values()) == {Ro.FORMATION} and len(d.roles) == 3
+
+
+def test_director_wait_shoot_when_ball_comes_back_to_n2():
+    # Ball in region 6 rolling back (from their keeper) toward N2's front line.
+    wt = WorldTracker()
+    m = None
+    for k in range(6):
+        t = k * DT
+        m = wt.update(snap(t=t, home=[(-0.83, 0, 0), (0.55, -0.3, math.pi / 2), (0.3, -0.45, math.pi / 2)],
+                           ball=(0.7 - 0.5 * t, -0.2)))
+    labels = Dr.label_robots(m)
+    assert m.ball.region == R.OPP_DOWN and labels[2] == Dr.N2
+    d = Dr.decide(m)
+    assert d.roles[2] == Ro.WAIT_SHOOT and d.roles[1] == Ro.WAIT_BALL
+
+
+# --- the Strategy core: goals, Wait, Formation, safety ------------------------------------------
+def run(s, worlds, paths=None):
+    return [s.update(w, paths or {}, w.stamp) for w in worlds]
+
+
+def test_goal_counts_score_waits_200ms_then_formation():
+    s = Strategy()
+    t = 0.0
+    home = [(-0.6, 0.2, 0.0), (0.3, -0.3, 0.0), (0.3, 0.3, 0.0)]
+    s.update(snap(t=t, home=home, ball=(0.85, 0.0)), {}, t)
+    outs = []
+    for k in range(1, 20):
+        t = k * DT
+        outs.append((t, s.update(snap(t=t, home=home, ball=(0.95, 0.0)), {}, t)))
+    assert s.score == [1, 0]
+    t_goal = outs[0][0]
+    for t, o in outs:
+        roles = {r.role for r in o.status.robots.values()}
+        if t - t_goal < C.WAIT_ROLE_TIME - 1e-9:
+            assert roles == {Ro.WAIT} and all(c == STOP for c in o.commands.values())
+        else:
+            assert roles == {Ro.FORMATION}
+    # Formation: the keeper heads for our goal centre, the others for midfield.
+    last = outs[-1][1]
+    assert last.goals[0] == pytest.approx((FIELD.home_goal_x + C.KEEPER_LINE, 0.0))
+    assert last.goals[2] == pytest.approx((C.FORMATION_MID_X, C.FORMATION_MID_Y))
+    assert last.goals[1] == pytest.approx((C.FORMATION_MID_X, -C.FORMATION_MID_Y))
+    assert last.status.score == (1, 0)
+
+
+@pytest.mark.parametrize('ball', [None, (math.nan, math.nan)])
+def test_ball_lost_or_two_balls_stops_everyone_until_it_is_back(ball):
+    s = Strategy()
+    o = s.update(snap(t=0.0, ball=(0.4, 0.0)), {}, 0.0)
+    assert any(c != STOP for c in o.commands.values())
+    o = s.update(snap(t=0.04, ball=ball), {}, 0.04)
+    assert o.commands == {0: STOP, 1: STOP, 2: STOP} and o.status.state == 'ball_lost'
+    assert all(g is None for g in o.goals.values())
+    o = s.update(snap(t=0.08, ball=(0.4, 0.0)), {}, 0.08)
+    assert any(c != STOP for c in o.commands.values()) and o.status.state == 'play'
+
+
+def test_robot_not_seen_gets_no_command():
+    s = Strategy()
+    o = s.update(snap(home=[(-0.83, 0, 0), None, (0.0, 0.3, 0.0)]), {}, 0.0)
+    assert set(o.commands) == {0, 2}
+    assert o.status.robots[1].active is False
+    # The one player left is N1.
+    assert o.status.robots[2].label == Dr.N1
+
+
+def test_stop_flag_and_stale_snapshots():
+    s = Strategy(max_age=0.3)
+    s.on_stop(True)
+    o = s.update(snap(), {}, 0.0)
+    assert o.commands == {0: STOP, 1: STOP, 2: STOP} and o.status.state == 'stopped'
+    s.on_stop(False)
+    o = s.update(snap(t=0.0), {}, 0.31)
+    assert o.commands == {0: STOP, 1: STOP, 2: STOP} and o.status.state == 'stale'
+    o = s.update(snap(t=0.3), {}, 0.31)
+    assert o.status.state == 'play'
+
+
+def test_go_to_destination_publishes_its_goal_and_follows_the_path():
+    s = Strategy()
+    w = snap(home=[(-0.83, 0, math.pi / 2), (0.0, -0.4, 0.0), (-0.5, 0.4, 0.0)], ball=(0.5, 0.0))
+    o = s.update(w, {}, 0.0)
+    goal = o.goals[2]
+    assert o.status.robots[2].behaviour == B.GO_TO and goal is not None
+    # A path that first goes straight down (-y) from the robot: the robot turns right to it.
+    path = [(-0.5, 0.4), (-0.5, 0.35), (-0.5, 0.3), (-0.5, 0.25), (goal[0], goal[1])]
+    o = s.update(snap(t=0.04, home=[(-0.83, 0, math.pi / 2), (0.0, -0.4, 0.0), (-0.5, 0.4, 0.0)],
+                      ball=(0.5, 0.0)), {2: path}, 0.04)
+    assert o.commands[2].way in (6, 9)
+
+
+def test_locks_hold_inside_the_strategy_shoot_runs_500ms():
+    s = Strategy()
+    # Robot 1 right behind the ball facing it in their half (region 6): Forward shoots.
+    home = [(-0.83, 0, math.pi / 2), (0.40, -0.2, 0.0), (-0.5, 0.4, 0.0)]
+    o = s.update(snap(t=0.0, home=home, ball=(0.48, -0.2)), {}, 0.0)
+    assert o.status.robots[1].behaviour == B.SHOOT and o.commands[1] == Command(8, 10)
+    # The ball jumps far away: Shoot continues for its 500 ms anyway, then ends.
+    t = DT
+    while t < C.SHOOT_TIME - 1e-9:
+        o = s.update(snap(t=t, home=home, ball=(-0.3, 0.5)), {}, t)
+        assert o.status.robots[1].behaviour == B.SHOOT, t
+        t += DT
+    o = s.update(snap(t=C.SHOOT_TIME + 0.02, home=home, ball=(-0.3, 0.5)), {}, C.SHOOT_TIME + 0.02)
+    assert o.status.robots[1].behaviour != B.SHOOT
