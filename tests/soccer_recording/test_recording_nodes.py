@@ -285,7 +285,7 @@ def _one_line_error(p: subprocess.Popen) -> str:
 
 
 def test_replay_errors_are_one_line(ros_domain, tmp_path):
-    from test_recording_core import image_msg, write_bag
+    from recordings import image_msg, write_bag
     good = tmp_path / 'good'
     write_bag(good, [('/camera/image_raw', i * 40_000_000, image_msg(i, 64, 48)) for i in range(30)])
     data = next(good.glob('*.mcap')).read_bytes()
@@ -315,7 +315,7 @@ def test_replay_errors_are_one_line(ros_domain, tmp_path):
 def test_replay_clock_drives_use_sim_time_nodes(ros_context, ros_domain, tmp_path):
     """A recording without /clock: replay generates it from the recording's time, and a node
     with use_sim_time sees, at each image, a time close to the image's recorded time."""
-    from test_recording_core import image_msg, write_bag
+    from recordings import image_msg, write_bag
     bag = tmp_path / 'bag'
     t0 = 5_000_000_000_000
     write_bag(bag, [('/camera/image_raw', t0 + i * 100_000_000, image_msg(i, 32, 24))
@@ -403,7 +403,7 @@ def test_replay_into_a_node_reproduces_its_recorded_outputs(ros_context, ros_dom
 # --- replay window, rate, loop ------------------------------------------------------------------
 def test_replay_window_and_loop(ros_context, ros_domain, tmp_path):
     """--start/--duration choose the messages by recorded time; --loop plays them again."""
-    from test_recording_core import image_msg, write_bag
+    from recordings import image_msg, write_bag
     bag = tmp_path / 'bag'
     t0 = 7_000_000_000_000
     # Image i recorded at t0 + i * 0.1 s: a 0.5 s window from 0.25 s holds images 3..7.

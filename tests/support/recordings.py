@@ -1,0 +1,83 @@
+"""Synthetic recordings for the recording tests: frames, ground truth, a small match."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import PointStamped, PoseArray, PoseStamped
+from nav_msgs.msg import Path as PathMsg
+from rclpy.serialization import serialize_message
+from sensor_msgs.msg import Image
+from std_msgs.msg import UInt8MultiArray
+
+from soccer_msgs_py.convert import pose_from_xy_yaw, sec_to_stamp
+from soccer_recording.bagfile import BagWriter
+
+
+def image_msg(i: int, w: int = 320, h: int = 240) -> Image:
+    """An rgb8 frame whose bytes depend on i (random, so compression cannot hide them)."""
+    rng = np.random.default_rng(i)
+    m = Image(height=h, width=w, encoding='rgb8', step=w * 3)
+    m.header.stamp = sec_to_stamp(i * 0.04)
+    m.header.frame_id = 'camera_optical'
+    m.data = rng.integers(0, 256, h * w * 3, dtype=np.uint8).tobytes()
+    return m
+
+
+def truth_msg(t: float) -> PoseArray:
+    """/sim/ground_truth at time t: the ball moves along +x at 0.2 m/s from (-0.2, 0.1);
+    home robot i sits at (-0.5 + 0.3 i, -0.3) heading i * 90 deg, opponents at y = +0.4."""
+    m = PoseArray()
+    m.header.stamp = sec_to_stamp(t)
+    m.header.frame_id = 'field'
+    m.poses = [pose_from_xy_yaw(-0.2 + 0.2 * t, 0.1)]
+    m.poses += [pose_from_xy_yaw(-0.5 + 0.3 * i, -0.3, i * math.pi / 2) for i in range(3)]
+    m.poses += [pose_from_xy_yaw(0.2 + 0.2 * i, 0.4) for i in range(3)]
+    return m
+
+
+def match_messages(seconds: float = 2.0, rate: float = 25.0) -> list[tuple[str, int, object]]:
+    """A small synthetic match: (topic, log time ns, message) in time order."""
+    out = []
+    t0 = 1_000_000_000_000
+    for k in range(int(seconds * rate) + 1):
+        t = k / rate
+        ns = t0 + int(round(t * 1e9))
+        out.append(('/sim/ground_truth', ns, truth_msg(t)))
+        if k % 5 == 0:
+            path = PathMsg()
+            path.header.frame_id = 'field'
+            path.poses = [PoseStamped(pose=pose_from_xy_yaw(-0.5 + 0.05 * j, -0.3 + 0.03 * j))
+                          for j in range(8)]
+            out.append(('/robot_0/path', ns + 1000, path))
+            status = DiagnosticArray()
+            st = DiagnosticStatus(name='strategy/robot_0', hardware_id='robot_0')
+            st.values = [KeyValue(key='label', value='N1'), KeyValue(key='role', value='attack')]
+            status.status = [st]
+            out.append(('/strategy/status', ns + 2000, status))
+            out.append(('/robot_0/command', ns + 3000, UInt8MultiArray(data=bytes([8, k % 11]))))
+        if k == int(rate):
+            out.append(('/game/score', ns + 4000, UInt8MultiArray(data=bytes([1, 0]))))
+    return out
+
+
+TYPES = {PoseArray: 'geometry_msgs/msg/PoseArray', PathMsg: 'nav_msgs/msg/Path',
+         DiagnosticArray: 'diagnostic_msgs/msg/DiagnosticArray',
+         UInt8MultiArray: 'std_msgs/msg/UInt8MultiArray', Image: 'sensor_msgs/msg/Image',
+         PointStamped: 'geometry_msgs/msg/PointStamped'}
+
+
+def write_bag(path: Path, msgs, compression: str = 'zstd', **kw) -> list[bytes]:
+    """Writes the messages; returns the CDR bytes written (serialisation is not byte-stable:
+    CDR padding bytes are left uninitialised, so bytes are compared with these)."""
+    w = BagWriter(path, compression=compression, **kw)
+    datas = []
+    for topic, ns, msg in msgs:
+        if not w.has_topic(topic):
+            w.add_topic(topic, TYPES[type(msg)])
+        datas.append(serialize_message(msg))
+        w.write(topic, ns, datas[-1])
+    w.close()
+    return datas
