@@ -7,7 +7,7 @@ import math
 import pytest
 
 from soccer_msgs_py.geometry import FIELD
-from soccer_msgs_py.types import STOP, Ball, Command, RobotPose, WorldSnapshot
+from soccer_msgs_py.types import STOP_COMMAND, Ball, Command, RobotPose, WorldSnapshot
 from soccer_strategy import behaviours as B
 from soccer_strategy import constants as C
 from soccer_strategy import director as Dr
@@ -56,7 +56,7 @@ def test_behaviour_holds_for_its_time_and_not_longer(req, lock, cmd):
         t += DT
         assert bm.select(B.Request(B.STOP_B), r, m, t).kind == req.kind, t
     assert bm.select(B.Request(B.STOP_B), r, m, lock).kind == B.STOP_B
-    assert bm.command(r, m, None, lock) == STOP
+    assert bm.command(r, m, None, lock) == STOP_COMMAND
 
 
 def test_do_angle_ends_when_aligned_and_turns_the_short_way():
@@ -66,7 +66,7 @@ def test_do_angle_ends_when_aligned_and_turns_the_short_way():
     bm.select(B.Request(B.DO_ANGLE, face=B.FACE_BALL), r, m, 0.0)
     assert bm.command(r, m, None, 0.0).way == 4           # ball on the left: turn left
     m2 = model(home=[(-0.83, 0, 0), (0.0, 0.0, math.pi / 2), (-0.2, 0.3, 0)], ball=(0.0, 0.4))
-    assert bm.command(m2.robots[1], m2, None, 0.1) == STOP  # aligned: done
+    assert bm.command(m2.robots[1], m2, None, 0.1) == STOP_COMMAND  # aligned: done
     assert bm.select(B.Request(B.SHOOT), m2.robots[1], m2, 0.12).kind == B.SHOOT
 
 
@@ -487,7 +487,7 @@ def test_goal_counts_score_waits_200ms_then_formation():
     for t, o in outs:
         roles = {r.role for r in o.status.robots.values()}
         if t - t_goal < C.WAIT_ROLE_TIME - 1e-9:
-            assert roles == {Ro.WAIT} and all(c == STOP for c in o.commands.values())
+            assert roles == {Ro.WAIT} and all(c == STOP_COMMAND for c in o.commands.values())
         else:
             assert roles == {Ro.FORMATION}
     # Formation: the keeper heads for our goal centre, the others for midfield.
@@ -502,12 +502,12 @@ def test_goal_counts_score_waits_200ms_then_formation():
 def test_ball_lost_or_two_balls_stops_everyone_until_it_is_back(ball):
     s = Strategy()
     o = s.update(snap(t=0.0, ball=(0.4, 0.0)), {}, 0.0)
-    assert any(c != STOP for c in o.commands.values())
+    assert any(c != STOP_COMMAND for c in o.commands.values())
     o = s.update(snap(t=0.04, ball=ball), {}, 0.04)
-    assert o.commands == {0: STOP, 1: STOP, 2: STOP} and o.status.state == 'ball_lost'
+    assert o.commands == {0: STOP_COMMAND, 1: STOP_COMMAND, 2: STOP_COMMAND} and o.status.state == 'ball_lost'
     assert all(g is None for g in o.goals.values())
     o = s.update(snap(t=0.08, ball=(0.4, 0.0)), {}, 0.08)
-    assert any(c != STOP for c in o.commands.values()) and o.status.state == 'play'
+    assert any(c != STOP_COMMAND for c in o.commands.values()) and o.status.state == 'play'
 
 
 def test_robot_not_seen_gets_no_command():
@@ -523,10 +523,10 @@ def test_stop_flag_and_stale_snapshots():
     s = Strategy(max_age=0.3)
     s.on_stop(True)
     o = s.update(snap(), {}, 0.0)
-    assert o.commands == {0: STOP, 1: STOP, 2: STOP} and o.status.state == 'stopped'
+    assert o.commands == {0: STOP_COMMAND, 1: STOP_COMMAND, 2: STOP_COMMAND} and o.status.state == 'stopped'
     s.on_stop(False)
     o = s.update(snap(t=0.0), {}, 0.31)
-    assert o.commands == {0: STOP, 1: STOP, 2: STOP} and o.status.state == 'stale'
+    assert o.commands == {0: STOP_COMMAND, 1: STOP_COMMAND, 2: STOP_COMMAND} and o.status.state == 'stale'
     o = s.update(snap(t=0.3), {}, 0.31)
     assert o.status.state == 'play'
 

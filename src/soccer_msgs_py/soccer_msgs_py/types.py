@@ -9,6 +9,7 @@ import math
 from dataclasses import dataclass, field
 
 from .geometry import NUM_HOME_ROBOTS
+from .rf_protocol import STOP_WAY
 
 NAN = float('nan')
 
@@ -61,4 +62,5 @@ class Command:
             raise ValueError(f'power must be 0..10, got {self.power}')
 
 
-STOP = Command(5, 0)
+# Way 5 is stop (thesis Figure 4.10), power 0.
+STOP_COMMAND = Command(STOP_WAY, 0)

@@ -13,7 +13,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from soccer_msgs_py.geometry import normalize_angle
-from soccer_msgs_py.types import STOP, Command
+from soccer_msgs_py.types import STOP_COMMAND, Command
 
 from . import constants as C
 from .movement import go_to, turn_on_spot
@@ -132,7 +132,7 @@ class BehaviourManager:
         """The running behaviour's command for this image (and the progress bookkeeping)."""
         run = self.current
         if run is None:
-            return STOP
+            return STOP_COMMAND
         cmd = self._execute(run, robot, world, path)
         self._watch_progress(run, robot, cmd, now)
         return cmd
@@ -146,14 +146,14 @@ class BehaviourManager:
             assert req.target is not None
             if dist(robot.centre, req.target) < req.arrive:
                 run.finished = True
-                return STOP
+                return STOP_COMMAND
             # The planner routes round the ball; dragging it (Defend) must go through it.
             return go_to(robot, world, None if req.direct else path, req.target, req.arrive)
         if k == DO_ANGLE:
             bearing = self._bearing(req.face, robot, world)
             cmd = turn_on_spot(robot.heading, bearing,
                                C.DO_ANGLE_TOLERANCE if req.tolerance is None else req.tolerance)
-            if cmd == STOP:
+            if cmd == STOP_COMMAND:
                 run.finished = True
             return cmd
         if k in (TURN, OPPONENT_TURN):
@@ -165,7 +165,7 @@ class BehaviourManager:
             return keeper_path_command(robot, req.target)
         if k == BACK_OFF:
             return Command(run.way or 2, C.FULL_POWER)
-        return STOP
+        return STOP_COMMAND
 
     @staticmethod
     def _bearing(face: str | float | None, robot: RobotState, world: WorldModel) -> float:

@@ -11,7 +11,7 @@ import math
 from collections.abc import Sequence
 
 from soccer_msgs_py.geometry import FIELD, normalize_angle
-from soccer_msgs_py.types import STOP, Command
+from soccer_msgs_py.types import STOP_COMMAND, Command
 
 from . import constants as C
 from .world_model import Point, RobotState, WorldModel, angle_to, dist
@@ -64,7 +64,7 @@ def turn_on_spot(heading: float, bearing: float, tolerance: float = C.DO_ANGLE_T
     """Do Angle (Figure 5.5): 4 or 6 with the power of Figure 4.14; Stop once within tolerance."""
     d = normalize_angle(bearing - heading)
     if abs(d) < tolerance:
-        return STOP
+        return STOP_COMMAND
     return Command(4 if d > 0 else 6, power_for_angle(d))
 
 
@@ -85,6 +85,6 @@ def go_to(robot: RobotState, world: WorldModel, path: Sequence[Point] | None, go
           arrive: float = C.ARRIVE_DISTANCE) -> Command:
     """Go to Destination's command for this image."""
     if dist(robot.centre, goal) < arrive:
-        return STOP
+        return STOP_COMMAND
     p = steer_point(robot, path, goal)
     return way_for(robot.heading, angle_to(robot.centre, p), run_fast(robot, world))

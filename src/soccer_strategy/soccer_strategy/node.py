@@ -20,7 +20,7 @@ from soccer_msgs_py.assembly import BALL, HOME, OPPONENTS, WorldAssembler
 from soccer_msgs_py.geometry import NUM_HOME_ROBOTS
 from soccer_msgs_py.node_runner import StartupError, declare, run_node
 from soccer_msgs_py.qos import LATCHED, RELIABLE, SENSOR_SUB
-from soccer_msgs_py.types import STOP, WorldSnapshot
+from soccer_msgs_py.types import STOP_COMMAND, WorldSnapshot
 from soccer_msgs_py.wire import cdr
 
 from . import constants as C
@@ -78,7 +78,7 @@ class StrategyNode(Node):
         self.strategy.on_stop(bool(msg.data))
         if msg.data:  # stop at once, not at the next image
             for pub in self.cmd_pubs:
-                pub.publish(convert.command_to_cdr(STOP))
+                pub.publish(convert.command_to_cdr(STOP_COMMAND))
 
     def _add(self, kind: str, stamp_ns: int, value: object) -> None:
         world = self.assembler.add(kind, stamp_ns, value)

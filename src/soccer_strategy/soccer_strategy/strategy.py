@@ -14,7 +14,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 from soccer_msgs_py.geometry import FIELD, NUM_HOME_ROBOTS
-from soccer_msgs_py.types import STOP, Command, WorldSnapshot
+from soccer_msgs_py.types import STOP_COMMAND, Command, WorldSnapshot
 
 from . import behaviours as B
 from . import constants as C
@@ -126,7 +126,7 @@ class Strategy:
             status.robots[i] = RobotStatus(behaviour=B.STOP_B if i in active else '',
                                            active=i in active)
             self.behaviours[i].current = None
-        return StrategyOutput(dict.fromkeys(active, STOP), dict.fromkeys(range(self.n)), status)
+        return StrategyOutput(dict.fromkeys(active, STOP_COMMAND), dict.fromkeys(range(self.n)), status)
 
     def _watch_goals(self, model: WorldModel, now: float) -> None:
         """Match score (5.3) and Wait (5.2.2.10): a ball entering a goal, or one that jumps
