@@ -14,7 +14,8 @@ setup(
     zip_safe=False,
     maintainer='Soccer stack maintainers',
     maintainer_email='maintainers@soccer-stack.org',
-    description='Global vision of chapter 3: colour classification, run-length encoding, blob analysis, robot identification.',
+    description=('Global vision of chapter 3: colour classification, run-length encoding, '
+                 'blob analysis, robot identification.'),
     license='Apache-2.0',
     python_requires='>=3.10',
     entry_points={

@@ -97,8 +97,12 @@ def test_planning_robot_is_not_an_obstacle(planner):
     g = planner.obstacles(w, 0)
     assert (g[1:-1, 1:-1] == 0).all()
     # ...but it is one for its team mates
-    assert planner.obstacles(WorldSnapshot(0.0, home=(RobotPose(0, 0, 0), RobotPose(0.5, 0, 0),
-                                                      RobotPose())), 1)[cell(0, 0)[1], cell(0, 0)[0]] == 60
+    assert (
+        planner.obstacles(
+            WorldSnapshot(0.0, home=(RobotPose(0, 0, 0), RobotPose(0.5, 0, 0), RobotPose())), 1
+        )[cell(0, 0)[1], cell(0, 0)[0]]
+        == 60
+    )
 
 
 # --- phase three: Figure 4.4 ----------------------------------------------------------------
@@ -124,7 +128,7 @@ def test_wave_equals_bfs_through_free_cells(planner):
         g = brute_obstacles(obstacle_cells_of(w))
         if g[r.goal_cell[1], r.goal_cell[0]] != 0:
             continue
-        free = lambda c: g[c[1], c[0]] == 0 or c == r.robot_cell  # noqa: E731
+        free = lambda c, g=g, r=r: g[c[1], c[0]] == 0 or c == r.robot_cell
         for j in range(1, ROWS - 1, 3):
             for i in range(1, COLS - 1, 3):
                 if g[j, i] == 0 and (i, j) != r.robot_cell:
@@ -165,8 +169,9 @@ def check_path(r, w, goal, strict_steps=True):
         assert pot[j1, i1] == lowest
         # ... and among equal lowest, the one closest in angle to the goal (Figure 4.8)
         t = math.atan2((gc[1] - j0) * DY, (gc[0] - i0) * DX)
-        err = lambda n: abs(math.remainder(math.atan2((n[1] - j0) * DY, (n[0] - i0) * DX) - t,  # noqa: E731
-                                           math.tau))
+        def err(n, i0=i0, j0=j0, t=t):
+            return abs(math.remainder(math.atan2((n[1] - j0) * DY, (n[0] - i0) * DX) - t,
+                                      math.tau))
         best = min(err(n) for n, v in vals.items() if v == lowest)
         assert err((i1, j1)) <= best + 1e-9
     assert r.points == [pytest.approx(centre(i, j)) for i, j in r.cells]
@@ -186,13 +191,13 @@ def test_random_worlds_properties(planner):
         centres = set(obstacle_cells_of(w))
         inner = [c for c in r.cells[1:-1] if c in centres]
         if inner:
-            no_centre = lambda c: c not in centres and g[c[1], c[0]] < 100  # noqa: E731
+            no_centre = lambda c, g=g, centres=centres: c not in centres and g[c[1], c[0]] < 100
             assert bfs(no_centre, rc, gc) is None
         else:
             checked_centre += 1
         # with no band in the way, the path is as short as breadth-first search's
         if g[rc[1], rc[0]] == 0 and g[gc[1], gc[0]] == 0:
-            d = bfs(lambda c: g[c[1], c[0]] == 0, rc, gc)
+            d = bfs(lambda c, g=g: g[c[1], c[0]] == 0, rc, gc)
             if d is not None:
                 assert len(r.cells) - 1 == d
                 checked_bfs += 1

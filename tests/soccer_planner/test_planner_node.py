@@ -91,8 +91,12 @@ def test_goals_and_images_give_paths(ros_domain, harness):
     proc = start_node('soccer-planner', ros_domain)
     try:
         opp = (0.0, 0.05)
-        w = WorldSnapshot(0.0, home=(RobotPose(-0.6, 0.0, 0.0), RobotPose(), RobotPose(0.4, 0.5, 1.0)),
-                          opponents=(opp,), ball=Ball(0.5, -0.4))
+        w = WorldSnapshot(
+            0.0,
+            home=(RobotPose(-0.6, 0.0, 0.0), RobotPose(), RobotPose(0.4, 0.5, 1.0)),
+            opponents=(opp,),
+            ball=Ball(0.5, -0.4),
+        )
         goal = (0.6, 0.0)
         stamp = [1_000_000_123]
 
@@ -162,7 +166,11 @@ def test_new_goal_replans_on_the_last_image(ros_domain, harness):
                        for m in harness.paths[1])
 
         assert harness.until(has_goal2, new_goal)
-        m = next(m for m in harness.paths[1] if m.poses and cell(*convert.msg_to_path(m)[-1]) == cell(*goal2))
+        m = next(
+            m
+            for m in harness.paths[1]
+            if m.poses and cell(*convert.msg_to_path(m)[-1]) == cell(*goal2)
+        )
         # planned on the last image: its stamp, the robot's cell first, Chebyshev-many steps
         assert convert.stamp_to_ns(m.header.stamp) == stamp_ns
         cells = [cell(x, y) for x, y in convert.msg_to_path(m)]

@@ -20,7 +20,11 @@ DT = 0.04  # 25 Hz
 
 
 def snap(t=0.0, home=None, opponents=(), ball=(0.3, 0.2)):
-    home = home if home is not None else [(-0.83, 0.0, math.pi / 2), (-0.2, -0.3, 0.0), (-0.2, 0.3, 0.0)]
+    home = (
+        home
+        if home is not None
+        else [(-0.83, 0.0, math.pi / 2), (-0.2, -0.3, 0.0), (-0.2, 0.3, 0.0)]
+    )
     return WorldSnapshot(stamp=t, home=tuple(RobotPose(*h) if h else RobotPose() for h in home),
                          opponents=tuple(opponents), ball=Ball(*ball) if ball else Ball())
 
@@ -118,7 +122,9 @@ def test_a_moving_robot_is_not_stalled():
     bm = B.BehaviourManager()
     for k in range(60):
         t = k * DT
-        m = model(home=[(-0.83, 0, 0), (-0.5 + 0.02 * k, 0.0, 0.0), (-0.2, 0.3, 0)], ball=(-0.5, -0.5))
+        m = model(
+            home=[(-0.83, 0, 0), (-0.5 + 0.02 * k, 0.0, 0.0), (-0.2, 0.3, 0)], ball=(-0.5, -0.5)
+        )
         bm.select(B.Request(B.GO_TO, target=(0.9, 0.0)), m.robots[1], m, t)
         bm.command(m.robots[1], m, None, t)
         assert not bm.stalled
@@ -133,7 +139,9 @@ def test_forward_goes_behind_ball_then_faces_then_shoots():
     far = model(home=[(-0.83, 0, 0), (0.0, -0.4, 0.0), (-0.2, 0.3, 0)], ball=ball)
     req = Ro.role_forward(far.robots[1], far, {})
     assert req.kind == B.GO_TO and req.target == pytest.approx(behind)
-    side = model(home=[(-0.83, 0, 0), (behind[0], behind[1], math.pi / 2), (-0.2, 0.3, 0)], ball=ball)
+    side = model(
+        home=[(-0.83, 0, 0), (behind[0], behind[1], math.pi / 2), (-0.2, 0.3, 0)], ball=ball
+    )
     assert Ro.role_forward(side.robots[1], side, {}) == B.Request(B.DO_ANGLE, face=B.FACE_BALL)
     facing = model(home=[(-0.83, 0, 0), (behind[0], behind[1], 0.0), (-0.2, 0.3, 0)], ball=ball)
     assert Ro.role_forward(facing.robots[1], facing, {}).kind == B.SHOOT
@@ -188,7 +196,9 @@ def test_defend_drags_the_ball_upfield():
     m = model(home=[(-0.83, 0, 0), (behind[0], behind[1], heading), (-0.2, 0.3, 0)], ball=ball)
     req = Ro.role_defend(m.robots[1], m, {})
     assert req.kind == B.GO_TO and req.target[0] > ball[0] + 0.2
-    m = model(home=[(-0.83, 0, 0), (behind[0], behind[1], heading + 1.5), (-0.2, 0.3, 0)], ball=ball)
+    m = model(
+        home=[(-0.83, 0, 0), (behind[0], behind[1], heading + 1.5), (-0.2, 0.3, 0)], ball=ball
+    )
     assert Ro.role_defend(m.robots[1], m, {}).kind == B.DO_ANGLE
 
 
@@ -275,11 +285,23 @@ def test_take_corner_turn_when_touching_then_forward_turn_when_stuck():
     tang = (-rel[1], rel[0]) if req.side == B.LEFT else (rel[1], -rel[0])
     assert tang[0] > 0
     # Ball not moved for 2 s: face the ball, then Forward Turn toward its side.
-    m = wt.update(snap(t=C.BALL_STUCK_TIME + 0.1, home=[(-0.83, 0, 0), (-0.53, 0.63, -1.0), (0, 0.3, 0)], ball=ball))
+    m = wt.update(
+        snap(
+            t=C.BALL_STUCK_TIME + 0.1,
+            home=[(-0.83, 0, 0), (-0.53, 0.63, -1.0), (0, 0.3, 0)],
+            ball=ball,
+        )
+    )
     assert m.ball.stuck
     assert Ro.role_take_corner(m.robots[1], m, mem).kind == B.DO_ANGLE
     face = math.atan2(ball[1] - 0.63, ball[0] + 0.53)
-    m = wt.update(snap(t=C.BALL_STUCK_TIME + 0.2, home=[(-0.83, 0, 0), (-0.53, 0.63, face), (0, 0.3, 0)], ball=ball))
+    m = wt.update(
+        snap(
+            t=C.BALL_STUCK_TIME + 0.2,
+            home=[(-0.83, 0, 0), (-0.53, 0.63, face), (0, 0.3, 0)],
+            ball=ball,
+        )
+    )
     assert Ro.role_take_corner(m.robots[1], m, mem).kind == B.FORWARD_TURN
 
 
@@ -384,7 +406,9 @@ def test_role_manager_holds_roles_for_their_time():
 
 
 # --- director (5.3) --------------------------------------------------------------------------
-@pytest.mark.parametrize('ball,n1', [((-0.4, 0.3), 2), ((0.4, 0.3), 2), ((-0.4, -0.3), 1), ((0.4, -0.3), 1)])
+@pytest.mark.parametrize(
+    'ball,n1', [((-0.4, 0.3), 2), ((0.4, 0.3), 2), ((-0.4, -0.3), 1), ((0.4, -0.3), 1)]
+)
 def test_labels_by_side_in_regions_3_to_6(ball, n1):
     # Robot 1 is nearer the upper ball and robot 2 nearer the lower: the side rule wins.
     m = model(home=[(-0.83, 0, 0), (ball[0], 0.2, 0.0), (ball[0], -0.2, 0.0)], ball=ball)
@@ -412,7 +436,9 @@ def test_labels_nearest_in_regions_8_and_9(ball):
     ((0.5, 0.67), [], Ro.TAKE_CORNER, Ro.WAIT_BALL),            # 9
 ])
 def test_director_roles_by_region(ball, opps, r1, r2):
-    m = model(home=[(-0.83, 0, math.pi / 2), (0.0, -0.2, 0.0), (0.0, 0.2, 0.0)], opponents=opps, ball=ball)
+    m = model(
+        home=[(-0.83, 0, math.pi / 2), (0.0, -0.2, 0.0), (0.0, 0.2, 0.0)], opponents=opps, ball=ball
+    )
     d = Dr.decide(m)
     by = {lab: i for i, lab in d.labels.items()}
     assert d.roles[by[Dr.NK]] == Ro.KEEPER
@@ -460,8 +486,13 @@ def test_director_wait_shoot_when_ball_comes_back_to_n2():
     m = None
     for k in range(6):
         t = k * DT
-        m = wt.update(snap(t=t, home=[(-0.83, 0, 0), (0.55, -0.3, math.pi / 2), (0.3, -0.45, math.pi / 2)],
-                           ball=(0.7 - 0.5 * t, -0.2)))
+        m = wt.update(
+            snap(
+                t=t,
+                home=[(-0.83, 0, 0), (0.55, -0.3, math.pi / 2), (0.3, -0.45, math.pi / 2)],
+                ball=(0.7 - 0.5 * t, -0.2),
+            )
+        )
     labels = Dr.label_robots(m)
     assert m.ball.region == R.OPP_DOWN and labels[2] == Dr.N2
     d = Dr.decide(m)
@@ -504,7 +535,10 @@ def test_ball_lost_or_two_balls_stops_everyone_until_it_is_back(ball):
     o = s.update(snap(t=0.0, ball=(0.4, 0.0)), {}, 0.0)
     assert any(c != STOP_COMMAND for c in o.commands.values())
     o = s.update(snap(t=0.04, ball=ball), {}, 0.04)
-    assert o.commands == {0: STOP_COMMAND, 1: STOP_COMMAND, 2: STOP_COMMAND} and o.status.state == 'ball_lost'
+    assert (
+        o.commands == {0: STOP_COMMAND, 1: STOP_COMMAND, 2: STOP_COMMAND}
+        and o.status.state == 'ball_lost'
+    )
     assert all(g is None for g in o.goals.values())
     o = s.update(snap(t=0.08, ball=(0.4, 0.0)), {}, 0.08)
     assert any(c != STOP_COMMAND for c in o.commands.values()) and o.status.state == 'play'
@@ -523,10 +557,16 @@ def test_stop_flag_and_stale_snapshots():
     s = Strategy(max_age=0.3)
     s.on_stop(True)
     o = s.update(snap(), {}, 0.0)
-    assert o.commands == {0: STOP_COMMAND, 1: STOP_COMMAND, 2: STOP_COMMAND} and o.status.state == 'stopped'
+    assert (
+        o.commands == {0: STOP_COMMAND, 1: STOP_COMMAND, 2: STOP_COMMAND}
+        and o.status.state == 'stopped'
+    )
     s.on_stop(False)
     o = s.update(snap(t=0.0), {}, 0.31)
-    assert o.commands == {0: STOP_COMMAND, 1: STOP_COMMAND, 2: STOP_COMMAND} and o.status.state == 'stale'
+    assert (
+        o.commands == {0: STOP_COMMAND, 1: STOP_COMMAND, 2: STOP_COMMAND}
+        and o.status.state == 'stale'
+    )
     o = s.update(snap(t=0.3), {}, 0.31)
     assert o.status.state == 'play'
 

@@ -34,10 +34,18 @@ class Harness:
         self.goals: dict[int, list] = {0: [], 1: [], 2: []}
         self.status: list[DiagnosticArray] = []
         for i in range(3):
-            n.create_subscription(UInt8MultiArray, topics.robot_command(i),
-                                  lambda m, i=i: self.commands[i].append(tuple(bytes(m.data))), RELIABLE)
-            n.create_subscription(PointStamped, topics.robot_goal(i),
-                                  lambda m, i=i: self.goals[i].append(convert.msg_to_point(m)), RELIABLE)
+            n.create_subscription(
+                UInt8MultiArray,
+                topics.robot_command(i),
+                lambda m, i=i: self.commands[i].append(tuple(bytes(m.data))),
+                RELIABLE,
+            )
+            n.create_subscription(
+                PointStamped,
+                topics.robot_goal(i),
+                lambda m, i=i: self.goals[i].append(convert.msg_to_point(m)),
+                RELIABLE,
+            )
         n.create_subscription(DiagnosticArray, topics.STRATEGY_STATUS, self.status.append, RELIABLE)
 
     def publish(self, world: WorldSnapshot) -> None:
@@ -71,11 +79,15 @@ class Harness:
         self.node.destroy_node()
 
 
-def world_at(t: float, ball=(0.4, -0.3), robot1=(-0.1, -0.3, 0.0), robot1_seen=True) -> WorldSnapshot:
+def world_at(
+    t: float, ball=(0.4, -0.3), robot1=(-0.1, -0.3, 0.0), robot1_seen=True
+) -> WorldSnapshot:
     home = (RobotPose(-0.83, 0.0, math.pi / 2),
             RobotPose(*robot1) if robot1_seen else RobotPose(),
             RobotPose(-0.2, 0.3, 0.0))
-    return WorldSnapshot(stamp=t, home=home, opponents=((0.8, 0.0),), ball=Ball(*ball) if ball else Ball())
+    return WorldSnapshot(
+        stamp=t, home=home, opponents=((0.8, 0.0),), ball=Ball(*ball) if ball else Ball()
+    )
 
 
 def status_of(arr: DiagnosticArray) -> dict[str, dict[str, str]]:
@@ -100,19 +112,25 @@ def test_node_drives_robots_publishes_goals_status_and_obeys_stop(strategy_node,
         assert all(1 <= w <= 9 and 0 <= p <= 10 for w, p in h.commands[1])
         st = status_of(h.status[-1])
         assert st['strategy']['ball_region'] == '6'
-        assert st['strategy/robot_1']['label'] == 'N1' and st['strategy/robot_1']['role'] == 'Forward'
+        assert (
+            st['strategy/robot_1']['label'] == 'N1' and st['strategy/robot_1']['role'] == 'Forward'
+        )
         assert st['strategy/robot_0']['label'] == 'NK'
         goal = next(g for g in reversed(h.goals[1]) if g is not None)
         assert goal[0] < 0.4  # behind the ball (toward our side)
         # /soccer/stop true: Stop for everyone.
         h.stop.publish(Bool(data=True))
         h.clear()
-        assert h.feed_until(world_at, lambda: len(h.status) >= 3 and all(h.commands[i] for i in range(3)))
+        assert h.feed_until(
+            world_at, lambda: len(h.status) >= 3 and all(h.commands[i] for i in range(3))
+        )
         assert all(c == (5, 0) for i in range(3) for c in h.commands[i][-2:])
         assert status_of(h.status[-1])['strategy']['state'] == 'stopped'
         h.stop.publish(Bool(data=False))
         h.clear()
-        assert h.feed_until(world_at, lambda: h.status and status_of(h.status[-1])['strategy']['state'] == 'play')
+        assert h.feed_until(
+            world_at, lambda: h.status and status_of(h.status[-1])['strategy']['state'] == 'play'
+        )
         # Ball lost: every seen robot stops; a robot not seen gets no command.
         h.clear()
         lost = lambda t: world_at(t, ball=None, robot1_seen=False)  # noqa: E731
@@ -146,7 +164,7 @@ def test_node_bad_parameter_says_why_and_fails(ros_domain):
     rc = p.returncode
     assert rc != 0
     assert 'keeper_id' in err and 'Traceback' not in err
-    assert len([l for l in err.strip().splitlines() if l.strip()]) == 1
+    assert len([line for line in err.strip().splitlines() if line.strip()]) == 1
 
 
 def test_node_ends_cleanly_on_sigterm(ros_domain, ros_context):

@@ -173,7 +173,9 @@ def test_run_fast_switch_off_near_ball_wall_and_robots():
     assert run_fast(free.robots[1], free)
     near_ball = WorldTracker().update(snap(ball=(-0.1, -0.3)))
     assert not run_fast(near_ball.robots[1], near_ball)
-    wall = WorldTracker().update(snap(home=[(-0.8, 0, 0), (-0.2, -0.64, 0), (-0.2, 0.3, 0)], ball=(0.5, 0)))
+    wall = WorldTracker().update(
+        snap(home=[(-0.8, 0, 0), (-0.2, -0.64, 0), (-0.2, 0.3, 0)], ball=(0.5, 0))
+    )
     assert not run_fast(wall.robots[1], wall)
     opp = WorldTracker().update(snap(opponents=[(-0.1, -0.25)], ball=(0.5, 0)))
     assert not run_fast(opp.robots[1], opp)
@@ -208,7 +210,9 @@ def test_poses_lead_by_the_latency_from_the_last_two_images():
     wt = WorldTracker(lead=0.0)
     wt.update(snap(t=0.0, home=[(-0.8, 0, 0), (0.0, 0.0, 0.1), (-0.2, 0.3, 0)]))
     m = wt.update(snap(t=0.04, home=[(-0.8, 0, 0), (0.02, -0.01, 0.18), (-0.2, 0.3, 0)]))
-    assert m.robots[1].centre == pytest.approx((0.02, -0.01)) and m.robots[1].heading == pytest.approx(0.18)
+    assert m.robots[1].centre == pytest.approx((0.02, -0.01)) and m.robots[
+        1
+    ].heading == pytest.approx(0.18)
 
 
 def test_lead_is_dropped_after_a_robot_was_lost():

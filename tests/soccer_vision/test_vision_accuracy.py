@@ -116,7 +116,9 @@ def test_on_the_simulators_images():
                 if got.active and math.hypot(got.x - t.x, got.y - t.y) < 0.02:
                     seen += 1
                     errs.append(math.hypot(got.x - t.x, got.y - t.y))
-                    heads.append(abs(math.degrees(math.remainder(got.theta - t.theta, 2 * math.pi))))
+                    heads.append(
+                        abs(math.degrees(math.remainder(got.theta - t.theta, 2 * math.pi)))
+                    )
         assert seen >= 0.995 * total
         assert np.median(errs) <= TARGETS[size][0] / 1000 and np.median(heads) <= TARGETS[size][1]
 
@@ -140,10 +142,24 @@ def test_robot_0_with_blurred_twin_patches_at_low_resolution():
 def test_another_renderers_paint_without_calibration(palette):
     # The harness renders with its own code: saturated primaries on a green floor, or dull
     # paint on a grey-green floor; the defaults must still hold under light and cast changes.
-    paint = {'pure': {'red': (255, 0, 0), 'blue': (0, 0, 255), 'yellow': (255, 255, 0),
-                      'magenta': (255, 0, 255), 'floor': (0, 110, 0), 'cover': (0, 0, 0)},
-             'dull': {'red': (200, 60, 40), 'blue': (40, 70, 200), 'yellow': (220, 200, 60),
-                      'magenta': (200, 60, 180), 'floor': (60, 80, 60), 'cover': (30, 30, 30)}}[palette]
+    paint = {
+        'pure': {
+            'red': (255, 0, 0),
+            'blue': (0, 0, 255),
+            'yellow': (255, 255, 0),
+            'magenta': (255, 0, 255),
+            'floor': (0, 110, 0),
+            'cover': (0, 0, 0),
+        },
+        'dull': {
+            'red': (200, 60, 40),
+            'blue': (40, 70, 200),
+            'yellow': (220, 200, 60),
+            'magenta': (200, 60, 180),
+            'floor': (60, 80, 60),
+            'cover': (30, 30, 30),
+        },
+    }[palette]
     for disturbance in ('clean', 'dark', 'cast_warm'):
         r = evaluate(320, 240, disturbance, 10, seed=3, paint=paint)
         assert r['id_rate'] >= 0.995 and r['false_positives'] == 0 and r['ball_rate'] >= 0.99, r

@@ -88,7 +88,11 @@ def test_calibration_from_a_bag_uses_its_camera_info(tmp_path):
     assert np.array_equal(rgb, imgs[1])
     assert got.distortion == cam.distortion and got.fx == cam.fx
     out = tmp_path / 'v.yaml'
-    p = subprocess.run([str(BIN / 'soccer-vision-calibrate'), str(bag), '--index', '2', '-o', str(out)],
-                       capture_output=True, text=True, timeout=120)
+    p = subprocess.run(
+        [str(BIN / 'soccer-vision-calibrate'), str(bag), '--index', '2', '-o', str(out)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert p.returncode == 0, p.stderr
     assert '3 home robots' in p.stdout

@@ -20,7 +20,9 @@ THESIS = VisionConfig(mode=MODE_THESIS)
 # --- 3.2.1 colour classification -----------------------------------------------------------
 def test_thesis_distance_example_is_about_86_and_red():
     # Thesis 3.2.1: (200, 50, 45) is about 86 from full red, below R = 160: labelled red.
-    assert rgb_distance((200, 50, 45), (255, 0, 0)) == pytest.approx(math.sqrt(55**2 + 50**2 + 45**2))
+    assert rgb_distance((200, 50, 45), (255, 0, 0)) == pytest.approx(
+        math.sqrt(55**2 + 50**2 + 45**2)
+    )
     assert round(rgb_distance((200, 50, 45), (255, 0, 0))) in (86, 87)  # "found as 86"
     assert classify_values(np.array([200, 50, 45]), THESIS) == ColorId.RED
     lut = Classifier(THESIS)
@@ -51,8 +53,13 @@ def test_lookup_table_agrees_with_the_exact_rule_away_from_cell_edges():
         assert agree > 0.99, agree
     # in thesis mode, pixels farther than a cell's half diagonal from every sphere surface agree
     px = rng.integers(0, 256, (20000, 3)).astype(float)
-    d = np.stack([np.linalg.norm(px - np.array(THESIS.references[n], float), axis=1) - THESIS.radii[n]
-                  for n in THESIS.references], axis=1)
+    d = np.stack(
+        [
+            np.linalg.norm(px - np.array(THESIS.references[n], float), axis=1) - THESIS.radii[n]
+            for n in THESIS.references
+        ],
+        axis=1,
+    )
     clear = np.all(np.abs(d) > 3.0, axis=1)
     exact = classify_values(px[clear], THESIS)
     table = Classifier(THESIS).classify(px[clear].astype(np.uint8).reshape(1, -1, 3))[0]
@@ -87,7 +94,9 @@ def test_chroma_mode_ignores_a_global_light_change_and_thesis_mode_does_not():
     for gain in (0.5, 0.7, 1.0, 1.1):
         for cid, rgb in paint.items():
             assert classify_values(np.array(rgb) * gain, chroma) == cid
-    lost = [cid for cid, rgb in paint.items() if classify_values(np.array(rgb) * 0.5, THESIS) != cid]
+    lost = [
+        cid for cid, rgb in paint.items() if classify_values(np.array(rgb) * 0.5, THESIS) != cid
+    ]
     assert lost  # the thesis's fixed spheres do not follow the light (thesis 3.3.3)
     # floor, cover and walls are never a colour
     for rgb in ((40, 70, 45), (15, 15, 15), (225, 225, 225), (28, 49, 31), (52, 91, 58)):
@@ -122,16 +131,27 @@ def test_blobs_match_opencv_connected_components_on_random_masks(connectivity):
     rng = np.random.default_rng(connectivity)
     for _ in range(60):
         h, w = int(rng.integers(1, 70)), int(rng.integers(1, 90))
-        labels = ((rng.random((h, w)) < rng.uniform(0.05, 0.7)) * rng.integers(1, 5, (h, w))).astype(np.uint8)
+        labels = (
+            (rng.random((h, w)) < rng.uniform(0.05, 0.7)) * rng.integers(1, 5, (h, w))
+        ).astype(np.uint8)
         _, blobs = find_blobs(labels, connectivity)
         ref = []
         for c in range(1, 5):
             n, _, stats, cents = cv2.connectedComponentsWithStats((labels == c).astype(np.uint8),
                                                                   connectivity=connectivity)
             for k in range(1, n):
-                ref.append((c, int(stats[k, 4]), round(float(cents[k, 0]), 6), round(float(cents[k, 1]), 6),
-                            int(stats[k, 0]), int(stats[k, 1]), int(stats[k, 0] + stats[k, 2] - 1),
-                            int(stats[k, 1] + stats[k, 3] - 1)))
+                ref.append(
+                    (
+                        c,
+                        int(stats[k, 4]),
+                        round(float(cents[k, 0]), 6),
+                        round(float(cents[k, 1]), 6),
+                        int(stats[k, 0]),
+                        int(stats[k, 1]),
+                        int(stats[k, 0] + stats[k, 2] - 1),
+                        int(stats[k, 1] + stats[k, 3] - 1),
+                    )
+                )
         mine = [(int(blobs.color[k]), int(blobs.area[k]), round(float(blobs.cx[k]), 6),
                  round(float(blobs.cy[k]), 6), int(blobs.x0[k]), int(blobs.y0[k]), int(blobs.x1[k]),
                  int(blobs.y1[k])) for k in range(len(blobs))]
@@ -209,7 +229,10 @@ def test_split_pair_recovers_two_merged_discs():
         c = rng.uniform(20, 40, 2)
         ang = rng.uniform(0, np.pi)
         half = rng.uniform(2.0, 2.9)  # discs of radius 3 that touch or overlap
-        p, q = c + half * np.array([np.cos(ang), np.sin(ang)]), c - half * np.array([np.cos(ang), np.sin(ang)])
+        p, q = (
+            c + half * np.array([np.cos(ang), np.sin(ang)]),
+            c - half * np.array([np.cos(ang), np.sin(ang)]),
+        )
         yy, xx = np.mgrid[0:60, 0:60]
         mask = np.zeros((60, 60), np.uint8)
         for z in (p, q):

@@ -25,9 +25,13 @@ def _stamp_key(h) -> int:
 
 
 # The vision outputs a test driver keeps, each by its image stamp.
-OUTPUTS = {'home': (PoseArray, topics.VISION_HOME), 'opp': (PoseArray, topics.VISION_OPPONENTS),
-           'ball': (PointStamped, topics.VISION_BALL), 'status': (DiagnosticArray, topics.VISION_STATUS),
-           'debug': (Image, topics.VISION_DEBUG_IMAGE)}
+OUTPUTS = {
+    'home': (PoseArray, topics.VISION_HOME),
+    'opp': (PoseArray, topics.VISION_OPPONENTS),
+    'ball': (PointStamped, topics.VISION_BALL),
+    'status': (DiagnosticArray, topics.VISION_STATUS),
+    'debug': (Image, topics.VISION_DEBUG_IMAGE),
+}
 
 
 def keep_by_stamp(node: Node, got: dict[str, dict[int, object]], *names: str) -> None:
@@ -35,8 +39,12 @@ def keep_by_stamp(node: Node, got: dict[str, dict[int, object]], *names: str) ->
     for name in names:
         typ, topic = OUTPUTS[name]
         got.setdefault(name, {})
-        node.create_subscription(typ, topic, lambda m, k=name: got[k].__setitem__(_stamp_key(m.header), m),
-                                 qos.SENSOR_SUB)
+        node.create_subscription(
+            typ,
+            topic,
+            lambda m, k=name: got[k].__setitem__(_stamp_key(m.header), m),
+            qos.SENSOR_SUB,
+        )
 
 
 def test_node_answers_every_image_with_all_outputs(ros_domain, ros_context):
@@ -170,7 +178,7 @@ def test_changed_camera_info_is_used_and_unchanged_info_keeps_the_camera(ros_con
             pub_img.publish(convert.image_to_msg(imgs[cam], stamp))
             pub_info.publish(convert.camera_to_info(cam, stamp))
             s = convert.stamp_to_ns(stamp)
-            assert spin_until(ex, lambda: s in got['home'] and s in got['status'], 30.0)
+            assert spin_until(ex, lambda s=s: s in got['home'] and s in got['status'], 30.0)
             seen_cameras.append(vision._camera)
             home = convert.msg_to_home(got['home'][s])
             for rid, (x, y, _) in scene.home.items():

@@ -1,4 +1,6 @@
-"""Brute-force references for the planner's grid: breadth-first search on the Moore neighbourhood."""
+"""Brute-force references for the planner's grid: breadth-first search on the Moore
+neighbourhood."""
+
 from __future__ import annotations
 
 from collections import deque

@@ -75,7 +75,9 @@ class VisionRenderer:
         bg[:] = PAINT_['floor']
         fx, fy = floor[..., 0], floor[..., 1]
         out = (np.abs(fx) > FIELD.half_length) | (np.abs(fy) > FIELD.half_width)
-        wall = out & (np.abs(fx) <= FIELD.half_length + 0.02) & (np.abs(fy) <= FIELD.half_width + 0.02)
+        wall = (
+            out & (np.abs(fx) <= FIELD.half_length + 0.02) & (np.abs(fy) <= FIELD.half_width + 0.02)
+        )
         bg[out] = OUTSIDE
         bg[wall] = PAINT_['wall']
         goal = (np.abs(fy) < FIELD.goal_width / 2) & (np.abs(fx) > FIELD.half_length) & \
@@ -139,7 +141,9 @@ class VisionRenderer:
         else:
             s = hit.astype(float)
         cov = hit.reshape(shape).mean(axis=(2, 3))
-        shade_mean = s.reshape(shape).sum(axis=(2, 3)) / np.maximum(hit.reshape(shape).sum(axis=(2, 3)), 1)
+        shade_mean = s.reshape(shape).sum(axis=(2, 3)) / np.maximum(
+            hit.reshape(shape).sum(axis=(2, 3)), 1
+        )
         v0, v1, u0, u1 = box
         sub = img[v0:v1 + 1, u0:u1 + 1]
         col = shade_mean[..., None] * np.asarray(colour, dtype=float)
@@ -163,7 +167,14 @@ class VisionRenderer:
             for (px, py), c in ((COVER.left_front, lc), (COVER.right_front, rc)):
                 gx = x + px * math.cos(th) - py * math.sin(th)
                 gy = y + px * math.sin(th) + py * math.cos(th)
-                self.disc(img, gx, gy, top, COVER.front_patch_diameter, self.paint['yellow' if c == ColorId.YELLOW else 'magenta'])
+                self.disc(
+                    img,
+                    gx,
+                    gy,
+                    top,
+                    COVER.front_patch_diameter,
+                    self.paint['yellow' if c == ColorId.YELLOW else 'magenta'],
+                )
         for x, y in scene.opponents:
             self.disc(img, x, y, 0.0, COVER.body_size, self.paint['cover'])
             self.disc(img, x, y, top, COVER.cover_diameter, self.paint['cover'])

@@ -47,7 +47,9 @@ class PlannerNode(Node):
                               'home robot ids to plan for'))
         bad = [r for r in robots if not 0 <= r < NUM_HOME_ROBOTS]
         if bad or len(set(robots)) != len(robots):
-            raise StartupError(f'robots must be distinct ids 0..{NUM_HOME_ROBOTS - 1}, got {robots}')
+            raise StartupError(
+                f'robots must be distinct ids 0..{NUM_HOME_ROBOTS - 1}, got {robots}'
+            )
         values = list(declare(self, 'obstacle_values', list(THESIS_OBSTACLE_VALUES),
                               'obstacle centre value, then one value per protection band '
                               '(thesis 4.2.3: 60, 55, 50, 45)'))

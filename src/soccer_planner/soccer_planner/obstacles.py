@@ -144,8 +144,3 @@ def obstacle_points(world: WorldSnapshot, robot: int,
         pts.append((world.ball.x, world.ball.y))
     return pts
 
-
-def obstacle_grid(base: np.ndarray, template: np.ndarray, grid: GridGeometry,
-                  points: Iterable[tuple[float, float]]) -> np.ndarray:
-    """Phases one and two in one call (rows x W, see Stamper for the fast repeated form)."""
-    return Stamper(base, template, grid).grid_with(points)

@@ -36,8 +36,6 @@ LOCK: dict[str, float] = {
     FORWARD_OPPONENT_TURN: C.FORWARD_OPP_TURN_TIME, STOP_B: C.STOP_TIME,
     KEEPER_PATH: C.KEEPER_PATH_TIME, BACK_OFF: 0.3,
 }
-# Behaviours that may end early because they reached their aim.
-_CAN_FINISH = (GO_TO, DO_ANGLE)
 
 LEFT, RIGHT = +1, -1
 FACE_BALL, FACE_GOAL = 'ball', 'enemy_goal'
@@ -171,7 +169,7 @@ class BehaviourManager:
     def _bearing(face: str | float | None, robot: RobotState, world: WorldModel) -> float:
         if face == FACE_BALL and world.ball.active:
             return angle_to(robot.centre, world.ball.centre)
-        if face == FACE_GOAL or face is None or face == FACE_BALL:
+        if face is None or face in (FACE_GOAL, FACE_BALL):
             return angle_to(robot.centre, ENEMY_GOAL)
         return float(face)
 

@@ -87,8 +87,6 @@ BEHIND_BALL = 0.085           # ours: the Take Score point is this far behind th
 BEHIND_TOLERANCE = 0.045      # ours: "at" the point behind the ball
 SHOOT_ALIGN = math.radians(20)    # ours: the ball is "in front" for a shot within this
 SHOOT_RANGE = 0.16            # ours: and nearer than this (centre to centre)
-SHOT_MARGIN: float | None = None  # ours: shoot only when the line robot-ball enters the goal
-#                                   within this (None: no such check)
 PANIC_RANGE = 0.20            # ours: panic shoot when the ball is this near and in line
 PANIC_ALIGN = math.radians(25)    # ours
 GOAL_AIM_OFFSET = 0.13        # ours: G1, G2, G3 of Figure 5.11 at y = -0.13, 0, +0.13
@@ -112,11 +110,9 @@ CORNER_BEHIND = 0.075         # ours: the Ball in Corner point this far behind t
 CORNER_PUSH_BACK = 0.30       # ours: within this of their end a side-wall ball goes back
 TAKE_ENEMY_BEHIND = 0.10      # ours: Take Ball target distance from the ball (5.2.2.7)
 LABEL_HYSTERESIS = 0.05      # ours: labels by side keep within this of y = 0 (5.3)
-OPPONENT_NEAR = 0.08          # ours: an opponent this near the ball (centres) takes it (5.3)
-OPPONENT_MUST_BE_NEARER = True  # ours: ... and only when it is nearer than our robots
-TAKE_ENEMY_OWN_HALF_ONLY = False  # ours: ... and only in our half
-TAKE_ENEMY_HELD_ONLY = False  # ours: ... and only when the ball is not moving
-TAKE_ENEMY_STUCK_ONLY = True   # ours: ... and only when the ball is stuck (5.4.1)
+# Ours: an opponent this near the ball (centres) takes it (5.3), when it is also nearer than
+# our robots and the ball is stuck (5.4.1): a ball rolling past an opponent is not taken.
+OPPONENT_NEAR = 0.08
 WAIT_H1 = 0.30                # ours: Wait Ball target h1 ahead of the ball (5.2.2.8)
 WAIT_H2 = 0.15                # ours: Wait Ball target h2 behind the ball (5.2.2.8)
 WAIT_COVER_X = -0.20          # ours: with the ball at x below this, N2 covers our goal
@@ -126,7 +122,7 @@ WAIT_SAFE_AREA = 0.15         # ours: the waiting point holds while the ball sta
 WAIT_MIN_BALL_DISTANCE = 0.20  # ours: a waiting point keeps this far from the ball
 HIT_TOLERANCE = 0.500         # 5.2.2.9: "time tolerance of 500 ms for interception"
 HIT_HORIZON = 2.0             # ours: interceptions further ahead than this are not waited for
-BALL_LEAD_MAX = 0.4           # ours: approach a moving ball where it will be, at most this far ahead (s)
+BALL_LEAD_MAX = 0.4           # ours: approach a moving ball where it will be, <= this far ahead (s)
 ROBOT_SHOOT_SPEED = 0.6       # ours: robot speed at way 8 power 10 (m/s), for 5.2.2.9
 FORMATION_MID_X = -0.18       # ours: "the middle side of the field" (5.2.2.6)
 FORMATION_MID_Y = 0.35        # ours

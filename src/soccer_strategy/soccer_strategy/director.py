@@ -39,9 +39,13 @@ def label_robots(world: WorldModel, keeper_id: int = 0,
     if not act_players:
         return labels
     region = world.ball.region
-    if previous and len(act_players) == 2 and region in (R.HOME_UP, R.OPP_UP, R.HOME_DOWN, R.OPP_DOWN) \
-            and abs(world.ball.centre[1]) < C.LABEL_HYSTERESIS \
-            and sorted(previous.get(i, '') for i in act_players) == [N1, N2]:
+    if (
+        previous
+        and len(act_players) == 2
+        and region in (R.HOME_UP, R.OPP_UP, R.HOME_DOWN, R.OPP_DOWN)
+        and abs(world.ball.centre[1]) < C.LABEL_HYSTERESIS
+        and sorted(previous.get(i, '') for i in act_players) == [N1, N2]
+    ):
         for i in act_players:
             labels[i] = previous[i]
         return labels
@@ -64,18 +68,15 @@ def opponent_at_ball(world: WorldModel) -> bool:
     not count in regions 5 and 6: the Forward role deals with it (Take Score aims past it)."""
     if not world.ball.active:
         return False
-    if C.TAKE_ENEMY_OWN_HALF_ONLY and world.ball.centre[0] >= 0:
-        return False
-    if C.TAKE_ENEMY_HELD_ONLY and world.ball.speed >= C.BALL_MOVING_SPEED:
-        return False  # ours: only a ball the opponent holds (not one rolling past it)
-    if C.TAKE_ENEMY_STUCK_ONLY and not world.ball.stuck:
+    if not world.ball.stuck:
         return False  # ours: only a ball held still for BALL_STUCK_TIME
     keeper = world.opponent_keeper
-    ours = min((dist(r.centre, world.ball.centre) for r in world.robots if r.active), default=math.inf)
+    ours = min((dist(r.centre, world.ball.centre) for r in world.robots if r.active),
+               default=math.inf)
     for o in world.opponents:
         d = dist(o, world.ball.centre)
         # Ours: "near" is within OPPONENT_NEAR and nearer than any of our robots.
-        if d >= C.OPPONENT_NEAR or (C.OPPONENT_MUST_BE_NEARER and d >= ours):
+        if d >= C.OPPONENT_NEAR or d >= ours:
             continue
         if o == keeper and world.ball.region in (R.OPP_UP, R.OPP_DOWN) and \
                 dist(o, ENEMY_GOAL) < C.KEEP_AREA_DEPTH:
@@ -84,7 +85,9 @@ def opponent_at_ball(world: WorldModel) -> bool:
     return False
 
 
-def decide(world: WorldModel, keeper_id: int = 0, previous: dict[int, str] | None = None) -> Decision:
+def decide(
+    world: WorldModel, keeper_id: int = 0, previous: dict[int, str] | None = None
+) -> Decision:
     """Both parts of Figure 5.27; the ball must be active."""
     labels = label_robots(world, keeper_id, previous)
     region = world.ball.region

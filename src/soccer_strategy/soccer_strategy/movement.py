@@ -42,7 +42,7 @@ def run_fast(robot: RobotState, world: WorldModel) -> bool:
         return False
     if wall_distance(c) < C.RUN_FAST_CLEAR_WALL:  # a corner is two walls: covered too
         return False
-    others = [o for o in world.opponents]
+    others = list(world.opponents)
     others += [r.centre for r in world.robots if r.active and r.id != robot.id]
     return all(dist(c, o) >= C.RUN_FAST_CLEAR_ROBOT for o in others)
 
@@ -60,7 +60,9 @@ def way_for(heading: float, bearing: float, fast: bool) -> Command:
     return Command(4 if d > 0 else 6, power_for_angle(c))
 
 
-def turn_on_spot(heading: float, bearing: float, tolerance: float = C.DO_ANGLE_TOLERANCE) -> Command:
+def turn_on_spot(
+    heading: float, bearing: float, tolerance: float = C.DO_ANGLE_TOLERANCE
+) -> Command:
     """Do Angle (Figure 5.5): 4 or 6 with the power of Figure 4.14; Stop once within tolerance."""
     d = normalize_angle(bearing - heading)
     if abs(d) < tolerance:

@@ -30,11 +30,19 @@ from .strategy import Status, Strategy
 class StrategyNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__('soccer_strategy', **kwargs)
-        self.keeper_id = int(declare(self, 'keeper_id', 0, 'home robot that keeps goal (NK, thesis 5.3)'))
+        self.keeper_id = int(
+            declare(self, 'keeper_id', 0, 'home robot that keeps goal (NK, thesis 5.3)')
+        )
         self.max_age = float(declare(self, 'max_age', C.MAX_AGE,
                                      'seconds: older snapshots and paths are not acted on'))
-        self.lead = float(declare(self, 'lead', C.CONTROL_LEAD,
-                                  'seconds our robots poses are extrapolated (image-to-air latency)'))
+        self.lead = float(
+            declare(
+                self,
+                'lead',
+                C.CONTROL_LEAD,
+                'seconds our robots poses are extrapolated (image-to-air latency)',
+            )
+        )
         if not 0.0 <= self.lead <= 0.5:
             raise StartupError(f'lead must be 0..0.5 s, got {self.lead}')
         if not 0 <= self.keeper_id < NUM_HOME_ROBOTS:
@@ -46,13 +54,20 @@ class StrategyNode(Node):
         self.paths: dict[int, tuple[float, list[tuple[float, float]]]] = {}
         self.snapshots = 0
         n = NUM_HOME_ROBOTS
-        self.goal_pubs = [self.create_publisher(PointStamped, topics.robot_goal(i), RELIABLE) for i in range(n)]
-        self.cmd_pubs = [self.create_publisher(UInt8MultiArray, topics.robot_command(i), RELIABLE) for i in range(n)]
+        self.goal_pubs = [
+            self.create_publisher(PointStamped, topics.robot_goal(i), RELIABLE) for i in range(n)
+        ]
+        self.cmd_pubs = [
+            self.create_publisher(UInt8MultiArray, topics.robot_command(i), RELIABLE)
+            for i in range(n)
+        ]
         self.status_pub = self.create_publisher(DiagnosticArray, topics.STRATEGY_STATUS, RELIABLE)
         self.create_subscription(PoseArray, topics.VISION_HOME, self._on_home, SENSOR_SUB, raw=True)
         self.create_subscription(PoseArray, topics.VISION_OPPONENTS, self._on_opponents, SENSOR_SUB,
                                  raw=True)
-        self.create_subscription(PointStamped, topics.VISION_BALL, self._on_ball, SENSOR_SUB, raw=True)
+        self.create_subscription(
+            PointStamped, topics.VISION_BALL, self._on_ball, SENSOR_SUB, raw=True
+        )
         for i in range(n):
             self.create_subscription(Path, topics.robot_path(i), lambda d, i=i: self._on_path(i, d),
                                      RELIABLE, raw=True)

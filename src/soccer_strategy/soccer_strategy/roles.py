@@ -90,7 +90,10 @@ def approach_point(robot: RobotState, ball: Point, behind: Point, toward: Point)
     p = (ball[0] + side * 0.14 * -u[1] - 0.04 * u[0], ball[1] + side * 0.14 * u[0] - 0.04 * u[1])
     q = clamp_inside(p)
     if dist(q, p) > 0.02:  # the side is blocked by a wall: pass on the other side
-        p = (ball[0] - side * 0.14 * -u[1] - 0.04 * u[0], ball[1] - side * 0.14 * u[0] - 0.04 * u[1])
+        p = (
+            ball[0] - side * 0.14 * -u[1] - 0.04 * u[0],
+            ball[1] - side * 0.14 * u[0] - 0.04 * u[1],
+        )
         q = clamp_inside(p)
     if dist(q, robot.centre) < 2 * C.ARRIVE_DISTANCE or dist(q, ball) < 0.09:
         return behind  # already there (or squeezed against a wall): go on behind the ball
@@ -105,8 +108,10 @@ def lead_ball(robot: RobotState, world: WorldModel) -> Point:
     if C.BALL_LEAD_MAX <= 0 or ball.line is None:
         return ball.centre
     t = min(C.BALL_LEAD_MAX, dist(robot.centre, ball.centre) / C.ROBOT_SHOOT_SPEED)
-    return clamp_inside((ball.centre[0] + ball.velocity[0] * t, ball.centre[1] + ball.velocity[1] * t),
-                        C.BALL_RADIUS)
+    return clamp_inside(
+        (ball.centre[0] + ball.velocity[0] * t, ball.centre[1] + ball.velocity[1] * t),
+        C.BALL_RADIUS,
+    )
 
 
 def is_behind(robot: RobotState, ball: Point, toward: Point) -> bool:
@@ -120,7 +125,9 @@ def is_behind(robot: RobotState, ball: Point, toward: Point) -> bool:
     return cosang > math.cos(math.radians(30))
 
 
-def hit_running_ball(robot: RobotState, world: WorldModel) -> tuple[bool, Point | None, float, float]:
+def hit_running_ball(
+    robot: RobotState, world: WorldModel
+) -> tuple[bool, Point | None, float, float]:
     """Hit Running Ball (5.2.2.9): the crossing of the ball's line and the robot's line, and
     whether ball and robot (shooting now) get there within HIT_TOLERANCE of each other.
     Returns (confirmed, crossing, ball time, robot time)."""
@@ -130,8 +137,11 @@ def hit_running_ball(robot: RobotState, world: WorldModel) -> tuple[bool, Point 
     p = intersection(ball.line, Line.from_heading(robot.centre, robot.heading))
     if p is None or not FIELD.inside(p[0], p[1]):
         return False, p, math.inf, math.inf
-    h1 = (p[0] - ball.centre[0]) * math.cos(ball.angle) + (p[1] - ball.centre[1]) * math.sin(ball.angle)
-    h2 = (p[0] - robot.centre[0]) * math.cos(robot.heading) + (p[1] - robot.centre[1]) * math.sin(robot.heading)
+    # Distances ahead along the ball's and the robot's directions to the crossing.
+    bx, by = ball.centre
+    rx, ry = robot.centre
+    h1 = (p[0] - bx) * math.cos(ball.angle) + (p[1] - by) * math.sin(ball.angle)
+    h2 = (p[0] - rx) * math.cos(robot.heading) + (p[1] - ry) * math.sin(robot.heading)
     if h1 <= 0 or h2 <= 0:
         return False, p, math.inf, math.inf
     tb, tr = h1 / ball.speed, h2 / C.ROBOT_SHOOT_SPEED
@@ -190,39 +200,35 @@ def keeper_place(world: WorldModel) -> Point:
         if ball.line is not None and ball.velocity[0] < 0 and bx > kx:
             p = intersection(ball.line, keeper_line)
         if p is None:
-            p = intersection(Line.through(HOME_GOAL, ball.centre), keeper_line) if bx > kx + 0.01 else (kx, by)
+            p = (
+                intersection(Line.through(HOME_GOAL, ball.centre), keeper_line)
+                if bx > kx + 0.01
+                else (kx, by)
+            )
         y = p[1] if p is not None else by
     return (kx, min(max(y, -lim), lim))
 
 
 # --- the roles -------------------------------------------------------------------------------
-def on_target(robot: RobotState, ball: Point, margin: float) -> bool:
-    """Whether the line from the robot through the ball enters their goal (within margin)."""
-    dx = ball[0] - robot.centre[0]
-    if dx <= 1e-6:
-        return False
-    y_hit = ball[1] + (FIELD.opponent_goal_x - ball[0]) * (ball[1] - robot.centre[1]) / dx
-    return abs(y_hit) < FIELD.goal_width / 2.0 + margin
-
-
 def role_forward(robot: RobotState, world: WorldModel, mem: Memory) -> B.Request:
     """5.2.2.2, Figure 5.12: behind the ball toward the emptiest part of the goal, face, shoot."""
     ball = world.ball.centre
     aim = take_score_aim(world)
     d = dist(robot.centre, ball)
     # Panic shoot: the ball is between the robot and the goal, just in front of it.
-    if d < C.PANIC_RANGE and faces(robot, ball, C.PANIC_ALIGN) and robot.centre[0] < ball[0] and \
-            abs(normalize_angle(angle_to(robot.centre, ball) - angle_to(robot.centre, aim))) < C.PANIC_ALIGN:
+    if (
+        d < C.PANIC_RANGE
+        and faces(robot, ball, C.PANIC_ALIGN)
+        and robot.centre[0] < ball[0]
+        and abs(normalize_angle(angle_to(robot.centre, ball) - angle_to(robot.centre, aim)))
+        < C.PANIC_ALIGN
+    ):
         return B.Request(B.SHOOT)
     behind = behind_ball(ball, aim)
     if is_behind(robot, ball, aim) or dist(robot.centre, behind) < C.BEHIND_TOLERANCE:
-        aimed = C.SHOT_MARGIN is None or on_target(robot, ball, C.SHOT_MARGIN)
-        if d < C.SHOOT_RANGE and faces(robot, ball, C.SHOOT_ALIGN) and aimed:
+        if d < C.SHOOT_RANGE and faces(robot, ball, C.SHOOT_ALIGN):
             return B.Request(B.SHOOT)
-        if aimed or dist(robot.centre, behind) < C.ARRIVE_DISTANCE / 3:
-            return B.Request(B.DO_ANGLE, face=B.FACE_BALL)
-        # Ours: get in line before shooting (arrive closer than the usual cell).
-        return B.Request(B.GO_TO, target=behind, arrive=C.ARRIVE_DISTANCE / 4)
+        return B.Request(B.DO_ANGLE, face=B.FACE_BALL)
     lead = lead_ball(robot, world)
     return B.Request(B.GO_TO, target=approach_point(robot, lead, behind_ball(lead, aim), aim))
 
@@ -280,8 +286,14 @@ def role_keeper(robot: RobotState, world: WorldModel, mem: Memory) -> B.Request:
         return clear
     in_area = abs(x - kx) < 0.05 and abs(y) < FIELD.goal_width / 2.0 + 0.06
     if not in_area:
-        return B.Request(B.GO_TO, target=(kx, min(max(y, -FIELD.goal_width / 2), FIELD.goal_width / 2)))
-    up = math.pi / 2 if abs(normalize_angle(robot.heading - math.pi / 2)) <= math.pi / 2 else -math.pi / 2
+        return B.Request(
+            B.GO_TO, target=(kx, min(max(y, -FIELD.goal_width / 2), FIELD.goal_width / 2))
+        )
+    up = (
+        math.pi / 2
+        if abs(normalize_angle(robot.heading - math.pi / 2)) <= math.pi / 2
+        else -math.pi / 2
+    )
     if abs(normalize_angle(robot.heading - up)) > C.KEEPER_PARALLEL:
         return B.Request(B.DO_ANGLE, face=up, tolerance=C.KEEPER_PARALLEL / 2)
     if abs(target[1] - y) < C.KEEPER_DEADBAND:
@@ -333,13 +345,17 @@ def role_take_corner(robot: RobotState, world: WorldModel, mem: Memory) -> B.Req
     mem.pop('faced', None)
     push = corner_push(world)
     toward = (ball[0] + push[0], ball[1] + push[1])
-    behind = clamp_inside((ball[0] - C.CORNER_BEHIND * push[0], ball[1] - C.CORNER_BEHIND * push[1]),
-                          C.CORNER_WALL_MARGIN)
+    behind = clamp_inside(
+        (ball[0] - C.CORNER_BEHIND * push[0], ball[1] - C.CORNER_BEHIND * push[1]),
+        C.CORNER_WALL_MARGIN,
+    )
     placed = dist(robot.centre, behind) < C.BEHIND_TOLERANCE
     if placed or is_behind(robot, ball, toward):
         if faces(robot, ball, C.SHOOT_ALIGN * 1.5):
-            through = clamp_inside((ball[0] + C.DRAG_AHEAD * push[0], ball[1] + C.DRAG_AHEAD * push[1]),
-                                   C.CORNER_WALL_MARGIN)
+            through = clamp_inside(
+                (ball[0] + C.DRAG_AHEAD * push[0], ball[1] + C.DRAG_AHEAD * push[1]),
+                C.CORNER_WALL_MARGIN,
+            )
             return B.Request(B.GO_TO, target=through, direct=True)
         return B.Request(B.DO_ANGLE, face=B.FACE_BALL)
     if d < C.TURN_REACH * 0.8:
@@ -347,7 +363,9 @@ def role_take_corner(robot: RobotState, world: WorldModel, mem: Memory) -> B.Req
         mem['turned'] = True
         rel = (ball[0] - robot.centre[0], ball[1] - robot.centre[1])
         tangential_left = (-rel[1], rel[0])
-        side = B.LEFT if tangential_left[0] * push[0] + tangential_left[1] * push[1] >= 0 else B.RIGHT
+        side = (
+            B.LEFT if tangential_left[0] * push[0] + tangential_left[1] * push[1] >= 0 else B.RIGHT
+        )
         return B.Request(B.TURN, side=side)
     return B.Request(B.GO_TO, target=approach_point(robot, ball, behind, toward))
 
@@ -363,7 +381,9 @@ def role_take_enemy(robot: RobotState, world: WorldModel, mem: Memory) -> B.Requ
     if opp is None:
         opp = ENEMY_GOAL
     u = _unit((ball[0] - opp[0], ball[1] - opp[1]))
-    target = clamp_inside((ball[0] + C.TAKE_ENEMY_BEHIND * u[0], ball[1] + C.TAKE_ENEMY_BEHIND * u[1]))
+    target = clamp_inside(
+        (ball[0] + C.TAKE_ENEMY_BEHIND * u[0], ball[1] + C.TAKE_ENEMY_BEHIND * u[1])
+    )
     if dist(robot.centre, ball) < C.TURN_REACH or dist(robot.centre, target) < C.BEHIND_TOLERANCE:
         mem['turned'] = True
         return B.Request(B.OPPONENT_TURN)

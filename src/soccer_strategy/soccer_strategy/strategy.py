@@ -126,7 +126,9 @@ class Strategy:
             status.robots[i] = RobotStatus(behaviour=B.STOP_B if i in active else '',
                                            active=i in active)
             self.behaviours[i].current = None
-        return StrategyOutput(dict.fromkeys(active, STOP_COMMAND), dict.fromkeys(range(self.n)), status)
+        return StrategyOutput(
+            dict.fromkeys(active, STOP_COMMAND), dict.fromkeys(range(self.n)), status
+        )
 
     def _watch_goals(self, model: WorldModel, now: float) -> None:
         """Match score (5.3) and Wait (5.2.2.10): a ball entering a goal, or one that jumps
@@ -139,8 +141,12 @@ class Strategy:
             team = 'home' if ball[0] > 0 else 'opponent'
         elif not in_goal and self._last_ball is not None and not self._in_goal:
             lb = self._last_ball
-            if dist(lb, ball) > C.GOAL_JUMP and math.hypot(*ball) < 0.05 and \
-                    abs(lb[0]) > FIELD.half_length - 0.10 and abs(lb[1]) < FIELD.goal_width / 2 + 0.03:
+            if (
+                dist(lb, ball) > C.GOAL_JUMP
+                and math.hypot(*ball) < 0.05
+                and abs(lb[0]) > FIELD.half_length - 0.10
+                and abs(lb[1]) < FIELD.goal_width / 2 + 0.03
+            ):
                 team = 'home' if lb[0] > 0 else 'opponent'
         self._in_goal = in_goal
         self._last_ball = ball

@@ -50,7 +50,9 @@ class Line:
 
     def along(self, p: Point) -> float:
         """Signed distance of p's projection from the origin, along the direction."""
-        return (p[0] - self.origin[0]) * self.direction[0] + (p[1] - self.origin[1]) * self.direction[1]
+        return (p[0] - self.origin[0]) * self.direction[0] + (
+            p[1] - self.origin[1]
+        ) * self.direction[1]
 
 
 def intersection(l1: Line, l2: Line) -> Point | None:
@@ -184,7 +186,9 @@ class BallTracker:
                          angle, line, predicted, stuck)
 
 
-def robot_state(i: int, x: float, y: float, theta: float, active: bool, ball: BallState) -> RobotState:
+def robot_state(
+    i: int, x: float, y: float, theta: float, active: bool, ball: BallState
+) -> RobotState:
     if not active:
         nan = (math.nan, math.nan)
         return RobotState(i, False, nan, 0.0, None, None, 0.0, 0.0, 0.0)
@@ -211,7 +215,9 @@ class WorldTracker:
         self.lead = lead
         self._last: dict[int, tuple[float, float, float, float]] = {}
 
-    def _lead_pose(self, i: int, t: float, x: float, y: float, th: float) -> tuple[float, float, float]:
+    def _lead_pose(
+        self, i: int, t: float, x: float, y: float, th: float
+    ) -> tuple[float, float, float]:
         prev = self._last.get(i)
         self._last[i] = (t, x, y, th)
         if self.lead <= 0 or prev is None:

@@ -1,1 +1,2 @@
-"""Global vision of chapter 3: colour classification, run-length encoding, blob analysis, robot identification."""
+"""Global vision of chapter 3: colour classification, run-length encoding, blob analysis,
+robot identification."""

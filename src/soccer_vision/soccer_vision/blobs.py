@@ -170,7 +170,9 @@ def find_blobs(labels: np.ndarray, connectivity: int = 8) -> tuple[Runs, Blobs]:
     return runs, blob_stats(runs, join_runs(len(runs), a, b))
 
 
-def split_pair(runs: Runs, object_index: int, run_blob: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def split_pair(
+    runs: Runs, object_index: int, run_blob: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Two equal discs merged into one blob (e.g. blurred twin patches): their two centres.
 
     From the blob's second moments: along the major axis the variance is r^2/4 + (d/2)^2, across

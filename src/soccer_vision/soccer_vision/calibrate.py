@@ -64,7 +64,9 @@ def _frame_from_bag(path: str, index: int, topic: str) -> tuple[np.ndarray, Came
                 info = msg
             elif image is None and n == index:
                 img = np.frombuffer(bytes(msg.data), dtype=np.uint8)
-                img = img.reshape(msg.height, msg.step)[:, :msg.width * 3].reshape(msg.height, msg.width, 3)
+                img = img.reshape(msg.height, msg.step)[:, : msg.width * 3].reshape(
+                    msg.height, msg.width, 3
+                )
                 if msg.encoding == 'bgr8':
                     img = img[:, :, ::-1]
                 elif msg.encoding != 'rgb8':
@@ -89,9 +91,11 @@ def _normalised(px: np.ndarray) -> np.ndarray:
     return px * (255.0 / np.maximum(px.max(axis=1, keepdims=True), 1.0))
 
 
-def calibrate(rgb: np.ndarray, camera: CameraModel, base: VisionConfig = VisionConfig(),
+def calibrate(rgb: np.ndarray, camera: CameraModel, base: VisionConfig | None = None,
               mode: str = MODE_CHROMA) -> tuple[VisionConfig, dict]:
     """New colour parameters from a frame with robots and ball in view, and a report."""
+    if base is None:
+        base = VisionConfig()
     pipe = VisionPipeline(camera, base)
     res = pipe.process(rgb)
     labels = pipe.classifier.classify(rgb)
@@ -176,7 +180,9 @@ def calibrate(rgb: np.ndarray, camera: CameraModel, base: VisionConfig = VisionC
 
 
 def main(argv: list[str] | None = None) -> None:
-    ap = argparse.ArgumentParser(prog='soccer-vision-calibrate', description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(
+        prog='soccer-vision-calibrate', description=__doc__.splitlines()[0]
+    )
     ap.add_argument('source', help='an image file (png, jpg) or a ROS 2 bag')
     ap.add_argument('-o', '--output', default='vision_params.yaml')
     ap.add_argument('--index', type=int, default=0, help='which image of the bag (0 = first)')

@@ -34,7 +34,8 @@ def load_camera_info_yaml(path: str, width: int, height: int) -> CameraModel:
     """A CameraModel from a camera_calibration YAML (camera_matrix, distortion_coefficients)."""
     import yaml
     try:
-        data = yaml.safe_load(open(path))
+        with open(path) as f:
+            data = yaml.safe_load(f)
         k = [float(v) for v in data['camera_matrix']['data']]
         d = [float(v) for v in data.get('distortion_coefficients', {}).get('data', [])] + [0.0] * 5
         w = int(data.get('image_width', width))

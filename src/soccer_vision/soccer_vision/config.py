@@ -5,13 +5,12 @@ node (see docs/vision.md) and can be written by `soccer-vision-calibrate`.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
-from soccer_msgs_py.colors import PAINT, TABLE_3_2, ColorId
+from soccer_msgs_py.colors import PAINT, TABLE_3_2
 
 # Names of the classified colours, in ColorId order (1..4).
 COLOR_NAMES: tuple[str, ...] = ('red', 'blue', 'yellow', 'magenta')
-NAME_TO_ID = {n: ColorId(i + 1) for i, n in enumerate(COLOR_NAMES)}
 
 # Classification modes.
 MODE_THESIS = 'thesis'   # Table 3.2 exactly: RGB distance of the raw pixel
@@ -95,9 +94,3 @@ class VisionConfig:
                 raise ValueError(f'radius of {n} must be positive')
             if len(self.references[n]) != 3 or not all(0 <= v <= 255 for v in self.references[n]):
                 raise ValueError(f'reference of {n} must be 3 values 0..255')
-
-    def with_(self, **kw) -> VisionConfig:
-        return replace(self, **kw)
-
-
-THESIS_CONFIG = VisionConfig(mode=MODE_THESIS)

@@ -51,7 +51,9 @@ class VisionNode(Node):
         self.pub_home = self.create_publisher(PoseArray, topics.VISION_HOME, qos.SENSOR_PUB)
         self.pub_opp = self.create_publisher(PoseArray, topics.VISION_OPPONENTS, qos.SENSOR_PUB)
         self.pub_ball = self.create_publisher(PointStamped, topics.VISION_BALL, qos.SENSOR_PUB)
-        self.pub_status = self.create_publisher(DiagnosticArray, topics.VISION_STATUS, qos.SENSOR_PUB)
+        self.pub_status = self.create_publisher(
+            DiagnosticArray, topics.VISION_STATUS, qos.SENSOR_PUB
+        )
         self.pub_debug = self.create_publisher(Image, topics.VISION_DEBUG_IMAGE, qos.SENSOR_PUB)
         self.create_subscription(Image, topics.CAMERA_IMAGE, self._on_image, qos.SENSOR_SUB,
                                  raw=True)

@@ -93,14 +93,17 @@ class VisionResult:
 
 
 class VisionPipeline:
-    def __init__(self, camera: CameraModel, config: VisionConfig = VisionConfig()) -> None:
+    def __init__(self, camera: CameraModel, config: VisionConfig | None = None) -> None:
+        if config is None:
+            config = VisionConfig()
         self.config = config
         self.classifier = Classifier(config)
         self.camera = camera
         self._set_masks(camera)
         self._set_rays(camera)
-        self._patch_fallback = np.array([config.patch_rgb[n] for n in ('blue', 'yellow', 'magenta')],
-                                        dtype=np.float64).T  # columns: blue, yellow, magenta
+        self._patch_fallback = np.array(
+            [config.patch_rgb[n] for n in ('blue', 'yellow', 'magenta')], dtype=np.float64
+        ).T  # columns: blue, yellow, magenta
         self._red_fallback = np.asarray(config.patch_rgb['red'], dtype=np.float64)
         self._patch_fallback_norm = float(np.linalg.norm(self._patch_fallback, axis=0).sum())
         self._cover_rgb = np.asarray(config.cover_rgb, dtype=np.float64)
@@ -273,8 +276,12 @@ class VisionPipeline:
         """Robot 0's two yellow front patches joined into one blob (blur, low resolution):
         split it by its second moments and fit the halves as the pair."""
         cfg = self.config
-        near = (is_yel & (r_front >= 1.3) & (r_front <= 2 * cfg.area_hi)
-                              & (np.hypot(xy[:, 0] - cx, xy[:, 1] - cy) <= cfg.window_m)).nonzero()[0]
+        near = (
+            is_yel
+            & (r_front >= 1.3)
+            & (r_front <= 2 * cfg.area_hi)
+            & (np.hypot(xy[:, 0] - cx, xy[:, 1] - cy) <= cfg.window_m)
+        ).nonzero()[0]
         best = None
         for yi in near.tolist():
             p, q = split_pair(runs, int(kept[yi]), blobs.run_blob)
@@ -341,13 +348,17 @@ class VisionPipeline:
         lonely = np.ones(len(b), dtype=bool)
         yel_idx = is_yel.nonzero()[0]
         if bxy.shape[0] and yel_idx.size:
-            d = np.hypot(xy[yel_idx, 0, None] - bxy[None, :, 0], xy[yel_idx, 1, None] - bxy[None, :, 1])
+            d = np.hypot(
+                xy[yel_idx, 0, None] - bxy[None, :, 0], xy[yel_idx, 1, None] - bxy[None, :, 1]
+            )
             lonely[yel_idx] = d.min(axis=1) > cfg.lonely_m
         opp_like &= on_cover & lonely
         opp_i = opp_like.nonzero()[0]
         comp = front_like.nonzero()[0]
         if opp_i.size and comp.size:
-            d = np.hypot(xy[opp_i, 0, None] - xy[None, comp, 0], xy[opp_i, 1, None] - xy[None, comp, 1])
+            d = np.hypot(
+                xy[opp_i, 0, None] - xy[None, comp, 0], xy[opp_i, 1, None] - xy[None, comp, 1]
+            )
             d[opp_i[:, None] == comp[None, :]] = np.inf
             opp_like[opp_i[d.min(axis=1) <= cfg.companion_m]] = False
         front_like &= ~opp_like
