@@ -51,8 +51,8 @@ def problems(planner: Planner, n: int, seed: int):
     pt = lambda: (rng.uniform(-0.85, 0.85), rng.uniform(-0.65, 0.65))  # noqa: E731
     out = []
     while len(out) < n:
-        w = WorldSnapshot(0.0, home=(RobotPose(*pt(), 0.0), RobotPose(*pt(), 0.0), RobotPose(*pt(), 0.0)),
-                          opponents=(pt(), pt(), pt()), ball=Ball(*pt()))
+        home = (RobotPose(*pt(), 0.0), RobotPose(*pt(), 0.0), RobotPose(*pt(), 0.0))
+        w = WorldSnapshot(0.0, home=home, opponents=(pt(), pt(), pt()), ball=Ball(*pt()))
         goal = pt()
         g = planner.obstacles(w, 0)
         rc = planner.grid.cell_of(w.home[0].x, w.home[0].y)
@@ -127,9 +127,8 @@ def measure(cols: int, rows: int, n: int, seed: int = 1) -> dict:
         assert len(path) == lengths[k], 'networkx and the automaton disagree on length'
 
     t_nx = median_time(bfs, range(len(probs)))
-    return dict(cols=cols, rows=rows, n=len(probs), ca=t_ca, ca_pot=t_ca_pot, astar=t_astar, nx=t_nx,
-                astar_built=t_astar_built,
-                path=statistics.mean(lengths))
+    return dict(cols=cols, rows=rows, n=len(probs), ca=t_ca, ca_pot=t_ca_pot, astar=t_astar,
+                nx=t_nx, astar_built=t_astar_built, path=statistics.mean(lengths))
 
 
 def run(quick: bool = False) -> list[dict]:
@@ -147,8 +146,8 @@ def run(quick: bool = False) -> list[dict]:
                          ratio=m['astar_built'] / m['ca_pot']))
         rows.append(dict(benchmark='planner', figure=f'  vs A* search only {size}', value=ms,
                          unit='ms', reference=m['astar'] * 1e3, ratio=m['astar'] / m['ca']))
-        rows.append(dict(benchmark='planner', figure=f'  vs networkx shortest_path {size}', value=ms,
-                         unit='ms', reference=m['nx'] * 1e3, ratio=m['nx'] / m['ca']))
+        rows.append(dict(benchmark='planner', figure=f'  vs networkx shortest_path {size}',
+                         value=ms, unit='ms', reference=m['nx'] * 1e3, ratio=m['nx'] / m['ca']))
     base = results[0]
     rows.append(dict(benchmark='planner', figure='automaton vs thesis 5 ms (P4 1.4 GHz) 30x40',
                      value=base['ca'] * 1e3, unit='ms', reference=THESIS_MS,
@@ -159,8 +158,9 @@ def run(quick: bool = False) -> list[dict]:
     for m in results[1:]:
         cells = (m['cols'] * m['rows']) / (base['cols'] * base['rows'])
         growth = m['ca'] / base['ca']
-        rows.append(dict(benchmark='planner', figure=f"time growth 30x40 -> {m['rows']}x{m['cols']}",
-                         value=growth, unit='x', reference=cells, ratio=growth / cells))
+        rows.append(dict(benchmark='planner',
+                         figure=f"time growth 30x40 -> {m['rows']}x{m['cols']}", value=growth,
+                         unit='x', reference=cells, ratio=growth / cells))
     return rows
 
 

@@ -25,13 +25,17 @@ import tempfile
 import time
 from pathlib import Path
 
+from soccer_msgs_py import topics
+from soccer_msgs_py.camera import DEFAULT_RATE_HZ
+
 ROOT = Path(__file__).resolve().parent.parent
 BIN = Path(sys.executable).parent
-IMAGE_W, IMAGE_H, FPS = 320, 240, 25.0  # thesis 1.3: 320x240 at 25 Hz
+IMAGE_W, IMAGE_H = 320, 240  # thesis 1.3: 320x240 at 25 Hz
+FPS = DEFAULT_RATE_HZ
 CLOCK_HZ = 200.0  # the simulator's default clock_period, 5 ms
-TOPICS_25HZ = ['/camera/image_raw', '/camera/camera_info', '/vision/home_robots',
-               '/vision/opponents', '/vision/ball', '/sim/ground_truth',
-               '/robot_0/command', '/robot_1/command', '/robot_2/command']
+TOPICS_25HZ = [topics.CAMERA_IMAGE, topics.CAMERA_INFO, topics.VISION_HOME,
+               topics.VISION_OPPONENTS, topics.VISION_BALL, topics.SIM_GROUND_TRUTH,
+               *(topics.robot_command(i) for i in topics.ROBOT_IDS)]
 
 
 LAST_DETAILS: dict = {}  # run()'s extra figures (counts, per-topic drops) for main()'s table
@@ -59,21 +63,21 @@ def publisher(seconds: float) -> None:
     from soccer_msgs_py.convert import camera_to_info, command_to_msg, ns_to_stamp, world_to_msgs
     from soccer_msgs_py.dds import use_project_profile
     from soccer_msgs_py.qos import RELIABLE, SENSOR_PUB
-    from soccer_msgs_py.types import Ball, Command, RobotPose, WorldSnapshot
+    from soccer_msgs_py.types import STOP_COMMAND, Ball, Command, RobotPose, WorldSnapshot
     from soccer_recording.topdown import MatchState, TopDown
 
     use_project_profile()
     rclpy.init()
     node = Node('bench_publisher')
-    kinds = [('/camera/image_raw', Image), ('/camera/camera_info', CameraInfo),
-             ('/vision/home_robots', PoseArray), ('/vision/opponents', PoseArray),
-             ('/vision/ball', PointStamped), ('/sim/ground_truth', PoseArray),
-             ('/robot_0/command', UInt8MultiArray), ('/robot_1/command', UInt8MultiArray),
-             ('/robot_2/command', UInt8MultiArray), ('/clock', Clock)]
+    kinds = [(topics.CAMERA_IMAGE, Image), (topics.CAMERA_INFO, CameraInfo),
+             (topics.VISION_HOME, PoseArray), (topics.VISION_OPPONENTS, PoseArray),
+             (topics.VISION_BALL, PointStamped), (topics.SIM_GROUND_TRUTH, PoseArray),
+             *((topics.robot_command(i), UInt8MultiArray) for i in topics.ROBOT_IDS),
+             (topics.CLOCK, Clock)]
     # The simulator's /clock QoS (soccer_sim/node.py): reliable, keep the last 100.
     clock_qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
     pubs = {t: node.create_publisher(cls, t, SENSOR_PUB if t.startswith(('/camera', '/vision'))
-                                     else clock_qos if t == '/clock' else RELIABLE)
+                                     else clock_qos if t == topics.CLOCK else RELIABLE)
             for t, cls in kinds}
     cam = CameraModel.default(IMAGE_W, IMAGE_H)
     drawer = TopDown(px_per_m=IMAGE_W / 2.4)
@@ -84,14 +88,15 @@ def publisher(seconds: float) -> None:
     for j in range(100):
         t = j / FPS
         st = MatchState(time=t, ball=(0.6 * np.sin(t / 3), 0.1),
-                        home=[(-0.5 + 0.4 * i, 0.3 * np.cos(t + i), t) for i in range(3)],
+                        home=[(-0.5 + 0.4 * i, 0.3 * np.cos(t + i), t) for i in topics.ROBOT_IDS],
                         opponents=[(0.3, 0.2), (0.5, -0.2), (0.7, 0.0)])
         rgb = cv2.resize(drawer.draw(st), (IMAGE_W, IMAGE_H), interpolation=cv2.INTER_AREA)
         frames.append(np.clip(rgb.astype(np.int16) + rng.normal(0, 3, rgb.shape).astype(np.int16),
                               0, 255).astype(np.uint8))
     # Wait until both subscribers (recorder and reference) match every topic.
     end = time.monotonic() + 60
-    while time.monotonic() < end and not all(p.get_subscription_count() >= 2 for p in pubs.values()):
+    while time.monotonic() < end and not all(
+            p.get_subscription_count() >= 2 for p in pubs.values()):
         time.sleep(0.05)
     counts = dict.fromkeys(pubs, 0)
     image_bytes = 0
@@ -104,8 +109,8 @@ def publisher(seconds: float) -> None:
         if now - t0 >= seconds:
             break
         while clock_k / CLOCK_HZ <= now - t0:  # /clock as often as the simulator's
-            pubs['/clock'].publish(Clock(clock=ns_to_stamp(int(clock_k * 1e9 / CLOCK_HZ))))
-            counts['/clock'] += 1
+            pubs[topics.CLOCK].publish(Clock(clock=ns_to_stamp(int(clock_k * 1e9 / CLOCK_HZ))))
+            counts[topics.CLOCK] += 1
             clock_k += 1
         if now < due:
             time.sleep(min(due - now, 0.01))
@@ -114,22 +119,23 @@ def publisher(seconds: float) -> None:
         stamp = ns_to_stamp(int(t * 1e9))
         x = 0.6 * np.sin(t / 3)
         world = WorldSnapshot(stamp=t, home=tuple(RobotPose(-0.5 + 0.4 * i, 0.3 * np.cos(t + i), t)
-                                                  for i in range(3)),
+                                                  for i in topics.ROBOT_IDS),
                               opponents=((0.3, 0.2), (0.5, -0.2), (0.7, 0.0)), ball=Ball(x, 0.1))
         noisy = frames[k % len(frames)]
         img = Image(height=IMAGE_H, width=IMAGE_W, encoding='rgb8', step=IMAGE_W * 3)
         img.header.stamp = stamp
-        img.header.frame_id = 'camera_optical'
+        img.header.frame_id = topics.CAMERA_FRAME
         img.data = noisy.tobytes()
         home, opp, ball = world_to_msgs(world)
         truth = PoseArray(header=home.header)
         truth.poses = list(home.poses) + list(opp.poses)
-        for topic, msg in (('/camera/image_raw', img), ('/camera/camera_info', camera_to_info(cam, stamp)),
-                           ('/vision/home_robots', home), ('/vision/opponents', opp),
-                           ('/vision/ball', ball), ('/sim/ground_truth', truth),
-                           ('/robot_0/command', command_to_msg(Command(8, k % 11))),
-                           ('/robot_1/command', command_to_msg(Command(4, 5))),
-                           ('/robot_2/command', command_to_msg(Command(5, 0)))):
+        info = camera_to_info(cam, stamp)
+        for topic, msg in ((topics.CAMERA_IMAGE, img), (topics.CAMERA_INFO, info),
+                           (topics.VISION_HOME, home), (topics.VISION_OPPONENTS, opp),
+                           (topics.VISION_BALL, ball), (topics.SIM_GROUND_TRUTH, truth),
+                           (topics.robot_command(0), command_to_msg(Command(8, k % 11))),
+                           (topics.robot_command(1), command_to_msg(Command(4, 5))),
+                           (topics.robot_command(2), command_to_msg(STOP_COMMAND))):
             pubs[topic].publish(msg)
             counts[topic] += 1
         image_bytes += len(img.data)
@@ -159,7 +165,7 @@ def sink() -> None:
     subs = {}
     while not stop:
         for topic, types in node.get_topic_names_and_types():
-            if topic in subs or topic in ('/rosout', '/parameter_events', '/record/status'):
+            if topic in subs or topic in ('/rosout', '/parameter_events', topics.RECORD_STATUS):
                 continue
             pubs = node.get_publishers_info_by_topic(topic)
             if pubs:
@@ -186,7 +192,8 @@ def run(quick: bool = False, seconds: float | None = None, compression: str = 'z
     tmp = Path(tempfile.mkdtemp(prefix='bench_record_'))
     bag = tmp / 'bag'
     me = [sys.executable, str(Path(__file__).resolve())]
-    rec = subprocess.Popen([str(BIN / 'soccer-record'), '-o', str(bag), '--compression', compression],
+    rec = subprocess.Popen([str(BIN / 'soccer-record'), '-o', str(bag),
+                            '--compression', compression],
                            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     ref = subprocess.Popen(me + ['--role', 'sink'], env=env, stdout=subprocess.PIPE, text=True)
     pub = subprocess.Popen(me + ['--role', 'publisher', '--seconds', str(seconds)], env=env,
@@ -220,7 +227,7 @@ def run(quick: bool = False, seconds: float | None = None, compression: str = 'z
     bag.rmdir()
     tmp.rmdir()
     name = f'record {seconds:.0f} s, {compression}'
-    LAST_DETAILS.update(published=n_pub, images=published['counts']['/camera/image_raw'],
+    LAST_DETAILS.update(published=n_pub, images=published['counts'][topics.CAMERA_IMAGE],
                         seconds=published['seconds'],
                         dropped={t: c - recorded.get(t, 0) for t, c in published['counts'].items()
                                  if c != recorded.get(t, 0)})

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from soccer_msgs_py.camera import CameraModel
+from soccer_msgs_py.camera import FRAME_PERIOD_S, CameraModel
 from soccer_sim.renderer import Renderer
 from soccer_sim.world import SimConfig, SimWorld
 
@@ -36,7 +36,7 @@ def _worlds(n: int) -> list[SimWorld]:
     for i in range(n):
         for k in range(3):
             w.receive_frame(k, (8, 7, 9, 4)[(i // 10 + k) % 4], 7)
-        w.step(0.04)
+        w.step(FRAME_PERIOD_S)
         out.append((w.home_poses(), w.opponent_poses(), w.ball_position))
     return out
 
@@ -68,8 +68,9 @@ def _time_ms(r: Renderer, states, rounds: int, clock=time.perf_counter) -> float
 def _renderer_at(rev: str, tmp: str):
     """The Renderer class of soccer_sim/render.py as it was at git revision rev."""
     root = Path(__file__).resolve().parent.parent
-    src = subprocess.run(['git', '-C', str(root), 'show', f'{rev}:src/soccer_sim/soccer_sim/render.py'],
-                         check=True, capture_output=True, text=True).stdout
+    spec = f'{rev}:src/soccer_sim/soccer_sim/render.py'
+    src = subprocess.run(['git', '-C', str(root), 'show', spec], check=True,
+                         capture_output=True, text=True).stdout
     path = Path(tmp) / 'render_at_rev.py'
     path.write_text(src.replace('from .world import', 'from soccer_sim.world import'))
     spec = importlib.util.spec_from_file_location('render_at_rev', path)
@@ -94,8 +95,9 @@ def against(rev: str, frames: int = 200, rounds: int = 9) -> list[dict]:
                 t_old.append(_time_ms(old, states, 1))
                 t_new.append(_time_ms(new, states, 1))
             o, n = statistics.median(t_old), statistics.median(t_new)
-            rows.append({'benchmark': 'render', 'figure': f'A/B {name}: now vs {rev}', 'value': round(n, 4),
-                         'unit': 'ms/frame', 'reference': round(o, 4), 'ratio': round(n / o, 4)})
+            rows.append({'benchmark': 'render', 'figure': f'A/B {name}: now vs {rev}',
+                         'value': round(n, 4), 'unit': 'ms/frame',
+                         'reference': round(o, 4), 'ratio': round(n / o, 4)})
     return rows
 
 
@@ -106,7 +108,8 @@ def run(quick: bool = False) -> list[dict]:
     setups = [
         ('320x240 noise 2 (default)', CameraModel.default(320, 240), {'noise': 2.0}),
         ('320x240 no noise', CameraModel.default(320, 240), {'noise': 0.0}),
-        ('320x240 noise+distortion+blur', CameraModel.default(320, 240, distortion=(-0.2, 0.04, 0, 0, 0)),
+        ('320x240 noise+distortion+blur',
+         CameraModel.default(320, 240, distortion=(-0.2, 0.04, 0, 0, 0)),
          {'noise': 2.0, 'blur': 0.8}),
         ('640x480 noise 2', CameraModel.default(640, 480), {'noise': 2.0}),
     ]
@@ -123,8 +126,8 @@ def run(quick: bool = False) -> list[dict]:
     rows = []
     for i, (name, _, _) in enumerate(setups):
         f, n = statistics.median(t_fast[i]), statistics.median(t_naive[i])
-        rows.append({'benchmark': 'render', 'figure': name, 'value': round(f, 4), 'unit': 'ms/frame',
-                     'reference': round(n, 4), 'ratio': round(f / n, 4)})
+        rows.append({'benchmark': 'render', 'figure': name, 'value': round(f, 4),
+                     'unit': 'ms/frame', 'reference': round(n, 4), 'ratio': round(f / n, 4)})
     rows.append({'benchmark': 'render', 'figure': '320x240 default vs 1.5 ms target',
                  'value': rows[0]['value'], 'unit': 'ms/frame', 'reference': TARGET_MS,
                  'ratio': round(rows[0]['value'] / TARGET_MS, 4)})
@@ -138,7 +141,7 @@ def run(quick: bool = False) -> list[dict]:
     t0 = time.perf_counter()
     for i in range(n):
         w.receive_frame(i % 3, 8, 6)
-        w.step(0.04)
+        w.step(FRAME_PERIOD_S)
     step_ms = (time.perf_counter() - t0) / n * 1000.0
     rows.append({'benchmark': 'physics', 'figure': 'SimWorld.step(0.04), chasers (8 substeps)',
                  'value': round(step_ms, 4), 'unit': 'ms/frame', 'reference': 40.0,
@@ -148,7 +151,10 @@ def run(quick: bool = False) -> list[dict]:
 
 def main() -> None:
     quick = '--quick' in sys.argv
-    rows = against(sys.argv[sys.argv.index('--against') + 1]) if '--against' in sys.argv else run(quick)
+    if '--against' in sys.argv:
+        rows = against(sys.argv[sys.argv.index('--against') + 1])
+    else:
+        rows = run(quick)
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     from run_all import print_rows
     print_rows(rows, f'quick={quick}')

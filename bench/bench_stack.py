@@ -25,8 +25,9 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
+from soccer_msgs_py.camera import FRAME_PERIOD_S
+
 ROOT = Path(__file__).resolve().parent.parent
-FRAME = 0.04
 
 
 def core_loop(frames: int, seed: int = 1, opponent: str = 'chasers', width: int = 320,
@@ -53,7 +54,7 @@ def core_loop(frames: int, seed: int = 1, opponent: str = 'chasers', width: int 
     cpu0 = time.process_time()
     for _ in range(frames):
         t0 = clock()
-        w.step(FRAME)
+        w.step(FRAME_PERIOD_S)
         t1 = clock()
         img = r.render(w)
         t2 = clock()
@@ -74,16 +75,17 @@ def core_loop(frames: int, seed: int = 1, opponent: str = 'chasers', width: int 
         t['planner'] += t5 - t4
     wall = clock() - t_all
     cpu = time.process_time() - cpu0
-    return {'wall': wall, 'frames': frames, 'rtf': frames * FRAME / wall,
-            'rtf_cpu': frames * FRAME / cpu,
+    return {'wall': wall, 'frames': frames, 'rtf': frames * FRAME_PERIOD_S / wall,
+            'rtf_cpu': frames * FRAME_PERIOD_S / cpu,
             'ms_per_frame': {k: 1000 * v / frames for k, v in t.items()}}
 
 
 def runner_loop(frames: int, seed: int = 1, opponent: str = 'chasers', width: int = 320,
                 height: int = 240, executor: str = 'events') -> dict:
-    from soccer_bringup.lockstep import LockstepMatch, RunConfig
-    cfg = RunConfig(duration=frames * FRAME, seed=seed, opponent=opponent, width=width,
-                    height=height, executor=executor, log_level='warn')
+    from soccer_bringup.config import MatchConfig
+    from soccer_bringup.lockstep import LockstepMatch
+    cfg = MatchConfig(duration=frames * FRAME_PERIOD_S, seed=seed, opponent=opponent,
+                      width=width, height=height, executor=executor, log_level='warn')
     with LockstepMatch(cfg) as m:
         for _ in range(10):  # warm-up: first callbacks, discovery
             m.step()
@@ -93,7 +95,7 @@ def runner_loop(frames: int, seed: int = 1, opponent: str = 'chasers', width: in
         t0 = time.perf_counter()
         for _ in range(frames):
             m.step()
-        return m.summary(time.perf_counter() - t0)
+        return m.summary(time.perf_counter() - t0).to_dict()
 
 
 def multiprocess_match(duration: float) -> dict:
@@ -121,18 +123,23 @@ def run(quick: bool = False) -> list[dict]:
     core = _median_round(cores, lambda c: c['rtf'])
     rn = _median_round(runners, lambda r: r['real_time_factor'])
     rtf = rn['real_time_factor']
-    rows.append({'benchmark': 'stack', 'figure': 'in-process runner 320x240, x real time (target >= 10)',
+    rows.append({'benchmark': 'stack',
+                 'figure': 'in-process runner 320x240, x real time (target >= 10)',
                  'value': rtf, 'unit': 'x', 'reference': core['rtf'],
                  'ratio': rtf / core['rtf']})
-    ms = 1000 * FRAME / rtf
-    core_ms = 1000 * FRAME / core['rtf']
-    rows.append({'benchmark': 'stack', 'figure': 'in-process runner, ms per 40 ms frame (target <= 4) vs the cores alone',
+    ms = 1000 * FRAME_PERIOD_S / rtf
+    core_ms = 1000 * FRAME_PERIOD_S / core['rtf']
+    rows.append({'benchmark': 'stack',
+                 'figure': 'in-process runner, ms per 40 ms frame (target <= 4) vs the cores alone',
                  'value': ms, 'unit': 'ms', 'reference': core_ms, 'ratio': ms / core_ms})
     single = runner_loop(frames // 3, executor='single')
-    rows.append({'benchmark': 'stack', 'figure': 'in-process runner: EventsExecutor vs SingleThreadedExecutor, x real time',
+    rows.append({'benchmark': 'stack',
+                 'figure': 'in-process runner: EventsExecutor vs SingleThreadedExecutor, '
+                           'x real time',
                  'value': rtf, 'unit': 'x', 'reference': single['real_time_factor'],
                  'ratio': rtf / single['real_time_factor']})
-    rows.append({'benchmark': 'stack', 'figure': 'in-process runner, x real time per CPU second of the process',
+    rows.append({'benchmark': 'stack',
+                 'figure': 'in-process runner, x real time per CPU second of the process',
                  'value': rn['real_time_factor_cpu'], 'unit': 'x', 'reference': core['rtf_cpu'],
                  'ratio': rn['real_time_factor_cpu'] / core['rtf_cpu']})
     per = rn['profile_ms_per_frame']
@@ -144,7 +151,8 @@ def run(quick: bool = False) -> list[dict]:
                      'value': v, 'unit': 'ms', 'reference': 40.0, 'ratio': v / 40.0})
     mp = multiprocess_match(20.0 if quick else 60.0)
     cl, vl = mp['compute_latency'], mp['vision_latency']
-    rows.append({'benchmark': 'stack', 'figure': 'soccer-match compute latency p95 (target <= 10 ms) vs vision p95',
+    rows.append({'benchmark': 'stack',
+                 'figure': 'soccer-match compute latency p95 (target <= 10 ms) vs vision p95',
                  'value': cl['p95_ms'], 'unit': 'ms', 'reference': vl['p95_ms'],
                  'ratio': (cl['p95_ms'] / vl['p95_ms']) if cl['p95_ms'] and vl['p95_ms'] else None})
     rows.append({'benchmark': 'stack', 'figure': 'soccer-match compute latency p50',

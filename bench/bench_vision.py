@@ -81,7 +81,8 @@ def speed(size: tuple[int, int], frames: int, repeats: int, source: str = 'bench
     else:
         ren = VisionRenderer(cam)
         rng = np.random.default_rng(7)
-        imgs = [ren.render(random_scene(rng, n_specks=20), noise=4.0, rng=rng) for _ in range(frames)]
+        imgs = [ren.render(random_scene(rng, n_specks=20), noise=4.0, rng=rng)
+                for _ in range(frames)]
     k, d = cam.k_matrix, np.asarray(cam.distortion)
     for im in imgs[:3]:  # warm up
         pipe.process(im)
@@ -128,7 +129,7 @@ def in_play(pipelines: dict, seeds=(1, 2, 3), frames: int = 1500) -> dict:
     """Robot-frames lost by each pipeline in closed-loop play against chasers at 320x240 (the
     last one's output drives the strategy): all, and those with the robot beyond 0.86 m
     (a keeper in or at its goal, patches beyond the line)."""
-    from soccer_msgs_py.camera import CameraModel
+    from soccer_msgs_py.camera import FRAME_PERIOD_S, CameraModel
     from soccer_msgs_py.types import WorldSnapshot
     from soccer_planner.automaton import Planner
     from soccer_sim.renderer import Renderer
@@ -143,7 +144,7 @@ def in_play(pipelines: dict, seeds=(1, 2, 3), frames: int = 1500) -> dict:
         pipes = {name: cls(cam) for name, cls in pipelines.items()}
         planner, strategy, paths = Planner(), Strategy(), {}
         for _ in range(frames):
-            w.step(0.04)
+            w.step(FRAME_PERIOD_S)
             img = ren.render(w)
             truth = w.ground_truth()
             for name, pipe in pipes.items():
@@ -283,7 +284,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--quick', action='store_true')
     ap.add_argument('--against', metavar='REV',
-                    help='only an A/B of speed and results against the pipeline of git revision REV')
+                    help='only an A/B of speed and results against the pipeline of git '
+                         'revision REV')
     args = ap.parse_args()
     rows = against(args.against) if args.against else run(args.quick)
     sys.path.insert(0, str(Path(__file__).resolve().parent))

@@ -65,10 +65,11 @@ def format_table(rows: list[dict]) -> str:
 def machine() -> str:
     cpu = ''
     try:
-        for line in open('/proc/cpuinfo'):
-            if line.startswith('model name'):
-                cpu = line.split(':', 1)[1].strip()
-                break
+        with open('/proc/cpuinfo') as f:
+            for line in f:
+                if line.startswith('model name'):
+                    cpu = line.split(':', 1)[1].strip()
+                    break
     except OSError:
         pass
     return f'{platform.node()}: {os.cpu_count()} cores {cpu}, Python {platform.python_version()}'

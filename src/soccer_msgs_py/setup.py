@@ -15,7 +15,8 @@ setup(
     zip_safe=False,
     maintainer='Soccer stack maintainers',
     maintainer_email='maintainers@soccer-stack.org',
-    description='Shared layer of the soccer stack: geometry, constants, domain types, message conversions, QoS, the RF protocol, the CDR codec, the node runner.',
+    description=('Shared layer of the soccer stack: geometry, constants, domain types, message '
+                 'conversions, QoS, the RF protocol, the CDR codec, the node runner.'),
     license='Apache-2.0',
     python_requires='>=3.10',
 )

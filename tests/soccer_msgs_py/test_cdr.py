@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 import struct
 
+import cdr_decoders as dec
 import numpy as np
 import pytest
 from builtin_interfaces.msg import Time
@@ -68,7 +69,8 @@ def fields(msg):
     """A ROS message as nested lists of its field values (floats as bits)."""
     if hasattr(msg, 'get_fields_and_field_types'):
         return [fields(getattr(msg, k)) for k in msg.get_fields_and_field_types()]
-    if getattr(msg, 'typecode', '') in ('B', 'b') or getattr(msg, 'dtype', None) in (np.uint8, np.int8):
+    if (getattr(msg, 'typecode', '') in ('B', 'b')
+            or getattr(msg, 'dtype', None) in (np.uint8, np.int8)):
         return ('octets', bytes(msg))
     if isinstance(msg, (list, tuple, np.ndarray)) or type(msg).__name__ == 'array':
         return [fields(x) for x in (msg.tolist() if hasattr(msg, 'tolist') else msg)]
@@ -146,7 +148,7 @@ def test_point_and_pose_stamped(case):
     typed = PoseStamped(header=header_msg(s, f), pose=pose_msg(p))
     ref = serialize_message(typed)
     assert same(cdr.encode_pose_stamped(s, f, p), typed)
-    assert bits(cdr.decode_pose_stamped(ref)) == bits((s, f, p))
+    assert bits(dec.decode_pose_stamped(ref)) == bits((s, f, p))
 
 
 @pytest.mark.parametrize('case', CASES)
@@ -154,21 +156,22 @@ def test_path(case):
     s, f = rstamp(), rstr()
     n = int(RNG.choice([0, 1, 2, 3, 30, 200]))
     poses = [rpose() for _ in range(n)]
-    msg = Path(header=header_msg(s, f), poses=[PoseStamped(header=header_msg(s, f), pose=pose_msg(p))
-                                               for p in poses])
+    msg = Path(header=header_msg(s, f),
+               poses=[PoseStamped(header=header_msg(s, f), pose=pose_msg(p)) for p in poses])
     ref = serialize_message(msg)
     assert same(cdr.encode_path(s, f, poses), msg)
-    got = cdr.decode_path(ref)
+    got = dec.decode_path(ref)
     assert (got.stamp, got.frame_id) == (s, f) and bits(got.poses) == bits(poses)
     assert got.pose_stamps == [s] * n and got.pose_frames == [f] * n
     assert bits(cdr.path_xy(ref)) == bits((s, [p[:2] for p in poses]))
     # each pose with its own stamp and frame
     stamps, frames = [rstamp() for _ in poses], [rstr() for _ in poses]
-    msg = Path(header=header_msg(s, f), poses=[PoseStamped(header=header_msg(a, b), pose=pose_msg(p))
-                                               for a, b, p in zip(stamps, frames, poses)])
+    msg = Path(header=header_msg(s, f),
+               poses=[PoseStamped(header=header_msg(a, b), pose=pose_msg(p))
+                      for a, b, p in zip(stamps, frames, poses)])
     ref = serialize_message(msg)
     assert same(cdr.encode_path(s, f, poses, stamps, frames), msg)
-    got = cdr.decode_path(ref)
+    got = dec.decode_path(ref)
     assert got.pose_stamps == stamps and got.pose_frames == frames
     assert bits(got.poses) == bits(poses)
     assert bits(cdr.path_xy(ref)) == bits((s, [p[:2] for p in poses]))
@@ -242,7 +245,7 @@ def test_camera_info(case):
     info = cdr.CameraInfoFields(s, f, h, w, model, d, k, r, p, bx, by, roi)
     ours = cdr.encode_camera_info(info)
     assert same(ours, msg)
-    assert bits(list(cdr.decode_camera_info(ref))) == bits(list(info))
+    assert bits(list(dec.decode_camera_info(ref))) == bits(list(info))
     s2 = rstamp()
     msg.header.stamp = time_msg(s2)
     assert same(cdr.with_stamp(ours, s2), msg)
@@ -261,7 +264,7 @@ def test_diagnostic_array(case):
         for st in status])
     ref = serialize_message(msg)
     assert same(cdr.encode_diagnostic_array(s, f, status), msg)
-    assert cdr.decode_diagnostic_array(ref) == (s, f, status)
+    assert dec.decode_diagnostic_array(ref) == (s, f, status)
 
 
 @pytest.mark.parametrize('case', CASES)
@@ -296,7 +299,7 @@ def test_occupancy_grid(case):
     # a 2-D array in any memory order goes row by row
     grid = cells.reshape(h, w)
     assert same(cdr.encode_occupancy_grid(s, f, info, np.asfortranarray(grid)), msg)
-    s2, f2, info2, cells2 = cdr.decode_occupancy_grid(ref)
+    s2, f2, info2, cells2 = dec.decode_occupancy_grid(ref)
     assert (s2, f2) == (s, f) and bits(list(info2)) == bits(list(info))
     assert np.array_equal(cells2, cells)
 
@@ -308,15 +311,15 @@ def _samples() -> list[tuple]:
         (cdr.decode_clock, cdr.encode_clock(s)),
         (cdr.decode_pose_array, cdr.encode_pose_array(s, 'field', [rpose(), rpose()])),
         (cdr.decode_point_stamped, cdr.encode_point_stamped(s, 'abc', 1.0, 2.0, 3.0)),
-        (cdr.decode_path, cdr.encode_path(s, 'field', [rpose(), rpose(), rpose()])),
+        (dec.decode_path, cdr.encode_path(s, 'field', [rpose(), rpose(), rpose()])),
         (cdr.path_xy, cdr.encode_path(s, 'field', [rpose(), rpose(), rpose()])),
         (cdr.decode_image, cdr.encode_image(s, 'cam', 2, 2, 'rgb8', 6, bytes(12))),
-        (cdr.decode_diagnostic_array, cdr.encode_diagnostic_array(
+        (dec.decode_diagnostic_array, cdr.encode_diagnostic_array(
             s, '', [cdr.StatusFields(1, 'a', 'bc', 'def', [('k', 'v')])])),
         (cdr.decode_uint8_multi_array, cdr.encode_uint8_multi_array(b'\x08\x0a', [('x', 2, 2)])),
-        (cdr.decode_occupancy_grid, cdr.encode_occupancy_grid(
+        (dec.decode_occupancy_grid, cdr.encode_occupancy_grid(
             s, 'field', cdr.GridInfo(s, 0.5, 2, 2, rpose()), bytes(4))),
-        (cdr.decode_camera_info, cdr.encode_camera_info(cdr.CameraInfoFields(
+        (dec.decode_camera_info, cdr.encode_camera_info(cdr.CameraInfoFields(
             s, 'camera_optical', 240, 320, 'plumb_bob', (0.0,) * 5, (1.0,) * 9, (0.0,) * 9,
             (0.0,) * 12))),
     ]
@@ -401,7 +404,8 @@ def test_commands_match_typed_ones_and_reject_the_same():
             typed = cv.command_to_msg(c)
             ref = serialize_message(typed)
             assert same(cv.command_to_cdr(c), typed)
-            assert cv.cdr_to_command(ref) == cv.msg_to_command(deserialize_message(ref, UInt8MultiArray))
+            want = cv.msg_to_command(deserialize_message(ref, UInt8MultiArray))
+            assert cv.cdr_to_command(ref) == want
     for bad in ([8], [8, 10, 1], [0, 5], [8, 11], []):
         typed = UInt8MultiArray(data=bytes(bad))
         ref = serialize_message(typed)

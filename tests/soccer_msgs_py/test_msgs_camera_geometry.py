@@ -29,7 +29,8 @@ def test_projection_matches_opencv_with_distortion():
     cam = CameraModel.default(640, 480, distortion=(-0.2, 0.05, 0.002, -0.001, 0.01))
     cam = cam.with_pose((0.05, -0.03, 1.45), (0.999, 0.02, -0.03, 0.01))
     rng = np.random.default_rng(1)
-    pts = np.column_stack([rng.uniform(-0.9, 0.9, 200), rng.uniform(-0.7, 0.7, 200), rng.uniform(0, 0.05, 200)])
+    pts = np.column_stack([rng.uniform(-0.9, 0.9, 200), rng.uniform(-0.7, 0.7, 200),
+                           rng.uniform(0, 0.05, 200)])
     r = cam.rotation.T  # field -> camera
     rvec, _ = cv2.Rodrigues(r)
     tvec = -r @ np.array(cam.position)

@@ -21,11 +21,13 @@ def test_angles_normalised_to_half_open_interval():
 
 
 def test_world_round_trip_with_nan_conventions():
-    w = WorldSnapshot(stamp=12.34, home=(RobotPose(0.1, -0.2, 1.0), RobotPose.lost(), RobotPose(-0.5, 0.3, -2.5)),
-                      opponents=((0.2, 0.2), (-0.7, 0.1)), ball=Ball(0.05, -0.01))
+    poses = (RobotPose(0.1, -0.2, 1.0), RobotPose.lost(), RobotPose(-0.5, 0.3, -2.5))
+    w = WorldSnapshot(stamp=12.34, home=poses, opponents=((0.2, 0.2), (-0.7, 0.1)),
+                      ball=Ball(0.05, -0.01))
     home, opp, ball = cv.world_to_msgs(w)
     assert len(home.poses) == 3 and math.isnan(home.poses[1].position.x)
-    assert home.header.frame_id == 'field' and cv.stamp_to_sec(home.header.stamp) == pytest.approx(12.34)
+    assert home.header.frame_id == 'field'
+    assert cv.stamp_to_sec(home.header.stamp) == pytest.approx(12.34)
     back = cv.msgs_to_world(home, opp, ball)
     assert back.stamp == pytest.approx(12.34)
     assert not back.home[1].active and back.home[0].active
@@ -59,7 +61,8 @@ def test_command_round_trip_and_rejects():
 
 def test_goal_point_round_trip():
     assert cv.msg_to_point(cv.point_to_msg(None, cv.sec_to_stamp(0))) is None
-    assert cv.msg_to_point(cv.point_to_msg((0.3, -0.4), cv.sec_to_stamp(0))) == pytest.approx((0.3, -0.4))
+    point = cv.msg_to_point(cv.point_to_msg((0.3, -0.4), cv.sec_to_stamp(0)))
+    assert point == pytest.approx((0.3, -0.4))
 
 
 def test_path_round_trip():

@@ -50,7 +50,7 @@ def test_bag_round_trip_both_readers(tmp_path, compression):
     r = BagReader(bag)
     got = list(r.messages())
     assert [(m.topic, m.t_ns) for m in got] == [(t, ns) for t, ns, _ in msgs]
-    for m, (topic, ns, msg), data in zip(got, msgs, datas):
+    for m, (_, _, msg), data in zip(got, msgs, datas):
         assert m.msgtype == TYPES[type(msg)]
         assert m.data == data
         assert deserialize_message(m.data, type(msg)) == msg

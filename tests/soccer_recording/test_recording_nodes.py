@@ -141,7 +141,8 @@ def test_live_record_every_message_then_replay_round_trip(ros_context, ros_domai
         ball.header.frame_id = 'field'
         ball.point.x, ball.point.y = 0.01 * k, float('nan') if k % 7 == 0 else -0.01 * k
         cmd = UInt8MultiArray(data=bytes([1 + k % 9, k % 11]))
-        for p, m, t in ((pub_img, img, '/camera/image_raw'), (pub_info, info, '/camera/camera_info'),
+        for p, m, t in ((pub_img, img, '/camera/image_raw'),
+                        (pub_info, info, '/camera/camera_info'),
                         (pub_ball, ball, '/vision/ball'), (pub_cmd, cmd, '/robot_0/command')):
             p.publish(m)
             sent[t].append(m)
@@ -161,14 +162,16 @@ def test_live_record_every_message_then_replay_round_trip(ros_context, ros_domai
              '/vision/ball': (PointStamped, 'geometry_msgs/msg/PointStamped'),
              '/robot_0/command': (UInt8MultiArray, 'std_msgs/msg/UInt8MultiArray'),
              '/camera/pose': (PoseStamped, 'geometry_msgs/msg/PoseStamped')}
-    for t, (cls, name) in types.items():
+    for t, (_, name) in types.items():
         assert bag.topics[t].msgtype == name
     got = list(bag.messages())
     assert [m.t_ns for m in got] == sorted(m.t_ns for m in got)
     for t, msgs in sent.items():
         cls = types[t][0]
-        assert reprs(deserialize_message(m.data, cls) for m in got if m.topic == t) == reprs(msgs), t
-    assert [deserialize_message(m.data, PoseStamped) for m in got if m.topic == '/camera/pose'] == [pose]
+        recorded = [deserialize_message(m.data, cls) for m in got if m.topic == t]
+        assert reprs(recorded) == reprs(msgs), t
+    poses = [deserialize_message(m.data, PoseStamped) for m in got if m.topic == '/camera/pose']
+    assert poses == [pose]
     latched_qos = bag.topics['/camera/pose'].qos[0]
     assert latched_qos.durability.name == 'TRANSIENT_LOCAL'
     # Options: one image in two (the first, third, ...), none at all; both still readable.
@@ -287,7 +290,8 @@ def _one_line_error(p: subprocess.Popen) -> str:
 def test_replay_errors_are_one_line(ros_domain, tmp_path):
     from recordings import image_msg, write_bag
     good = tmp_path / 'good'
-    write_bag(good, [('/camera/image_raw', i * 40_000_000, image_msg(i, 64, 48)) for i in range(30)])
+    write_bag(good, [('/camera/image_raw', i * 40_000_000, image_msg(i, 64, 48))
+                     for i in range(30)])
     data = next(good.glob('*.mcap')).read_bytes()
 
     assert 'no recording' in _one_line_error(run('soccer-replay', ros_domain, str(tmp_path / 'x')))
@@ -295,7 +299,8 @@ def test_replay_errors_are_one_line(ros_domain, tmp_path):
         run('soccer-replay', ros_domain, str(good), '--topics', '/vision/ball'))
     cut = tmp_path / 'cut'
     cut.mkdir()
-    (cut / 'metadata.yaml').write_text((good / 'metadata.yaml').read_text().replace('good.mcap', 'cut.mcap'))
+    metadata = (good / 'metadata.yaml').read_text()
+    (cut / 'metadata.yaml').write_text(metadata.replace('good.mcap', 'cut.mcap'))
     (cut / 'cut.mcap').write_bytes(data[:len(data) // 2])
     assert 'truncated or corrupt' in _one_line_error(run('soccer-replay', ros_domain, str(cut)))
     killed = tmp_path / 'killed'
@@ -304,7 +309,7 @@ def test_replay_errors_are_one_line(ros_domain, tmp_path):
     assert '--recover' in _one_line_error(run('soccer-replay', ros_domain, str(killed)))
     bad = tmp_path / 'bad'
     bad.mkdir()
-    (bad / 'metadata.yaml').write_text((good / 'metadata.yaml').read_text().replace('good.mcap', 'bad.mcap'))
+    (bad / 'metadata.yaml').write_text(metadata.replace('good.mcap', 'bad.mcap'))
     corrupt = bytearray(data)
     corrupt[len(data) // 3:len(data) // 3 + 3000] = bytes(3000)
     (bad / 'bad.mcap').write_bytes(bytes(corrupt))
@@ -357,7 +362,8 @@ STAND_IN = textwrap.dedent('''
         def __init__(self, **kw):
             super().__init__('stand_in', **kw)
             self.pub = self.create_publisher(PointStamped, '/vision/ball', QoSProfile(depth=200))
-            self.create_subscription(Image, '/camera/image_raw', self.on_image, QoSProfile(depth=200))
+            self.create_subscription(Image, '/camera/image_raw', self.on_image,
+                                     QoSProfile(depth=200))
         def on_image(self, m):
             a = np.frombuffer(m.data, np.uint8)
             out = PointStamped(header=m.header)

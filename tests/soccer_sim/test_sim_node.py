@@ -14,6 +14,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
+from rosutil import spin_until, start_node, stop_node
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import UInt8MultiArray
 
@@ -24,7 +25,6 @@ from soccer_msgs_py.geometry import COVER
 from soccer_msgs_py.qos import LATCHED
 
 ALL = QoSProfile(depth=200, reliability=ReliabilityPolicy.RELIABLE)  # keep every message
-from rosutil import spin_until, start_node, stop_node
 
 V = 0.6   # the node's default top_speed (SimConfig)
 
@@ -70,7 +70,7 @@ def step(sim, probe, ex, n: int = 1) -> None:
     for _ in range(n):
         want = len(probe.got['truth']) + 1
         sim.step_frame()
-        assert spin_until(ex, lambda: len(probe.got['truth']) >= want, 30.0)
+        assert spin_until(ex, lambda want=want: len(probe.got['truth']) >= want, 30.0)
 
 
 def test_lockstep_frames_clock_and_stamps(lockstep):
@@ -89,7 +89,8 @@ def test_lockstep_frames_clock_and_stamps(lockstep):
     assert clocks == sorted(clocks) and clocks[-1] == stamps[-1]
     assert set(np.diff(clocks[-40:])) == {5_000_000}
     assert all(m.encoding == 'rgb8' and (m.width, m.height) == (320, 240) for m in g['image'])
-    assert g['info'][0].header.frame_id == 'camera_optical' and g['truth'][0].header.frame_id == 'field'
+    assert g['info'][0].header.frame_id == 'camera_optical'
+    assert g['truth'][0].header.frame_id == 'field'
     assert len(g['truth'][-1].poses) == 7
     assert spin_until(ex, lambda: len(g['score']) > 0 and len(g['pose']) > 0, 10.0)
     assert list(g['score'][-1].data) == [0, 0]
@@ -98,7 +99,8 @@ def test_lockstep_frames_clock_and_stamps(lockstep):
 def test_published_image_matches_published_camera_model_and_truth(lockstep):
     sim, probe, ex = lockstep
     step(sim, probe, ex, 2)
-    assert spin_until(ex, lambda: probe.got['image'] and probe.got['info'] and probe.got['pose'], 20.0)
+    assert spin_until(
+        ex, lambda: probe.got['image'] and probe.got['info'] and probe.got['pose'], 20.0)
     img = msg_to_image(probe.got['image'][-1])
     truth = probe.got['truth'][-1]
     cam = info_to_camera(probe.got['info'][-1], probe.got['pose'][-1])
@@ -125,7 +127,10 @@ def test_rf_frames_on_the_socket_move_that_robot_and_time_out(lockstep):
         port.write(rf_protocol.encode(1, 8, 10))
         port.flush()
         # Wait for the bytes to reach the simulator's socket before simulating on.
-        assert spin_until(ex, lambda: (sim.rf.poll(sim.world.time) or True) and sim.rf.bytes_total >= 6, 20.0)
+        def received_a_frame() -> bool:
+            sim.rf.poll(sim.world.time)
+            return sim.rf.bytes_total >= 6
+        assert spin_until(ex, received_a_frame, 20.0)
         step(sim, probe, ex, 1)
         # The frame takes 6 bytes at 2400 baud (25 ms) to arrive: in the 40 ms step the robot
         # drove at most 15 ms (a start at once would have gone ~4 mm).
@@ -158,7 +163,8 @@ def test_soccer_sim_runs_on_its_own_and_drives_robot_0(ros_domain, ros_context):
     ex.add_node(probe.node)
     try:
         g = probe.got
-        assert spin_until(ex, lambda: len(g['image']) >= 10 and len(g['truth']) >= 10, 60.0), p.poll()
+        assert spin_until(
+            ex, lambda: len(g['image']) >= 10 and len(g['truth']) >= 10, 60.0), p.poll()
         stamps = [stamp_to_ns(m.header.stamp) for m in g['image']]
         # 25 Hz of sim time (a loaded machine may make this subscriber miss one, never more).
         gaps = np.diff(stamps)
@@ -230,7 +236,7 @@ def test_soccer_sim_that_cannot_start_says_why_in_one_line(ros_domain, args, wha
         if blocker is not None:
             blocker.close()
     assert rc != 0
-    lines = [l for l in err.splitlines() if l.strip()]
+    lines = [line for line in err.splitlines() if line.strip()]
     assert len(lines) == 1 and 'cannot start' in lines[0] and what in lines[0], err
 
 
@@ -243,8 +249,10 @@ def test_advance_to_ns_slices_a_frame_and_publishes_frames_it_reaches(lockstep):
     assert sim.world.time_ns == 40_000_000 and sim.frames == 1
     sim.advance_to_ns(125_000_000)           # passes two frame times: both images published
     assert sim.frames == 3 and sim.world.time_ns == 125_000_000
-    assert spin_until(ex, lambda: len(probe.got['truth']) >= 3 and len(probe.got['clock']) >= 25, 30.0)
-    assert [stamp_to_ns(m.header.stamp) for m in probe.got['truth']] == [40_000_000, 80_000_000, 120_000_000]
+    assert spin_until(
+        ex, lambda: len(probe.got['truth']) >= 3 and len(probe.got['clock']) >= 25, 30.0)
+    stamps = [stamp_to_ns(m.header.stamp) for m in probe.got['truth']]
+    assert stamps == [40_000_000, 80_000_000, 120_000_000]
     clocks = [stamp_to_ns(m.clock) for m in probe.got['clock']]
     assert clocks == sorted(clocks) and clocks[-1] == 125_000_000
 
@@ -277,7 +285,8 @@ def test_time_starts_only_once_the_image_has_its_readers(ros_context):
 def test_time_starts_anyway_after_start_timeout(ros_context):
     from soccer_sim.node import SimNode
     sim = SimNode(context=ros_context, parameter_overrides=[
-        Parameter('rf_port', value=0), Parameter('noise', value=0.0), Parameter('opponent', value='idle'),
+        Parameter('rf_port', value=0), Parameter('noise', value=0.0),
+        Parameter('opponent', value='idle'),
         Parameter('start_clock_subscribers', value=3), Parameter('start_timeout', value=0.3)])
     ex = SingleThreadedExecutor(context=ros_context)
     ex.add_node(sim)

@@ -84,7 +84,8 @@ def test_patches_land_where_the_camera_model_projects_them_with_the_id_pattern(n
 def projected_area(cam: CameraModel, x: float, y: float, z: float, radius: float) -> float:
     """Pixel area of a horizontal disc through the camera model (shoelace of its outline)."""
     a = np.linspace(0, 2 * math.pi, 360, endpoint=False)
-    uv = cam.project(np.column_stack([x + radius * np.cos(a), y + radius * np.sin(a), np.full(360, z)]))
+    ring = np.column_stack([x + radius * np.cos(a), y + radius * np.sin(a), np.full(360, z)])
+    uv = cam.project(ring)
     u, v = uv[:, 0], uv[:, 1]
     return 0.5 * abs(np.dot(u, np.roll(v, 1)) - np.dot(v, np.roll(u, 1)))
 
@@ -139,7 +140,8 @@ def test_ball_is_drawn_at_its_centre_height(name):
     r_px = BALL.radius / cam.metres_per_pixel(BALL.centre_height)
     c, area = coverage_centroid(img, uv, int(r_px + 3), 0, PAINT['floor'][0], PAINT['red'][0])
     assert np.hypot(*(c - uv)) < 0.15
-    assert area == pytest.approx(projected_area(cam, bx, by, BALL.centre_height, BALL.radius), rel=0.1)
+    want = projected_area(cam, bx, by, BALL.centre_height, BALL.radius)
+    assert area == pytest.approx(want, rel=0.1)
 
 
 def test_opponents_have_one_yellow_patch_and_no_blue():

@@ -124,7 +124,8 @@ def test_ball_bounces_off_a_wall_and_slows_by_rolling_friction():
     w = SimWorld(CFG)
     w.place_ball(0.5, 0.3, 0.0, 1.0)
     y_wall = FIELD.half_width - BALL.radius
-    t_hit = (1.0 - math.sqrt(1.0 - 2 * CFG.ball_rolling_decel * (y_wall - 0.3))) / CFG.ball_rolling_decel
+    decel = CFG.ball_rolling_decel
+    t_hit = (1.0 - math.sqrt(1.0 - 2 * decel * (y_wall - 0.3))) / decel
     v_hit = 1.0 - CFG.ball_rolling_decel * t_hit
     w.step(0.5)
     vx, vy = w.ball_velocity
@@ -185,9 +186,9 @@ def test_ball_on_the_goal_line_is_not_a_goal():
 
 def test_substeps_do_not_depend_on_how_time_is_cut():
     a, b = SimWorld(SimConfig(seed=3)), SimWorld(SimConfig(seed=3))
-    for i in range(100):
+    for _ in range(100):
         a.step(0.04)
-    for i in range(1000):
+    for _ in range(1000):
         b.step(0.004)
     assert a.time == b.time == pytest.approx(4.0)
     assert a.ground_truth() == b.ground_truth()
@@ -263,7 +264,8 @@ def test_a_ball_that_stays_put_is_put_on_its_quarters_free_ball_spot():
     w.step(0.2)
     spot = (FIELD.half_length / 2, -FIELD.half_width / 2)
     assert w.ball_position == pytest.approx(spot, abs=1e-6)
-    assert len(w.free_balls) == 1 and w.free_balls[0]['from'] == pytest.approx((0.80, -0.60), abs=1e-6)
+    assert len(w.free_balls) == 1
+    assert w.free_balls[0]['from'] == pytest.approx((0.80, -0.60), abs=1e-6)
     assert w.free_balls[0]['time'] == pytest.approx(CFG.free_ball_after, abs=0.01)
     assert w.score == (0, 0)
     # Its count starts again from the spot.
@@ -287,7 +289,8 @@ def test_the_free_ball_avoids_a_spot_a_robot_stands_on():
     w.place_robot('opponent', 0, -FIELD.half_length / 2, FIELD.half_width / 2, 0.0)
     w.step(CFG.free_ball_after + 0.1)
     # The other spot in the same half.
-    assert w.ball_position == pytest.approx((-FIELD.half_length / 2, -FIELD.half_width / 2), abs=1e-6)
+    spot = (-FIELD.half_length / 2, -FIELD.half_width / 2)
+    assert w.ball_position == pytest.approx(spot, abs=1e-6)
 
 
 def test_free_ball_can_be_turned_off_and_is_checked():

@@ -1,1 +1,2 @@
-"""Shared layer of the soccer stack: geometry, constants, domain types, message conversions, QoS, the RF protocol, recording tools."""
+"""Shared layer of the soccer stack: geometry, camera, colours, domain types, message
+conversions, topic names and QoS, the RF protocol, the CDR codec (wire/) and the node runner."""

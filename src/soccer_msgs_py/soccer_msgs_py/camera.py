@@ -16,6 +16,7 @@ DEFAULT_FLOOR_SPAN = 2.08
 DEFAULT_WIDTH = 320
 DEFAULT_HEIGHT_PX = 240
 DEFAULT_RATE_HZ = 25.0  # thesis 1.3
+FRAME_PERIOD_S = 1.0 / DEFAULT_RATE_HZ  # one camera frame: 40 ms
 # Optical frame looking straight down: x along field +x, y along field -y, z down.
 DEFAULT_QUATERNION = (1.0, 0.0, 0.0, 0.0)
 

@@ -105,7 +105,8 @@ def msg_to_point(msg: PointStamped) -> tuple[float, float] | None:
 # --- world -----------------------------------------------------------------------------
 def world_to_msgs(w: WorldSnapshot) -> tuple[PoseArray, PoseArray, PointStamped]:
     stamp = sec_to_stamp(w.stamp)
-    return home_to_msg(w.home, stamp), opponents_to_msg(w.opponents, stamp), ball_to_msg(w.ball, stamp)
+    return (home_to_msg(w.home, stamp), opponents_to_msg(w.opponents, stamp),
+            ball_to_msg(w.ball, stamp))
 
 
 def msgs_to_world(home: PoseArray, opponents: PoseArray, ball: PointStamped) -> WorldSnapshot:
@@ -128,7 +129,8 @@ def msg_to_command(msg: UInt8MultiArray) -> Command:
 
 def path_to_msg(points: Sequence[tuple[float, float]], stamp: Time) -> Path:
     h = header(stamp)
-    return Path(header=h, poses=[PoseStamped(header=h, pose=pose_from_xy_yaw(x, y)) for x, y in points])
+    return Path(header=h,
+                poses=[PoseStamped(header=h, pose=pose_from_xy_yaw(x, y)) for x, y in points])
 
 
 def msg_to_path(msg: Path) -> list[tuple[float, float]]:

@@ -4,6 +4,7 @@ Every `soccer-*` node's main() is `run_node(MyNode)`. The Fast DDS profile is ap
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import sys
@@ -76,14 +77,7 @@ def run_node(make_node: Callable[..., Any], argv: Sequence[str] | None = None,
         return 0
     finally:
         if node is not None:
-            try:
+            # Ending anyway: a node half torn down by a signal may fail to destroy.
+            with contextlib.suppress(Exception):
                 node.destroy_node()
-            except Exception:
-                pass
         rclpy.try_shutdown()
-
-
-def not_built(prog: str, issue: int) -> int:
-    """For console scripts whose node is not written yet: say so, fail."""
-    print(f'{prog}: not built yet (issue {issue})', file=sys.stderr)
-    return 1

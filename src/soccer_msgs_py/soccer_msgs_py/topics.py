@@ -5,12 +5,12 @@ strings or numbers.
 """
 from __future__ import annotations
 
-from enum import Enum
+from enum import StrEnum
 
 from .geometry import NUM_HOME_ROBOTS
 
 
-class NodeName(str, Enum):
+class NodeName(StrEnum):
     """Node names: also the keys of parameter files and of `soccer-match --params NAME=FILE`."""
     SIM = 'soccer_sim'
     VISION = 'soccer_vision'
@@ -40,8 +40,10 @@ VISION_STATUS = '/vision/status'
 VISION_DEBUG_IMAGE = '/vision/debug_image'
 
 PLANNER_POTENTIAL = '/planner/potential'
+PLANNER_STATUS = '/planner/status'
 STRATEGY_STATUS = '/strategy/status'
 RF_STATUS = '/rf/status'
+RECORD_STATUS = '/record/status'
 STOP = '/soccer/stop'
 
 CLOCK = '/clock'

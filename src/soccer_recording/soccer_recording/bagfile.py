@@ -12,9 +12,9 @@ match recorder needs:
 """
 from __future__ import annotations
 
+import contextlib
 import errno
 import os
-import shutil
 import struct
 import time
 from collections import defaultdict
@@ -59,7 +59,8 @@ def _msg_from_fields(msgtype: str, fields: dict[str, str]) -> str:
                 inner, n = inner.split(',')
                 bound = f'<={n.strip()}'
             typ = f'{inner}[{bound}]'
-        typ = typ.replace('boolean', 'bool').replace('double', 'float64').replace('float', 'float32')
+        typ = (typ.replace('boolean', 'bool').replace('double', 'float64')
+               .replace('float', 'float32'))
         typ = typ.replace('float3232', 'float32').replace('octet', 'byte')
         lines.append(f'{typ} {name}')
     return '\n'.join(lines) + '\n'
@@ -193,10 +194,6 @@ class BagWriter:
         self.closed = False
         self.error: str | None = None
 
-    @property
-    def mcap_path(self) -> Path:
-        return self._w.storage.path if self._w.storage else self.path / f'{self.path.name}.mcap'
-
     def has_topic(self, topic: str) -> bool:
         return topic in self._conns
 
@@ -266,12 +263,11 @@ class BagWriter:
         st = self._w.storage
         what = ('disk full' if e.errno in (errno.ENOSPC, errno.EFBIG, errno.EDQUOT)
                 else 'write error')
-        try:
+        # The buffered bytes that failed are dropped; the descriptor is closed either way.
+        with contextlib.suppress(OSError):
             st.bio.close()
-        except OSError:
-            pass  # the buffered bytes that failed are dropped; the descriptor is closed
         self._reserve.unlink(missing_ok=True)
-        f = open(st.path, 'r+b')
+        f = open(st.path, 'r+b')  # noqa: SIM115 (it becomes the writer's file, closed by it)
         f.truncate(self._good_end)
         f.seek(self._good_end)
         st.bio = f
@@ -425,7 +421,3 @@ def recover(src: str | Path, dst: str | Path | None = None) -> tuple[Path, int]:
     finally:
         out.close()
     return dst, n
-
-
-def remove_partial(path: Path) -> None:
-    shutil.rmtree(path, ignore_errors=True)

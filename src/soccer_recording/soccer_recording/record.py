@@ -9,6 +9,7 @@ in its own process; `close()` ends the file.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import queue
 import signal
@@ -21,13 +22,13 @@ from pathlib import Path
 from rclpy.node import Node
 
 from soccer_msgs_py.node_runner import StartupError, run_node
+from soccer_msgs_py.topics import RECORD_STATUS, NodeName
 
 from .bagfile import COMPRESSIONS, IMAGE_TYPES, BagWriter, DiskFull, RecordingError, recover
 
 # ROS's own chatter: every node publishes here when it starts; replaying it means nothing.
 DEFAULT_EXCLUDE = ('/parameter_events',)
 # The recorder's own progress (never recorded): per topic the messages written so far.
-STATUS_TOPIC = '/record/status'
 
 
 def _norm(topic: str) -> str:
@@ -53,7 +54,7 @@ class Recorder:
                  image_every: int = 1, compression: str = 'zstd', chunk_seconds: float = 1.0,
                  discovery_period: float = 0.5, depth: int = 100, min_free_mb: float = 50.0,
                  on_error: Callable[[str], None] | None = None,
-                 status_topic: str | None = STATUS_TOPIC) -> None:
+                 status_topic: str | None = RECORD_STATUS) -> None:
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.clock import Clock, ClockType
 
@@ -195,10 +196,8 @@ class Recorder:
             except DiskFull as e:
                 return self._stop_on_error(str(e))
             except Exception as e:  # a bug or an odd type: end with a readable file anyway
-                try:
+                with contextlib.suppress(Exception):
                     w.close()
-                except Exception:
-                    pass
                 return self._stop_on_error(f'recording stopped: {type(e).__name__}: {e}')
 
     def _stop_on_error(self, message: str) -> None:
@@ -270,7 +269,7 @@ class RecordNode(Node):
     """The console script's node: a Recorder on the command line's options."""
 
     def __init__(self, args: argparse.Namespace | None = None, **kwargs) -> None:
-        super().__init__('soccer_record', **kwargs)
+        super().__init__(NodeName.RECORD.value, **kwargs)
         args = args or parse_args([])
         out = args.output or time.strftime('recording_%Y%m%d_%H%M%S')
         try:

@@ -1,7 +1,8 @@
 """soccer-replay: publishes a recording's topics with their original timing.
 
     soccer-replay DIR [--rate R] [--loop] [--topics T ...] [--exclude T ...]
-                      [--start S] [--duration S] [--clock-hz HZ] [--delay S] [--wait-for-subscribers]
+                      [--start S] [--duration S] [--clock-hz HZ] [--delay S]
+                      [--wait-for-subscribers]
 
 Topics may be glob patterns (`'/camera/*'`). Messages go out as the recorded CDR bytes, with
 the recorded (offered) QoS, at their recorded reception times scaled by 1/rate. `/clock`: a
@@ -28,10 +29,10 @@ from pathlib import Path
 from rclpy.node import Node
 
 from soccer_msgs_py.node_runner import StartupError, run_node
+from soccer_msgs_py.topics import CLOCK, NodeName
 
 from .bagfile import BagReader, RecordingError
 
-CLOCK = '/clock'
 # Never replayed unless asked for by name: other nodes' logs and parameter changes.
 DEFAULT_EXCLUDE = ('/rosout', '/parameter_events')
 
@@ -199,7 +200,7 @@ class ReplayNode(Node):
     """The console script's node: plays the recording in a thread, ends when it is done."""
 
     def __init__(self, args: argparse.Namespace, **kwargs) -> None:
-        super().__init__('soccer_replay', **kwargs)
+        super().__init__(NodeName.REPLAY.value, **kwargs)
         self.args = args
         try:
             self.replayer = Replayer(self, args.recording, rate=args.rate, topics=args.topics,

@@ -101,15 +101,17 @@ class TopDown:
         cv2.circle(img, centre, self._r(COVER.centre_patch_diameter / 2), PAINT['blue'], -1,
                    cv2.LINE_AA)
         left, right = ID_PATTERN.get(i, (ColorId.YELLOW, ColorId.YELLOW))
-        for (px, py), colour in ((COVER.left_front, _PATCH[left]), (COVER.right_front, _PATCH[right])):
+        fronts = ((COVER.left_front, _PATCH[left]), (COVER.right_front, _PATCH[right]))
+        for (px, py), colour in fronts:
             p = self.to_px(x + c * px - s * py, y + s * px + c * py)
             cv2.circle(img, p, self._r(COVER.front_patch_diameter / 2), colour, -1, cv2.LINE_AA)
         tip = self.to_px(x + c * COVER.cover_diameter * 0.8, y + s * COVER.cover_diameter * 0.8)
         cv2.line(img, centre, tip, (255, 255, 255), 2, cv2.LINE_AA)
         label = f'{i} {role}'.strip()
         org = (centre[0] + self._r(0.05), centre[1] - self._r(0.05))
-        cv2.putText(img, label, org, cv2.FONT_HERSHEY_SIMPLEX, 0.45, (0, 0, 0), 3, cv2.LINE_AA)
-        cv2.putText(img, label, org, cv2.FONT_HERSHEY_SIMPLEX, 0.45, (255, 255, 255), 1, cv2.LINE_AA)
+        font = cv2.FONT_HERSHEY_SIMPLEX
+        cv2.putText(img, label, org, font, 0.45, (0, 0, 0), 3, cv2.LINE_AA)
+        cv2.putText(img, label, org, font, 0.45, (255, 255, 255), 1, cv2.LINE_AA)
 
     def _draw_header(self, img: np.ndarray, s: MatchState) -> None:
         score = '-:-' if s.score is None else f'{s.score[0]}:{s.score[1]}'

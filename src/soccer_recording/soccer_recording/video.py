@@ -23,14 +23,17 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from soccer_msgs_py import topics as names
+from soccer_msgs_py.camera import DEFAULT_RATE_HZ
+
 from .bagfile import BagReader, RecordingError
 from .topdown import MatchState, TopDown
 
-TRUTH = '/sim/ground_truth'
-VISION = ('/vision/home_robots', '/vision/opponents', '/vision/ball')
+TRUTH = names.SIM_GROUND_TRUTH
+VISION = (names.VISION_HOME, names.VISION_OPPONENTS, names.VISION_BALL)
 PATH_RE = re.compile(r'^/robot_(\d+)/path$')
 ROBOT_RE = re.compile(r'robot_(\d+)')
-STATE_TOPICS = (TRUTH, *VISION, '/strategy/status', '/game/score', '/clock')
+STATE_TOPICS = (TRUTH, *VISION, names.STRATEGY_STATUS, names.GAME_SCORE, names.CLOCK)
 
 
 def _xy(p) -> tuple[float, float] | None:
@@ -57,7 +60,7 @@ class Timeline:
         self.bag = bag
         self.truth = TRUTH in bag.topics
         self.state = MatchState(source='ground truth' if self.truth else 'vision')
-        self.has_sim_time = self.truth or '/clock' in bag.topics
+        self.has_sim_time = self.truth or names.CLOCK in bag.topics
 
     def topics(self) -> list[str]:
         wanted = [t for t in self.bag.topics
@@ -83,13 +86,13 @@ class Timeline:
             s.opponents = [xy for p in msg.poses if (xy := _xy(p.position)) is not None]
         elif topic == VISION[2]:
             s.ball = _xy(msg.point)
-        elif topic == '/clock' and not self.truth:
+        elif topic == names.CLOCK and not self.truth:
             s.time = msg.clock.sec + msg.clock.nanosec * 1e-9
-        elif topic == '/game/score':
+        elif topic == names.GAME_SCORE:
             d = list(msg.data)
             if len(d) >= 2:
                 s.score = (int(d[0]), int(d[1]))
-        elif topic == '/strategy/status':
+        elif topic == names.STRATEGY_STATUS:
             for st in msg.status:
                 m = ROBOT_RE.search(st.hardware_id) or ROBOT_RE.search(st.name)
                 if m:
@@ -146,7 +149,10 @@ def image_frames(bag: BagReader, topic: str, start: float = 0.0,
         raise RecordingError(f'the recording has no topic {topic}')
     t0 = bag.start_ns + int(start * 1e9)
     t1 = None if duration is None else t0 + int(duration * 1e9)
-    n = sum(1 for _ in bag.messages([topic], t0, t1)) if (start or duration) else bag.topics[topic].count
+    if start or duration:
+        n = sum(1 for _ in bag.messages([topic], t0, t1))
+    else:
+        n = bag.topics[topic].count
     return n, (image_to_rgb(bag.deserialize(m)) for m in bag.messages([topic], t0, t1))
 
 
@@ -180,9 +186,8 @@ class VideoOut:
             self._vw.write(bgr)
         elif self.kind == 'gif':
             self._frames.append(bgr)
-        elif self.count == 0:
-            if not cv2.imwrite(str(self.path), bgr):
-                raise RecordingError(f'OpenCV cannot write {self.path}')
+        elif self.count == 0 and not cv2.imwrite(str(self.path), bgr):
+            raise RecordingError(f'OpenCV cannot write {self.path}')
         self.count += 1
 
     def close(self) -> None:
@@ -220,7 +225,7 @@ def render(recording: str | Path, output: str | Path, source: str = 'topdown',
     """Renders and returns the number of frames written."""
     output = Path(output)
     kind = output.suffix.lower()
-    fps = fps or (10.0 if kind == '.gif' else 25.0)
+    fps = fps or (10.0 if kind == '.gif' else DEFAULT_RATE_HZ)
     scale = scale or (0.5 if kind == '.gif' else 1.0)
     if not fps > 0 or not scale > 0:
         raise RecordingError('fps and scale must be > 0')

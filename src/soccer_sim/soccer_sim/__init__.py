@@ -1,1 +1,2 @@
-"""pymunk simulator replacing the camera and the radio; the one-command match."""
+"""pymunk simulator that stands in for the overhead camera and the radio: world, opponent
+policies, camera renderer, RF receiver and the soccer-sim node."""

@@ -42,7 +42,6 @@ from .renderer import Renderer
 from .rf_receiver import RfServer
 from .world import OPPONENT_POLICIES, SimConfig, SimWorld
 
-DEFAULT_RF_PORT = 7424      # INTERFACES.md: the simulator's receivers on 127.0.0.1:7424
 # /clock comes in bursts (8 per camera frame in lockstep): keep them all for recorders; a
 # best-effort depth-1 subscriber (rclpy's TimeSource) still matches and takes the latest.
 CLOCK_PUB = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST,
@@ -52,32 +51,43 @@ MAX_LAG_WALL_S = 0.25       # wall seconds of backlog before the wall-driven loo
 
 class SimNode(Node):
     def __init__(self, **kwargs) -> None:
-        super().__init__('sim', **kwargs)
+        super().__init__(topics.NodeName.SIM.value, **kwargs)
         d = SimConfig()
         p = {
-            'seed': declare(self, 'seed', 1, 'seed of the world (kickoff, opponents) and the noise'),
-            'opponent': declare(self, 'opponent', 'chasers', f'opponent policy: {", ".join(OPPONENT_POLICIES)}'),
+            'seed': declare(self, 'seed', 1,
+                            'seed of the world (kickoff, opponents) and the noise'),
+            'opponent': declare(self, 'opponent', 'chasers',
+                                f'opponent policy: {", ".join(OPPONENT_POLICIES)}'),
             'width': declare(self, 'width', 320, 'image width (px)'),
             'height': declare(self, 'height', 240, 'image height (px)'),
-            'camera_rate': declare(self, 'camera_rate', DEFAULT_RATE_HZ, 'images per sim second (thesis 1.3: 25)'),
-            'camera_height': declare(self, 'camera_height', DEFAULT_HEIGHT, 'camera above the centre spot (m)'),
-            'real_time_factor': declare(self, 'real_time_factor', 1.0, 'sim seconds per wall second'),
+            'camera_rate': declare(self, 'camera_rate', DEFAULT_RATE_HZ,
+                                   'images per sim second (thesis 1.3: 25)'),
+            'camera_height': declare(self, 'camera_height', DEFAULT_HEIGHT,
+                                     'camera above the centre spot (m)'),
+            'real_time_factor': declare(self, 'real_time_factor', 1.0,
+                                        'sim seconds per wall second'),
             'lockstep': declare(self, 'lockstep', False, 'move only when step_frame() is called'),
-            'clock_period': declare(self, 'clock_period', 0.005, 'sim seconds between /clock messages'),
+            'clock_period': declare(self, 'clock_period', 0.005,
+                                    'sim seconds between /clock messages'),
             'wall_period': declare(self, 'wall_period', 0.005, 'wall seconds between loop ticks'),
             'start_image_subscribers': declare(self, 'start_image_subscribers', 0,
-                                               'time starts once this many readers of the image are matched'),
+                'time starts once this many readers of the image are matched'),
             'start_clock_subscribers': declare(self, 'start_clock_subscribers', 0,
-                                               'time starts once this many readers of /clock are matched'),
+                'time starts once this many readers of /clock are matched'),
             'start_timeout': declare(self, 'start_timeout', 30.0,
-                                     'wall seconds to wait for those readers before starting anyway'),
-            'rf_host': declare(self, 'rf_host', '127.0.0.1', 'address of the RF receiver socket'),
-            'rf_port': declare(self, 'rf_port', DEFAULT_RF_PORT, 'TCP port of the RF receiver (0: any)'),
+                'wall seconds to wait for those readers before starting anyway'),
+            'rf_host': declare(self, 'rf_host', topics.RF_HOST,
+                               'address of the RF receiver socket'),
+            'rf_port': declare(self, 'rf_port', topics.RF_PORT,
+                               'TCP port of the RF receiver (0: any)'),
             'top_speed': declare(self, 'top_speed', d.top_speed, 'wheel speed at power 10 (m/s)'),
             'motor_tau': declare(self, 'motor_tau', d.motor_tau, 'motor time constant (s)'),
-            'opponent_speed': declare(self, 'opponent_speed', d.opponent_speed, 'opponents top speed / top_speed'),
-            'restart_delay': declare(self, 'restart_delay', d.restart_delay, 'goal to ball-on-centre-spot (s)'),
-            'kickoff_jitter': declare(self, 'kickoff_jitter', d.kickoff_jitter, 'random kickoff offsets (m)'),
+            'opponent_speed': declare(self, 'opponent_speed', d.opponent_speed,
+                                      'opponents top speed / top_speed'),
+            'restart_delay': declare(self, 'restart_delay', d.restart_delay,
+                                     'goal to ball-on-centre-spot (s)'),
+            'kickoff_jitter': declare(self, 'kickoff_jitter', d.kickoff_jitter,
+                                      'random kickoff offsets (m)'),
             'free_ball_after': declare(self, 'free_ball_after', d.free_ball_after,
                                        'seconds a ball may stay put before a free ball (0: never)'),
             'noise': declare(self, 'noise', 2.0, 'pixel noise standard deviation (grey levels)'),
@@ -93,20 +103,24 @@ class SimNode(Node):
         self.params = p
         if p['width'] <= 0 or p['height'] <= 0:
             raise StartupError(f'image size must be positive, got {p["width"]}x{p["height"]}')
-        if p['start_image_subscribers'] < 0 or p['start_clock_subscribers'] < 0 or p['start_timeout'] < 0:
-            raise StartupError('start_image_subscribers, start_clock_subscribers and start_timeout must be >= 0')
-        for k in ('camera_rate', 'real_time_factor', 'clock_period', 'wall_period', 'camera_height'):
+        for k in ('start_image_subscribers', 'start_clock_subscribers', 'start_timeout'):
+            if p[k] < 0:
+                raise StartupError(f'{k} must be >= 0, got {p[k]}')
+        for k in ('camera_rate', 'real_time_factor', 'clock_period', 'wall_period',
+                  'camera_height'):
             if not p[k] > 0:
                 raise StartupError(f'{k} must be positive, got {p[k]}')
         if not 0 <= p['rf_port'] <= 65535:
             raise StartupError(f'rf_port must be 0..65535, got {p["rf_port"]}')
         try:
-            cfg = SimConfig(seed=int(p['seed']), opponent=p['opponent'], top_speed=float(p['top_speed']),
-                            motor_tau=float(p['motor_tau']), opponent_speed=float(p['opponent_speed']),
+            cfg = SimConfig(seed=int(p['seed']), opponent=p['opponent'],
+                            top_speed=float(p['top_speed']), motor_tau=float(p['motor_tau']),
+                            opponent_speed=float(p['opponent_speed']),
                             restart_delay=float(p['restart_delay']),
                             kickoff_jitter=float(p['kickoff_jitter']),
                             free_ball_after=float(p['free_ball_after']))
-            distortion = tuple(float(p[f'distortion_{k}']) for k in ('k1', 'k2', 'p1', 'p2', 'k3'))
+            distortion = tuple(float(p[f'distortion_{k}'])
+                               for k in ('k1', 'k2', 'p1', 'p2', 'k3'))
             self.camera = CameraModel.default(int(p['width']), int(p['height']), distortion,
                                               float(p['camera_height']))
             self.renderer = Renderer(self.camera, noise=float(p['noise']), gain=float(p['gain']),
@@ -118,7 +132,8 @@ class SimNode(Node):
         try:
             self.rf = RfServer(p['rf_host'], int(p['rf_port']))
         except OSError as e:
-            raise StartupError(f'cannot listen for RF on {p["rf_host"]}:{p["rf_port"]}: {e.strerror or e}') from e
+            raise StartupError(f'cannot listen for RF on {p["rf_host"]}:{p["rf_port"]}: '
+                               f'{e.strerror or e}') from e
         self.rf_port = self.rf.port
 
         self._frame_ns = int(round(1e9 / p['camera_rate']))
@@ -146,7 +161,7 @@ class SimNode(Node):
         self._wall0: float | None = None   # set on the first tick (start-up is not lag)
         # Wait for the stack's readers to be matched before time starts: a node on the graph
         # is not yet matched to a publisher made after it, and frames sent before that are
-        # lost (a short match under-counted its first seconds).
+        # lost (a short match would under-count its first seconds).
         self._start_need = (int(p['start_image_subscribers']), int(p['start_clock_subscribers']))
         self._start_timeout = float(p['start_timeout'])
         self._start_deadline: float | None = None

@@ -176,7 +176,8 @@ class Renderer:
         # heights, and which slice of them is which disc of which layer.
         self._home_templates = [self._template(d) for d in self._home_discs]
         self._opp_template = self._template(self._opp_discs)
-        self._ball_template = self._template([((0.0, 0.0), self._ball_ring, ball.centre_height, 'red')])
+        self._ball_template = self._template(
+            [((0.0, 0.0), self._ball_ring, ball.centre_height, 'red')])
         self._scenes: dict[tuple[int, ...], tuple] = {}
 
     def _template(self, discs) -> tuple[np.ndarray, np.ndarray, list[tuple[int, int, int]]]:
@@ -275,7 +276,8 @@ class Renderer:
             objs.append((ball[0], ball[1], 0.0, self._ball_template))
         for rid, p in enumerate(home):
             if p.active:
-                objs.append((p.x, p.y, p.theta, self._home_templates[rid % len(self._home_templates)]))
+                template = self._home_templates[rid % len(self._home_templates)]
+                objs.append((p.x, p.y, p.theta, template))
         for p in opponents:
             if p.active:
                 objs.append((p.x, p.y, p.theta, self._opp_template))

@@ -107,7 +107,8 @@ WALL_HALF_THICKNESS = 0.01
 
 def wall_segments(f: FieldGeometry = FIELD, t: float = WALL_HALF_THICKNESS
                   ) -> list[tuple[tuple[float, float], tuple[float, float]]]:
-    """Centre lines of the walls: the field's, and each goal's sides and back (opening at the mouth)."""
+    """Centre lines of the walls: the field's, and each goal's sides and back (opening at the
+    mouth)."""
     hl, hw, gw, gd = f.half_length, f.half_width, f.goal_width / 2.0, f.goal_depth
     segs = []
     for s in (-1.0, 1.0):
@@ -174,7 +175,8 @@ class SimWorld:
         moment = pymunk.moment_for_circle(c.robot_mass, 0.0, r)
         self.home: list[_Robot] = []
         self.opponents: list[_Robot] = []
-        for team, n, out in ((HOME, NUM_HOME_ROBOTS, self.home), (OPPONENT, NUM_OPPONENTS, self.opponents)):
+        teams = ((HOME, NUM_HOME_ROBOTS, self.home), (OPPONENT, NUM_OPPONENTS, self.opponents))
+        for team, n, out in teams:
             for i in range(n):
                 body = pymunk.Body(c.robot_mass, moment)
                 shape = pymunk.Circle(body, r)

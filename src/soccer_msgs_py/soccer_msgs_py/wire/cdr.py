@@ -6,8 +6,9 @@ build, 0.1 ms to serialize). rclpy publishers take `bytes` (published as they ar
 subscriptions made with `raw=True` hand the callback `bytes`, so a node can skip the objects
 altogether. The bytes are the ones rclpy would make (but for alignment padding, which rclpy
 leaves uninitialised and this module zeroes), so every other subscriber (a recorder,
-foxglove, `ros2 topic echo`) still sees normal typed messages; tests/test_cdr.py checks both
-directions against `rclpy.serialization`.
+foxglove, `ros2 topic echo`) still sees normal typed messages; tests/soccer_msgs_py/test_cdr.py
+checks both directions against `rclpy.serialization`. Only the decoders some node needs live
+here; the tests' own decoders are in tests/support/cdr_decoders.py.
 
 The format is XCDR1 ("plain CDR"), as ROS 2's Fast DDS and Cyclone DDS send it: a 4-byte
 encapsulation header (0x00 0x01 for little endian, 0x00 0x00 options), then the fields in
@@ -321,18 +322,6 @@ def encode_camera_info(m: CameraInfoFields) -> bytes:
     return w.bytes()
 
 
-def decode_camera_info(data: bytes) -> CameraInfoFields:
-    r = Reader(data)
-    stamp, frame = r.header()
-    height, width = r.u32(), r.u32()
-    model = r.string()
-    d = r.doubles()
-    k, rr, p = r.doubles(9), r.doubles(9), r.doubles(12)
-    bx, by = r.u32(), r.u32()
-    roi = (r.u32(), r.u32(), r.u32(), r.u32(), bool(r.u8()))
-    return CameraInfoFields(stamp, frame, height, width, model, d, k, rr, p, bx, by, roi)
-
-
 def with_stamp(data: bytes, stamp: Stamp) -> bytes:
     """The same serialized message (one that starts with a Header) with another stamp."""
     return data[:4] + struct.pack('<iI' if data[1] == 1 else '>iI', *stamp) + data[12:]
@@ -391,12 +380,6 @@ def encode_pose_stamped(stamp: Stamp, frame_id: str, pose: Sequence[float]) -> b
     return w.bytes()
 
 
-def decode_pose_stamped(data: bytes) -> tuple[Stamp, str, Pose7]:
-    r = Reader(data)
-    stamp, frame = r.header()
-    return stamp, frame, r.pose()
-
-
 # --- nav_msgs/Path ------------------------------------------------------------------------------
 def encode_path(stamp: Stamp, frame_id: str, poses, pose_stamps: Sequence[Stamp] | None = None,
                 pose_frames: Sequence[str] | None = None) -> bytes:
@@ -419,27 +402,6 @@ def encode_path(stamp: Stamp, frame_id: str, poses, pose_stamps: Sequence[Stamp]
         parts += (eh, _PAD[pad], _D7.pack(*poses[i]))
         pos += pad + 56
     return b''.join(parts)
-
-
-class PathFields(NamedTuple):
-    stamp: Stamp
-    frame_id: str
-    poses: list[Pose7]
-    pose_stamps: list[Stamp]
-    pose_frames: list[str]
-
-
-def decode_path(data: bytes) -> PathFields:
-    r = Reader(data)
-    stamp, frame = r.header()
-    n = r.u32()
-    poses, stamps, frames = [], [], []
-    for _ in range(n):
-        s, f = r.header()
-        stamps.append(s)
-        frames.append(f)
-        poses.append(r.pose())
-    return PathFields(stamp, frame, poses, stamps, frames)
 
 
 def path_xy(data: bytes) -> tuple[Stamp, list[tuple[float, float]]]:
@@ -493,18 +455,6 @@ def encode_diagnostic_array(stamp: Stamp, frame_id: str,
             buf += _PAD[-len(buf) & 3]
             buf += _str_chunk(v)
     return bytes(buf)
-
-
-def decode_diagnostic_array(data: bytes) -> tuple[Stamp, str, list[StatusFields]]:
-    r = Reader(data)
-    stamp, frame = r.header()
-    out = []
-    for _ in range(r.u32()):
-        level = r.u8()
-        name, message, hw = r.string(), r.string(), r.string()
-        values = [(r.string(), r.string()) for _ in range(r.u32())]
-        out.append(StatusFields(level, name, message, hw, values))
-    return stamp, frame, out
 
 
 # --- std_msgs/UInt8MultiArray --------------------------------------------------------------------
@@ -568,14 +518,3 @@ def encode_occupancy_grid(stamp: Stamp, frame_id: str, info: GridInfo, data) -> 
 
 
 _F32 = struct.Struct('<f')
-
-
-def decode_occupancy_grid(data: bytes) -> tuple[Stamp, str, GridInfo, np.ndarray]:
-    r = Reader(data)
-    stamp, frame = r.header()
-    t = r.stamp()
-    res = r.unpack('f', 4, 4)[0]
-    width, height = r.u32(), r.u32()
-    origin = r.pose()
-    cells = np.frombuffer(r.octets(), dtype=np.int8)
-    return stamp, frame, GridInfo(t, res, width, height, origin), cells
