@@ -3,13 +3,13 @@ from __future__ import annotations
 
 import itertools
 
-from soccer_msgs_py.assembly import BALL, HOME, OPPONENTS, WorldAssembler
+from soccer_msgs_py.assembly import Piece, WorldAssembler
 from soccer_msgs_py.types import Ball, RobotPose
 
 
 def pieces(stamp):
-    return [(HOME, stamp, (RobotPose(stamp * 1e-9, 0, 0),) * 3), (OPPONENTS, stamp, ((0.1, 0.1),)),
-            (BALL, stamp, Ball(0.0, 0.0))]
+    return [(Piece.HOME, stamp, (RobotPose(stamp * 1e-9, 0, 0),) * 3),
+            (Piece.OPPONENTS, stamp, ((0.1, 0.1),)), (Piece.BALL, stamp, Ball(0.0, 0.0))]
 
 
 def test_every_arrival_order_gives_one_snapshot():
@@ -35,7 +35,7 @@ def test_missing_piece_never_blocks_later_images():
     done = []
     for s in range(1, 30):
         for kind, stamp, v in pieces(s):
-            if s % 3 == 0 and kind == BALL:
+            if s % 3 == 0 and kind == Piece.BALL:
                 continue  # lost message
             r = a.add(kind, stamp, v)
             if r:

@@ -8,11 +8,22 @@ dropped (counted), since acting on them would be acting on the past.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from enum import StrEnum
 
 from .types import Ball, RobotPose, WorldSnapshot
 
-HOME, OPPONENTS, BALL = 'home', 'opponents', 'ball'
-_PARTS = (HOME, OPPONENTS, BALL)
+
+class Piece(StrEnum):
+    """The three vision outputs of one image that make a snapshot."""
+    HOME = 'home'
+    OPPONENTS = 'opponents'
+    BALL = 'ball'
+
+
+# TODO(issue 14): soccer_planner and soccer_strategy still import these three names (BALL
+# clashes with geometry.BALL); once they use Piece, delete them.
+HOME, OPPONENTS, BALL = Piece.HOME, Piece.OPPONENTS, Piece.BALL
+_PARTS = tuple(Piece)
 
 
 @dataclass
@@ -38,9 +49,9 @@ class WorldAssembler:
                 del self._pending[s]
             self.dropped += len(stale)
             self._last_emitted = stamp_ns
-            home: tuple[RobotPose, ...] = tuple(parts[HOME])  # type: ignore[arg-type]
-            opp = tuple(parts[OPPONENTS])  # type: ignore[arg-type]
-            ball: Ball = parts[BALL]  # type: ignore[assignment]
+            home: tuple[RobotPose, ...] = tuple(parts[Piece.HOME])  # type: ignore[arg-type]
+            opp = tuple(parts[Piece.OPPONENTS])  # type: ignore[arg-type]
+            ball: Ball = parts[Piece.BALL]  # type: ignore[assignment]
             return WorldSnapshot(stamp=stamp_ns * 1e-9, home=home, opponents=opp, ball=ball)
         while len(self._pending) > self.max_pending:
             del self._pending[min(self._pending)]
