@@ -14,9 +14,12 @@ from rclpy.node import Node
 from rosutil import start_node, stop_node
 
 from soccer_msgs_py import convert, qos, topics
+from soccer_msgs_py.camera import DEFAULT_RATE_HZ
 from soccer_msgs_py.types import Ball, RobotPose, WorldSnapshot
 
 DX, DY = 1.80 / 40, 1.40 / 30
+
+FRAME_NS = round(1e9 / DEFAULT_RATE_HZ)  # one camera frame
 
 
 def cell(x, y):
@@ -38,9 +41,9 @@ class Harness:
         self.opp = n.create_publisher(PoseArray, topics.VISION_OPPONENTS, qos.SENSOR_PUB)
         self.ball = n.create_publisher(PointStamped, topics.VISION_BALL, qos.SENSOR_PUB)
         self.goal = {r: n.create_publisher(PointStamped, topics.robot_goal(r), qos.RELIABLE)
-                     for r in range(3)}
-        self.paths = {r: [] for r in range(3)}
-        for r in range(3):
+                     for r in topics.ROBOT_IDS}
+        self.paths = {r: [] for r in topics.ROBOT_IDS}
+        for r in topics.ROBOT_IDS:
             n.create_subscription(Path, topics.robot_path(r),
                                   lambda m, r=r: self.paths[r].append(m), qos.RELIABLE)
         self.potentials = []
@@ -101,12 +104,12 @@ def test_goals_and_images_give_paths(ros_domain, harness):
         stamp = [1_000_000_123]
 
         def resend():
-            stamp[0] += 40_000_000
+            stamp[0] += FRAME_NS
             harness.goal[0].publish(convert.point_to_msg(goal, convert.ns_to_stamp(stamp[0])))
             harness.send_world(w, stamp[0])
 
         def got_image_path():
-            sent = set(range(1_000_000_123, stamp[0] + 1, 40_000_000))
+            sent = set(range(1_000_000_123, stamp[0] + 1, FRAME_NS))
             return any(convert.stamp_to_ns(m.header.stamp) in sent and m.poses
                        for m in harness.paths[0]) and harness.potentials
 

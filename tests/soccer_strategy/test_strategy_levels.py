@@ -6,6 +6,7 @@ import math
 
 import pytest
 
+from soccer_msgs_py.camera import DEFAULT_RATE_HZ
 from soccer_msgs_py.geometry import FIELD
 from soccer_msgs_py.types import STOP_COMMAND, Ball, Command, RobotPose, WorldSnapshot
 from soccer_strategy import behaviours as B
@@ -13,10 +14,13 @@ from soccer_strategy import constants as C
 from soccer_strategy import director as Dr
 from soccer_strategy import regions as R
 from soccer_strategy import roles as Ro
+from soccer_strategy.behaviours import Behaviour, Face
+from soccer_strategy.director import Label
+from soccer_strategy.roles import Role
 from soccer_strategy.strategy import Strategy
 from soccer_strategy.world_model import WorldTracker, dist
 
-DT = 0.04  # 25 Hz
+DT = 1.0 / DEFAULT_RATE_HZ  # one camera frame
 
 
 def snap(t=0.0, home=None, opponents=(), ball=(0.3, 0.2)):
@@ -35,13 +39,13 @@ def model(**kw):
 
 # --- behaviour manager: locks ------------------------------------------------------------------
 LOCKED = [
-    (B.Request(B.SHOOT), C.SHOOT_TIME, Command(8, 10)),
-    (B.Request(B.TURN, side=B.LEFT), C.TURN_TIME, Command(4, 10)),
-    (B.Request(B.TURN, side=B.RIGHT), C.TURN_TIME, Command(6, 10)),
-    (B.Request(B.FORWARD_TURN, side=B.LEFT), C.FORWARD_TURN_TIME, Command(7, 1)),
-    (B.Request(B.FORWARD_TURN, side=B.RIGHT), C.FORWARD_TURN_TIME, Command(9, 1)),
-    (B.Request(B.DO_ANGLE, face=math.pi), C.DO_ANGLE_TIME, None),
-    (B.Request(B.GO_TO, target=(0.6, -0.5)), C.GOTO_TIME, None),
+    (B.Request(Behaviour.SHOOT), C.SHOOT_TIME, Command(8, 10)),
+    (B.Request(Behaviour.TURN, side=B.LEFT), C.TURN_TIME, Command(4, 10)),
+    (B.Request(Behaviour.TURN, side=B.RIGHT), C.TURN_TIME, Command(6, 10)),
+    (B.Request(Behaviour.FORWARD_TURN, side=B.LEFT), C.FORWARD_TURN_TIME, Command(7, 1)),
+    (B.Request(Behaviour.FORWARD_TURN, side=B.RIGHT), C.FORWARD_TURN_TIME, Command(9, 1)),
+    (B.Request(Behaviour.DO_ANGLE, face=math.pi), C.DO_ANGLE_TIME, None),
+    (B.Request(Behaviour.GO_TO, target=(0.6, -0.5)), C.GOTO_TIME, None),
 ]
 
 
@@ -58,8 +62,8 @@ def test_behaviour_holds_for_its_time_and_not_longer(req, lock, cmd):
     t = 0.0
     while t + DT < lock - 1e-9:
         t += DT
-        assert bm.select(B.Request(B.STOP_B), r, m, t).kind == req.kind, t
-    assert bm.select(B.Request(B.STOP_B), r, m, lock).kind == B.STOP_B
+        assert bm.select(B.Request(Behaviour.STOP), r, m, t).kind == req.kind, t
+    assert bm.select(B.Request(Behaviour.STOP), r, m, lock).kind == Behaviour.STOP
     assert bm.command(r, m, None, lock) == STOP_COMMAND
 
 
@@ -67,11 +71,11 @@ def test_do_angle_ends_when_aligned_and_turns_the_short_way():
     bm = B.BehaviourManager()
     m = model(home=[(-0.83, 0, 0), (0.0, 0.0, 0.0), (-0.2, 0.3, 0)], ball=(0.0, 0.4))
     r = m.robots[1]
-    bm.select(B.Request(B.DO_ANGLE, face=B.FACE_BALL), r, m, 0.0)
+    bm.select(B.Request(Behaviour.DO_ANGLE, face=Face.BALL), r, m, 0.0)
     assert bm.command(r, m, None, 0.0).way == 4           # ball on the left: turn left
     m2 = model(home=[(-0.83, 0, 0), (0.0, 0.0, math.pi / 2), (-0.2, 0.3, 0)], ball=(0.0, 0.4))
     assert bm.command(m2.robots[1], m2, None, 0.1) == STOP_COMMAND  # aligned: done
-    assert bm.select(B.Request(B.SHOOT), m2.robots[1], m2, 0.12).kind == B.SHOOT
+    assert bm.select(B.Request(Behaviour.SHOOT), m2.robots[1], m2, 0.12).kind == Behaviour.SHOOT
 
 
 @pytest.mark.parametrize('ball,region,turn,fwd', [
@@ -82,10 +86,10 @@ def test_opponent_turns_by_region_of_figure_5_8(ball, region, turn, fwd):
     r = m.robots[1]
     assert B.opponent_turn_region(r, ball) == region
     bm = B.BehaviourManager()
-    bm.select(B.Request(B.OPPONENT_TURN), r, m, 0.0)
+    bm.select(B.Request(Behaviour.OPPONENT_TURN), r, m, 0.0)
     assert bm.command(r, m, None, 0.0) == Command(turn, 10)
     bm = B.BehaviourManager()
-    bm.select(B.Request(B.FORWARD_OPPONENT_TURN), r, m, 0.0)
+    bm.select(B.Request(Behaviour.FORWARD_OPPONENT_TURN), r, m, 0.0)
     assert bm.command(r, m, None, 0.0) == Command(fwd, C.FORWARD_TURN_POWER)
     # The side is chosen when it starts and kept while it runs, wherever the ball goes.
     m2 = model(home=[(-0.83, 0, 0), (0.0, 0.0, 0.0), (-0.2, 0.3, 0)], ball=(-ball[0], -ball[1]))
@@ -107,14 +111,14 @@ def test_manager_ends_a_behaviour_that_makes_no_progress():
     r = m.robots[1]
     t = 0.0
     while t < C.STALL_TIME - DT:
-        bm.select(B.Request(B.GO_TO, target=(0.5, 0.0)), r, m, t)
+        bm.select(B.Request(Behaviour.GO_TO, target=(0.5, 0.0)), r, m, t)
         assert bm.command(r, m, None, t) == Command(8, 10)
         assert not bm.stalled
         t += DT
     t += 2 * DT
-    bm.select(B.Request(B.GO_TO, target=(0.5, 0.0)), r, m, t)
+    bm.select(B.Request(Behaviour.GO_TO, target=(0.5, 0.0)), r, m, t)
     bm.command(r, m, None, t)
-    assert bm.stalled and bm.current.kind == B.BACK_OFF
+    assert bm.stalled and bm.current.kind == Behaviour.BACK_OFF
     assert bm.command(r, m, None, t + DT) == Command(2, 10)   # backs away from what holds it
 
 
@@ -125,7 +129,7 @@ def test_a_moving_robot_is_not_stalled():
         m = model(
             home=[(-0.83, 0, 0), (-0.5 + 0.02 * k, 0.0, 0.0), (-0.2, 0.3, 0)], ball=(-0.5, -0.5)
         )
-        bm.select(B.Request(B.GO_TO, target=(0.9, 0.0)), m.robots[1], m, t)
+        bm.select(B.Request(Behaviour.GO_TO, target=(0.9, 0.0)), m.robots[1], m, t)
         bm.command(m.robots[1], m, None, t)
         assert not bm.stalled
 
@@ -138,13 +142,14 @@ def test_forward_goes_behind_ball_then_faces_then_shoots():
     assert behind[0] < ball[0] and dist(behind, ball) == pytest.approx(C.BEHIND_BALL)
     far = model(home=[(-0.83, 0, 0), (0.0, -0.4, 0.0), (-0.2, 0.3, 0)], ball=ball)
     req = Ro.role_forward(far.robots[1], far, {})
-    assert req.kind == B.GO_TO and req.target == pytest.approx(behind)
+    assert req.kind == Behaviour.GO_TO and req.target == pytest.approx(behind)
     side = model(
         home=[(-0.83, 0, 0), (behind[0], behind[1], math.pi / 2), (-0.2, 0.3, 0)], ball=ball
     )
-    assert Ro.role_forward(side.robots[1], side, {}) == B.Request(B.DO_ANGLE, face=B.FACE_BALL)
+    want = B.Request(Behaviour.DO_ANGLE, face=Face.BALL)
+    assert Ro.role_forward(side.robots[1], side, {}) == want
     facing = model(home=[(-0.83, 0, 0), (behind[0], behind[1], 0.0), (-0.2, 0.3, 0)], ball=ball)
-    assert Ro.role_forward(facing.robots[1], facing, {}).kind == B.SHOOT
+    assert Ro.role_forward(facing.robots[1], facing, {}).kind == Behaviour.SHOOT
 
 
 def test_forward_aims_at_the_goal_corner_away_from_their_keeper():
@@ -156,17 +161,18 @@ def test_forward_aims_at_the_goal_corner_away_from_their_keeper():
 
 def test_forward_panic_shoot_when_ball_between_robot_and_goal():
     m = model(home=[(-0.83, 0, 0), (0.5, 0.02, 0.05), (-0.2, 0.3, 0)], ball=(0.62, 0.01))
-    assert Ro.role_forward(m.robots[1], m, {}).kind == B.SHOOT
+    assert Ro.role_forward(m.robots[1], m, {}).kind == Behaviour.SHOOT
     # The same ball behind the robot: no shot.
     m = model(home=[(-0.83, 0, 0), (0.7, 0.02, 0.0), (-0.2, 0.3, 0)], ball=(0.62, 0.01))
-    assert Ro.role_forward(m.robots[1], m, {}).kind != B.SHOOT
+    assert Ro.role_forward(m.robots[1], m, {}).kind != Behaviour.SHOOT
 
 
 def test_forward_goes_round_a_ball_it_is_in_front_of():
     ball = (0.3, 0.0)
     m = model(home=[(-0.83, 0, 0), (0.45, 0.0, math.pi), (-0.2, 0.3, 0)], ball=ball)
     req = Ro.role_forward(m.robots[1], m, {})
-    assert req.kind == B.GO_TO and abs(req.target[1] - ball[1]) > 0.1  # beside, not through it
+    # beside the ball, not through it
+    assert req.kind == Behaviour.GO_TO and abs(req.target[1] - ball[1]) > 0.1
 
 
 def test_defend_heads_for_where_a_pushed_ball_will_be():
@@ -182,7 +188,7 @@ def test_defend_heads_for_where_a_pushed_ball_will_be():
     req = Ro.role_defend(m.robots[2], m, {})
     aim = Ro.take_score_aim(m)
     expect = Ro.approach_point(m.robots[2], lead, Ro.behind_ball(lead, aim), aim)
-    assert req.kind == B.GO_TO and req.target == pytest.approx(expect, abs=2e-3)
+    assert req.kind == Behaviour.GO_TO and req.target == pytest.approx(expect, abs=2e-3)
     # A ball at rest is approached where it lies.
     still = model(home=[(-0.83, 0, 0), (0.0, -0.3, 0.0), robot], ball=ball)
     assert Ro.lead_ball(still.robots[2], still) == ball
@@ -195,28 +201,28 @@ def test_defend_drags_the_ball_upfield():
     heading = math.atan2(ball[1] - behind[1], ball[0] - behind[0])
     m = model(home=[(-0.83, 0, 0), (behind[0], behind[1], heading), (-0.2, 0.3, 0)], ball=ball)
     req = Ro.role_defend(m.robots[1], m, {})
-    assert req.kind == B.GO_TO and req.target[0] > ball[0] + 0.2
+    assert req.kind == Behaviour.GO_TO and req.target[0] > ball[0] + 0.2
     m = model(
         home=[(-0.83, 0, 0), (behind[0], behind[1], heading + 1.5), (-0.2, 0.3, 0)], ball=ball
     )
-    assert Ro.role_defend(m.robots[1], m, {}).kind == B.DO_ANGLE
+    assert Ro.role_defend(m.robots[1], m, {}).kind == Behaviour.DO_ANGLE
 
 
 def test_keeper_role_three_conditions():
     kx = FIELD.home_goal_x + C.KEEPER_LINE
     out = model(home=[(-0.5, 0.3, 0.0), (0, -0.3, 0), (0, 0.3, 0)], ball=(0.0, 0.0))
-    assert Ro.role_keeper(out.robots[0], out, {}).kind == B.GO_TO
+    assert Ro.role_keeper(out.robots[0], out, {}).kind == Behaviour.GO_TO
     skew = model(home=[(kx, 0.0, 0.3), (0, -0.3, 0), (0, 0.3, 0)], ball=(0.0, 0.0))
     req = Ro.role_keeper(skew.robots[0], skew, {})
-    assert req.kind == B.DO_ANGLE and req.face == math.pi / 2
+    assert req.kind == Behaviour.DO_ANGLE and req.face == math.pi / 2
     there = model(home=[(kx, 0.0, math.pi / 2), (0, -0.3, 0), (0, 0.3, 0)], ball=(0.0, 0.0))
-    assert Ro.role_keeper(there.robots[0], there, {}).kind == B.STOP_B
+    assert Ro.role_keeper(there.robots[0], there, {}).kind == Behaviour.STOP
     # Ball up the field on the left: the point between goal centre and ball (line equations).
     ball = (-0.3, 0.3)
     m = model(home=[(kx, 0.0, math.pi / 2), (0, -0.3, 0), (0, 0.3, 0)], ball=ball)
     req = Ro.role_keeper(m.robots[0], m, {})
     expect_y = 0.3 * (kx - FIELD.home_goal_x) / (ball[0] - FIELD.home_goal_x)
-    assert req.kind == B.KEEPER_PATH and req.target == pytest.approx((kx, expect_y))
+    assert req.kind == Behaviour.KEEPER_PATH and req.target == pytest.approx((kx, expect_y))
     # A target beyond the goal mouth is held at the post.
     m = model(home=[(kx, 0.0, math.pi / 2), (0, -0.3, 0), (0, 0.3, 0)], ball=(-0.8, -0.6))
     assert Ro.role_keeper(m.robots[0], m, {}).target[1] == pytest.approx(-FIELD.goal_width / 2)
@@ -229,20 +235,20 @@ def test_keeper_clears_a_ball_lying_behind_its_line_from_inside_the_goal():
     ball = (FIELD.home_goal_x + 0.01, 0.17)
     inner = model(home=[(kx, 0.09, math.pi / 2), (0, -0.3, 0), (0, 0.3, 0)], ball=ball)
     req = Ro.role_keeper(inner.robots[0], inner, {})
-    assert req.kind == B.GO_TO and req.direct
+    assert req.kind == Behaviour.GO_TO and req.direct
     tx, ty = req.target
     assert tx < ball[0] - 0.05                      # into the goal, deeper than the ball
     assert ty < ball[1] - 0.059                     # beside it, clear (robot + ball radii)
     assert abs(ty) < FIELD.goal_width / 2           # and inside the mouth
     deep = model(home=[(tx, ty, math.pi / 2), (0, -0.3, 0), (0, 0.3, 0)], ball=ball)
     req = Ro.role_keeper(deep.robots[0], deep, {})
-    assert req.kind == B.GO_TO and req.target[0] < ball[0] and req.target[1] > ty
+    assert req.kind == Behaviour.GO_TO and req.target[0] < ball[0] and req.target[1] > ty
     behind = model(home=[(req.target[0], req.target[1], 0.0), (0, -0.3, 0), (0, 0.3, 0)], ball=ball)
     req = Ro.role_keeper(behind.robots[0], behind, {})
-    assert req.kind == B.GO_TO and req.direct and req.target[0] > ball[0] + 0.2
+    assert req.kind == Behaviour.GO_TO and req.direct and req.target[0] > ball[0] + 0.2
     # A ball in front of the keeper's line is the usual Keeper Place.
     m = model(home=[(kx, 0.09, math.pi / 2), (0, -0.3, 0), (0, 0.3, 0)], ball=(kx + 0.05, 0.17))
-    assert Ro.role_keeper(m.robots[0], m, {}).kind in (B.KEEPER_PATH, B.STOP_B)
+    assert Ro.role_keeper(m.robots[0], m, {}).kind in (Behaviour.KEEPER_PATH, Behaviour.STOP)
 
 
 @pytest.mark.parametrize('ball,push', [
@@ -262,15 +268,15 @@ def test_take_corner_goes_behind_faces_and_drives_along_the_wall():
     ball = (-0.6, 0.66)
     far = model(home=[(-0.83, 0, 0), (0.0, 0.0, 0.0), (0, 0.3, 0)], ball=ball)
     req = Ro.role_take_corner(far.robots[1], far, {})
-    assert req.kind == B.GO_TO and req.target[0] < ball[0]            # behind it (our side)
+    assert req.kind == Behaviour.GO_TO and req.target[0] < ball[0]            # behind it (our side)
     assert abs(req.target[1]) <= FIELD.half_width - C.CORNER_WALL_MARGIN + 1e-9
     behind = (ball[0] - C.CORNER_BEHIND, FIELD.half_width - C.CORNER_WALL_MARGIN)
     side = model(home=[(-0.83, 0, 0), (behind[0], behind[1], -1.5), (0, 0.3, 0)], ball=ball)
-    assert Ro.role_take_corner(side.robots[1], side, {}).kind == B.DO_ANGLE
+    assert Ro.role_take_corner(side.robots[1], side, {}).kind == Behaviour.DO_ANGLE
     h = math.atan2(ball[1] - behind[1], ball[0] - behind[0])
     facing = model(home=[(-0.83, 0, 0), (behind[0], behind[1], h), (0, 0.3, 0)], ball=ball)
     req = Ro.role_take_corner(facing.robots[1], facing, {})
-    assert req.kind == B.GO_TO and req.direct and req.target[0] > ball[0] + 0.2
+    assert req.kind == Behaviour.GO_TO and req.direct and req.target[0] > ball[0] + 0.2
 
 
 def test_take_corner_turn_when_touching_then_forward_turn_when_stuck():
@@ -280,7 +286,7 @@ def test_take_corner_turn_when_touching_then_forward_turn_when_stuck():
     m = wt.update(snap(home=[(-0.83, 0, 0), (-0.53, 0.63, 0.0), (0, 0.3, 0)], ball=ball))
     mem: dict = {}
     req = Ro.role_take_corner(m.robots[1], m, mem)
-    assert req.kind == B.TURN
+    assert req.kind == Behaviour.TURN
     rel = (ball[0] - (-0.53), ball[1] - 0.63)
     tang = (-rel[1], rel[0]) if req.side == B.LEFT else (rel[1], -rel[0])
     assert tang[0] > 0
@@ -293,7 +299,7 @@ def test_take_corner_turn_when_touching_then_forward_turn_when_stuck():
         )
     )
     assert m.ball.stuck
-    assert Ro.role_take_corner(m.robots[1], m, mem).kind == B.DO_ANGLE
+    assert Ro.role_take_corner(m.robots[1], m, mem).kind == Behaviour.DO_ANGLE
     face = math.atan2(ball[1] - 0.63, ball[0] + 0.53)
     m = wt.update(
         snap(
@@ -302,17 +308,17 @@ def test_take_corner_turn_when_touching_then_forward_turn_when_stuck():
             ball=ball,
         )
     )
-    assert Ro.role_take_corner(m.robots[1], m, mem).kind == B.FORWARD_TURN
+    assert Ro.role_take_corner(m.robots[1], m, mem).kind == Behaviour.FORWARD_TURN
 
 
 def test_take_enemy_target_clear_of_opponent_then_opponent_turn():
     ball, opp = (-0.2, 0.0), (-0.1, 0.0)
     m = model(home=[(-0.83, 0, 0), (-0.6, -0.3, 0.0), (0, 0.3, 0)], opponents=[opp], ball=ball)
     req = Ro.role_take_enemy(m.robots[1], m, {})
-    assert req.kind == B.GO_TO
+    assert req.kind == Behaviour.GO_TO
     assert dist(req.target, opp) > dist(ball, opp) and req.target[0] < ball[0]
     m = model(home=[(-0.83, 0, 0), (-0.3, 0.0, 0.0), (0, 0.3, 0)], opponents=[opp], ball=ball)
-    assert Ro.role_take_enemy(m.robots[1], m, {}).kind == B.OPPONENT_TURN
+    assert Ro.role_take_enemy(m.robots[1], m, {}).kind == Behaviour.OPPONENT_TURN
 
 
 def test_wait_ball_covers_the_line_to_our_goal_when_the_ball_is_in_our_third():
@@ -352,14 +358,14 @@ def test_wait_ball_point_ahead_in_our_half_behind_in_theirs_and_stable():
     m3 = model(home=[(-0.83, 0, 0), (-0.2, -0.3, 0), (0.0, 0.35, 0.0)], ball=(0.3, -0.05))
     Ro.role_wait_ball(m3.robots[2], m3, mem)
     assert mem['target'] != first                  # out of it: a new point
-    assert r1.kind == B.GO_TO
+    assert r1.kind == Behaviour.GO_TO
     # At the point: face their goal, then stop.
     tgt = mem['target']
     m4 = model(home=[(-0.83, 0, 0), (-0.2, -0.3, 0), (tgt[0], tgt[1], 2.0)], ball=(0.3, -0.05))
-    assert Ro.role_wait_ball(m4.robots[2], m4, mem).kind == B.DO_ANGLE
+    assert Ro.role_wait_ball(m4.robots[2], m4, mem).kind == Behaviour.DO_ANGLE
     h = math.atan2(-tgt[1], FIELD.opponent_goal_x - tgt[0])
     m5 = model(home=[(-0.83, 0, 0), (-0.2, -0.3, 0), (tgt[0], tgt[1], h)], ball=(0.3, -0.05))
-    assert Ro.role_wait_ball(m5.robots[2], m5, mem).kind == B.STOP_B
+    assert Ro.role_wait_ball(m5.robots[2], m5, mem).kind == Behaviour.STOP
 
 
 def _running_ball(wt, robot, start, v, t0=0.0, n=6):
@@ -383,13 +389,13 @@ def test_hit_running_ball_confirms_when_times_agree_within_500ms():
     assert tb == pytest.approx((m.ball.centre[0] - 0.3) / 0.5, rel=1e-3)
     assert ok == (abs(tb - tr) <= C.HIT_TOLERANCE)
     assert ok
-    assert Ro.role_wait_shoot(m.robots[2], m, {}).kind == B.SHOOT
+    assert Ro.role_wait_shoot(m.robots[2], m, {}).kind == Behaviour.SHOOT
     # A ball far away (the times differ by more than 500 ms): wait.
     wt = WorldTracker()
     m = _running_ball(wt, robot, (0.9, 0.3), (-0.15, 0.0))
     ok, _, tb, tr = Ro.hit_running_ball(m.robots[2], m)
     assert not ok and tb - tr > C.HIT_TOLERANCE
-    assert Ro.role_wait_shoot(m.robots[2], m, {}).kind == B.STOP_B
+    assert Ro.role_wait_shoot(m.robots[2], m, {}).kind == Behaviour.STOP
     # A ball moving away from the crossing: never.
     wt = WorldTracker()
     m = _running_ball(wt, robot, (0.1, 0.3), (-0.5, 0.0))
@@ -398,11 +404,11 @@ def test_hit_running_ball_confirms_when_times_agree_within_500ms():
 
 def test_role_manager_holds_roles_for_their_time():
     rm = Ro.RoleManager()
-    assert rm.assign(Ro.FORWARD, 0.0) == Ro.FORWARD
-    assert rm.assign(Ro.DEFEND, C.FORWARD_ROLE_TIME - 0.01) == Ro.FORWARD
-    assert rm.assign(Ro.DEFEND, C.FORWARD_ROLE_TIME) == Ro.DEFEND
-    assert rm.assign(Ro.WAIT_BALL, C.FORWARD_ROLE_TIME + C.ROLE_TIME - 0.01) == Ro.DEFEND
-    assert rm.assign(Ro.WAIT, C.FORWARD_ROLE_TIME + 0.01, force=True) == Ro.WAIT
+    assert rm.assign(Role.FORWARD, 0.0) == Role.FORWARD
+    assert rm.assign(Role.DEFEND, C.FORWARD_ROLE_TIME - 0.01) == Role.FORWARD
+    assert rm.assign(Role.DEFEND, C.FORWARD_ROLE_TIME) == Role.DEFEND
+    assert rm.assign(Role.WAIT_BALL, C.FORWARD_ROLE_TIME + C.ROLE_TIME - 0.01) == Role.DEFEND
+    assert rm.assign(Role.WAIT, C.FORWARD_ROLE_TIME + 0.01, force=True) == Role.WAIT
 
 
 # --- director (5.3) --------------------------------------------------------------------------
@@ -413,7 +419,7 @@ def test_labels_by_side_in_regions_3_to_6(ball, n1):
     # Robot 1 is nearer the upper ball and robot 2 nearer the lower: the side rule wins.
     m = model(home=[(-0.83, 0, 0), (ball[0], 0.2, 0.0), (ball[0], -0.2, 0.0)], ball=ball)
     labels = Dr.label_robots(m)
-    assert labels[0] == Dr.NK and labels[n1] == Dr.N1 and labels[3 - n1] == Dr.N2
+    assert labels[0] == Label.NK and labels[n1] == Label.N1 and labels[3 - n1] == Label.N2
 
 
 @pytest.mark.parametrize('ball', [(-0.5, 0.67), (0.6, -0.67), (0.87, 0.5)])
@@ -424,16 +430,16 @@ def test_labels_nearest_in_regions_8_and_9(ball):
         m = model(home=home, ball=ball)
         assert m.ball.region in (R.WALL_HOME, R.WALL_OPPONENT)
         labels = Dr.label_robots(m)
-        assert labels[near] == Dr.N1 and labels[3 - near] == Dr.N2
+        assert labels[near] == Label.N1 and labels[3 - near] == Label.N2
 
 
 @pytest.mark.parametrize('ball,opps,r1,r2', [
-    ((-0.4, 0.3), [], Ro.DEFEND, Ro.WAIT_BALL),                 # 3
-    ((-0.4, -0.3), [], Ro.DEFEND, Ro.WAIT_BALL),                # 4
-    ((0.4, 0.3), [], Ro.FORWARD, Ro.WAIT_BALL),                 # 5
-    ((0.4, -0.3), [], Ro.FORWARD, Ro.WAIT_BALL),                # 6
-    ((-0.5, 0.67), [], Ro.TAKE_CORNER, Ro.WAIT_BALL),           # 8
-    ((0.5, 0.67), [], Ro.TAKE_CORNER, Ro.WAIT_BALL),            # 9
+    ((-0.4, 0.3), [], Role.DEFEND, Role.WAIT_BALL),                 # 3
+    ((-0.4, -0.3), [], Role.DEFEND, Role.WAIT_BALL),                # 4
+    ((0.4, 0.3), [], Role.FORWARD, Role.WAIT_BALL),                 # 5
+    ((0.4, -0.3), [], Role.FORWARD, Role.WAIT_BALL),                # 6
+    ((-0.5, 0.67), [], Role.TAKE_CORNER, Role.WAIT_BALL),           # 8
+    ((0.5, 0.67), [], Role.TAKE_CORNER, Role.WAIT_BALL),            # 9
 ])
 def test_director_roles_by_region(ball, opps, r1, r2):
     m = model(
@@ -441,8 +447,8 @@ def test_director_roles_by_region(ball, opps, r1, r2):
     )
     d = Dr.decide(m)
     by = {lab: i for i, lab in d.labels.items()}
-    assert d.roles[by[Dr.NK]] == Ro.KEEPER
-    assert d.roles[by[Dr.N1]] == r1 and d.roles[by[Dr.N2]] == r2
+    assert d.roles[by[Label.NK]] == Role.KEEPER
+    assert d.roles[by[Label.N1]] == r1 and d.roles[by[Label.N2]] == r2
 
 
 @pytest.mark.parametrize('ball,opp', [((0.4, 0.3), (0.46, 0.3)), ((-0.4, -0.3), (-0.46, -0.3)),
@@ -455,15 +461,15 @@ def test_director_take_enemy_when_an_opponent_holds_the_ball(ball, opp):
     # Not yet: an opponent at a ball that has not been held for BALL_STUCK_TIME (ours, 5.4.1).
     d = Dr.decide(m)
     by = {lab: i for i, lab in d.labels.items()}
-    assert d.roles[by[Dr.N1]] != Ro.TAKE_ENEMY
+    assert d.roles[by[Label.N1]] != Role.TAKE_ENEMY
     while t < C.BALL_STUCK_TIME + 0.05:
         t += DT
         m = wt.update(snap(t=t, home=home, opponents=[opp], ball=ball))
     assert m.ball.stuck
     d = Dr.decide(m)
     by = {lab: i for i, lab in d.labels.items()}
-    assert d.roles[by[Dr.N1]] == Ro.TAKE_ENEMY and d.roles[by[Dr.N2]] == Ro.WAIT_BALL
-    assert d.roles[by[Dr.NK]] == Ro.KEEPER
+    assert d.roles[by[Label.N1]] == Role.TAKE_ENEMY and d.roles[by[Label.N2]] == Role.WAIT_BALL
+    assert d.roles[by[Label.NK]] == Role.KEEPER
     # An opponent farther than OPPONENT_NEAR, or farther than one of ours, does not count.
     far = (ball[0] + C.OPPONENT_NEAR + 0.02, ball[1])
     m2 = wt.update(snap(t=t + DT, home=home, opponents=[far], ball=ball))
@@ -477,7 +483,7 @@ def test_director_take_enemy_when_an_opponent_holds_the_ball(ball, opp):
 def test_director_regions_1_and_2_formation_for_all(ball, team):
     m = model(ball=ball)
     d = Dr.decide(m)
-    assert d.goal == team and set(d.roles.values()) == {Ro.FORMATION} and len(d.roles) == 3
+    assert d.goal == team and set(d.roles.values()) == {Role.FORMATION} and len(d.roles) == 3
 
 
 def test_director_wait_shoot_when_ball_comes_back_to_n2():
@@ -494,9 +500,9 @@ def test_director_wait_shoot_when_ball_comes_back_to_n2():
             )
         )
     labels = Dr.label_robots(m)
-    assert m.ball.region == R.OPP_DOWN and labels[2] == Dr.N2
+    assert m.ball.region == R.OPP_DOWN and labels[2] == Label.N2
     d = Dr.decide(m)
-    assert d.roles[2] == Ro.WAIT_SHOOT and d.roles[1] == Ro.WAIT_BALL
+    assert d.roles[2] == Role.WAIT_SHOOT and d.roles[1] == Role.WAIT_BALL
 
 
 # --- the Strategy core: goals, Wait, Formation, safety ------------------------------------------
@@ -518,9 +524,9 @@ def test_goal_counts_score_waits_200ms_then_formation():
     for t, o in outs:
         roles = {r.role for r in o.status.robots.values()}
         if t - t_goal < C.WAIT_ROLE_TIME - 1e-9:
-            assert roles == {Ro.WAIT} and all(c == STOP_COMMAND for c in o.commands.values())
+            assert roles == {Role.WAIT} and all(c == STOP_COMMAND for c in o.commands.values())
         else:
-            assert roles == {Ro.FORMATION}
+            assert roles == {Role.FORMATION}
     # Formation: the keeper heads for our goal centre, the others for midfield.
     last = outs[-1][1]
     assert last.goals[0] == pytest.approx((FIELD.home_goal_x + C.KEEPER_LINE, 0.0))
@@ -550,7 +556,7 @@ def test_robot_not_seen_gets_no_command():
     assert set(o.commands) == {0, 2}
     assert o.status.robots[1].active is False
     # The one player left is N1.
-    assert o.status.robots[2].label == Dr.N1
+    assert o.status.robots[2].label == Label.N1
 
 
 def test_stop_flag_and_stale_snapshots():
@@ -576,7 +582,7 @@ def test_go_to_destination_publishes_its_goal_and_follows_the_path():
     w = snap(home=[(-0.83, 0, math.pi / 2), (0.0, -0.4, 0.0), (-0.5, 0.4, 0.0)], ball=(0.5, 0.0))
     o = s.update(w, {}, 0.0)
     goal = o.goals[2]
-    assert o.status.robots[2].behaviour == B.GO_TO and goal is not None
+    assert o.status.robots[2].behaviour == Behaviour.GO_TO and goal is not None
     # A path that first goes straight down (-y) from the robot: the robot turns right to it.
     path = [(-0.5, 0.4), (-0.5, 0.35), (-0.5, 0.3), (-0.5, 0.25), (goal[0], goal[1])]
     o = s.update(snap(t=0.04, home=[(-0.83, 0, math.pi / 2), (0.0, -0.4, 0.0), (-0.5, 0.4, 0.0)],
@@ -589,12 +595,12 @@ def test_locks_hold_inside_the_strategy_shoot_runs_500ms():
     # Robot 1 right behind the ball facing it in their half (region 6): Forward shoots.
     home = [(-0.83, 0, math.pi / 2), (0.40, -0.2, 0.0), (-0.5, 0.4, 0.0)]
     o = s.update(snap(t=0.0, home=home, ball=(0.48, -0.2)), {}, 0.0)
-    assert o.status.robots[1].behaviour == B.SHOOT and o.commands[1] == Command(8, 10)
+    assert o.status.robots[1].behaviour == Behaviour.SHOOT and o.commands[1] == Command(8, 10)
     # The ball jumps far away: Shoot continues for its 500 ms anyway, then ends.
     t = DT
     while t < C.SHOOT_TIME - 1e-9:
         o = s.update(snap(t=t, home=home, ball=(-0.3, 0.5)), {}, t)
-        assert o.status.robots[1].behaviour == B.SHOOT, t
+        assert o.status.robots[1].behaviour == Behaviour.SHOOT, t
         t += DT
     o = s.update(snap(t=C.SHOOT_TIME + 0.02, home=home, ball=(-0.3, 0.5)), {}, C.SHOOT_TIME + 0.02)
-    assert o.status.robots[1].behaviour != B.SHOOT
+    assert o.status.robots[1].behaviour != Behaviour.SHOOT

@@ -33,7 +33,7 @@ class Harness:
         self.commands: dict[int, list[tuple[int, int]]] = {0: [], 1: [], 2: []}
         self.goals: dict[int, list] = {0: [], 1: [], 2: []}
         self.status: list[DiagnosticArray] = []
-        for i in range(3):
+        for i in topics.ROBOT_IDS:
             n.create_subscription(
                 UInt8MultiArray,
                 topics.robot_command(i),
@@ -122,9 +122,9 @@ def test_node_drives_robots_publishes_goals_status_and_obeys_stop(strategy_node,
         h.stop.publish(Bool(data=True))
         h.clear()
         assert h.feed_until(
-            world_at, lambda: len(h.status) >= 3 and all(h.commands[i] for i in range(3))
+            world_at, lambda: len(h.status) >= 3 and all(h.commands[i] for i in topics.ROBOT_IDS)
         )
-        assert all(c == (5, 0) for i in range(3) for c in h.commands[i][-2:])
+        assert all(c == (5, 0) for i in topics.ROBOT_IDS for c in h.commands[i][-2:])
         assert status_of(h.status[-1])['strategy']['state'] == 'stopped'
         h.stop.publish(Bool(data=False))
         h.clear()

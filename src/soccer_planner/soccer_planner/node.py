@@ -24,7 +24,7 @@ from rclpy.node import Node
 
 from soccer_msgs_py import convert, qos, topics
 from soccer_msgs_py.assembly import BALL, HOME, OPPONENTS, WorldAssembler
-from soccer_msgs_py.geometry import NUM_HOME_ROBOTS, FieldGeometry, GridGeometry
+from soccer_msgs_py.geometry import FieldGeometry, GridGeometry
 from soccer_msgs_py.node_runner import StartupError, declare, run_node
 from soccer_msgs_py.types import WorldSnapshot
 from soccer_msgs_py.wire import cdr
@@ -37,19 +37,18 @@ PLANNER_STATUS = '/planner/status'
 
 class PlannerNode(Node):
     def __init__(self, **kwargs) -> None:
-        super().__init__('soccer_planner', **kwargs)
+        super().__init__(topics.NodeName.PLANNER.value, **kwargs)
         cols = declare(self, 'columns', 40, 'grid columns along x (thesis 4.2: 40)')
         rows = declare(self, 'rows', 30, 'grid rows along y (thesis 4.2: 30)')
         if cols < 3 or rows < 3:
             raise StartupError(f'columns and rows must be >= 3, got {cols}x{rows}')
         self.grid = GridGeometry(columns=cols, rows=rows, field=FieldGeometry())
-        robots = list(declare(self, 'robots', list(range(NUM_HOME_ROBOTS)),
+        robots = list(declare(self, 'robots', list(topics.ROBOT_IDS),
                               'home robot ids to plan for'))
-        bad = [r for r in robots if not 0 <= r < NUM_HOME_ROBOTS]
+        bad = [r for r in robots if r not in topics.ROBOT_IDS]
         if bad or len(set(robots)) != len(robots):
-            raise StartupError(
-                f'robots must be distinct ids 0..{NUM_HOME_ROBOTS - 1}, got {robots}'
-            )
+            raise StartupError(f'robots must be distinct ids of {list(topics.ROBOT_IDS)}, '
+                               f'got {robots}')
         values = list(declare(self, 'obstacle_values', list(THESIS_OBSTACLE_VALUES),
                               'obstacle centre value, then one value per protection band '
                               '(thesis 4.2.3: 60, 55, 50, 45)'))

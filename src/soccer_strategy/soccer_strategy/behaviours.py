@@ -11,49 +11,63 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from enum import StrEnum
 
 from soccer_msgs_py.geometry import normalize_angle
 from soccer_msgs_py.types import STOP_COMMAND, Command
 
 from . import constants as C
 from .movement import go_to, turn_on_spot
-from .world_model import ENEMY_GOAL, Point, RobotState, WorldModel, angle_to, dist
+from .world_model import ENEMY_GOAL, Point, RobotModel, WorldModel, angle_to, dist
 
-SHOOT = 'Shoot'
-GO_TO = 'GoToDestination'
-DO_ANGLE = 'DoAngle'
-TURN = 'Turn'
-FORWARD_TURN = 'ForwardTurn'
-OPPONENT_TURN = 'OpponentTurn'
-FORWARD_OPPONENT_TURN = 'ForwardOpponentTurn'
-STOP_B = 'Stop'
-KEEPER_PATH = 'KeeperPath'
-BACK_OFF = 'BackOff'   # ours: what the manager does with a stalled robot
 
-LOCK: dict[str, float] = {
-    SHOOT: C.SHOOT_TIME, GO_TO: C.GOTO_TIME, DO_ANGLE: C.DO_ANGLE_TIME, TURN: C.TURN_TIME,
-    FORWARD_TURN: C.FORWARD_TURN_TIME, OPPONENT_TURN: C.OPPONENT_TURN_TIME,
-    FORWARD_OPPONENT_TURN: C.FORWARD_OPP_TURN_TIME, STOP_B: C.STOP_TIME,
-    KEEPER_PATH: C.KEEPER_PATH_TIME, BACK_OFF: 0.3,
+class Behaviour(StrEnum):
+    """The nine behaviours of 5.2.1 and the manager's own; the values go out on /strategy/status."""
+    SHOOT = 'Shoot'
+    GO_TO = 'GoToDestination'
+    DO_ANGLE = 'DoAngle'
+    TURN = 'Turn'
+    FORWARD_TURN = 'ForwardTurn'
+    OPPONENT_TURN = 'OpponentTurn'
+    FORWARD_OPPONENT_TURN = 'ForwardOpponentTurn'
+    STOP = 'Stop'
+    KEEPER_PATH = 'KeeperPath'
+    BACK_OFF = 'BackOff'   # ours: what the manager does with a stalled robot
+
+
+LOCK: dict[Behaviour, float] = {
+    Behaviour.SHOOT: C.SHOOT_TIME, Behaviour.GO_TO: C.GOTO_TIME,
+    Behaviour.DO_ANGLE: C.DO_ANGLE_TIME, Behaviour.TURN: C.TURN_TIME,
+    Behaviour.FORWARD_TURN: C.FORWARD_TURN_TIME, Behaviour.OPPONENT_TURN: C.OPPONENT_TURN_TIME,
+    Behaviour.FORWARD_OPPONENT_TURN: C.FORWARD_OPP_TURN_TIME, Behaviour.STOP: C.STOP_TIME,
+    Behaviour.KEEPER_PATH: C.KEEPER_PATH_TIME, Behaviour.BACK_OFF: 0.3,
 }
 
+# Behaviours that go on unchanged when asked for again with the same request.
+_CONTINUOUS = (Behaviour.GO_TO, Behaviour.STOP, Behaviour.KEEPER_PATH, Behaviour.DO_ANGLE)
+
 LEFT, RIGHT = +1, -1
-FACE_BALL, FACE_GOAL = 'ball', 'enemy_goal'
+
+
+class Face(StrEnum):
+    """What Do Angle turns to when it is given no heading."""
+    BALL = 'ball'
+    GOAL = 'enemy_goal'
 
 
 @dataclass(frozen=True)
 class Request:
     """What a role asks for: a behaviour and its argument."""
-    kind: str
+    kind: Behaviour
     target: Point | None = None          # Go to Destination, Keeper Path
-    face: str | float | None = None      # Do Angle: FACE_BALL, FACE_GOAL or a heading
+    face: Face | float | None = None     # Do Angle: what to face, or a heading
     side: int | None = None              # Turn, Forward Turn: LEFT or RIGHT
     direct: bool = False                 # Go to Destination straight, not round the ball
     arrive: float = C.ARRIVE_DISTANCE    # Go to Destination is done this near its target
     tolerance: float | None = None       # Do Angle is done this near its heading (None: default)
 
 
-def opponent_turn_region(robot: RobotState, ball: Point) -> str:
+def opponent_turn_region(robot: RobotModel, ball: Point) -> str:
     """Figure 5.8 (missing from the text), in the robot's frame: A in front, B behind;
     1 on its left, 2 on its right. These make 5.2.1.7's turns sweep the robot's front (A) or
     back (B) into the ball."""
@@ -69,7 +83,7 @@ OPPONENT_TURN_WAY = {'A1': 4, 'A2': 6, 'B1': 6, 'B2': 4}
 FORWARD_OPPONENT_TURN_WAY = {'A1': 7, 'A2': 9, 'B1': 9, 'B2': 7}
 
 
-def keeper_path_command(robot: RobotState, target: Point) -> Command:
+def keeper_path_command(robot: RobotModel, target: Point) -> Command:
     """5.2.1.10: 8 when the target is ahead along the robot's heading, else 2; power 3 near."""
     dx, dy = target[0] - robot.centre[0], target[1] - robot.centre[1]
     ahead = dx * math.cos(robot.heading) + dy * math.sin(robot.heading)
@@ -80,7 +94,7 @@ def keeper_path_command(robot: RobotState, target: Point) -> Command:
 
 @dataclass
 class Running:
-    kind: str
+    kind: Behaviour
     request: Request
     start: float
     lock: float
@@ -100,32 +114,33 @@ class BehaviourManager:
     stalls: int = 0
     _anchor: tuple[float, Point, float] | None = field(default=None, repr=False)
 
-    def select(self, req: Request, robot: RobotState, world: WorldModel, now: float) -> Running:
+    def select(self, req: Request, robot: RobotModel, world: WorldModel, now: float) -> Running:
         cur = self.current
         if cur is not None and cur.locked(now):
             return cur
-        if cur is not None and cur.kind == req.kind and cur.request == req and cur.kind in (
-                GO_TO, STOP_B, KEEPER_PATH, DO_ANGLE) and not cur.finished:
+        if cur is not None and cur.kind == req.kind and cur.request == req and \
+                cur.kind in _CONTINUOUS and not cur.finished:
             # The same continuous behaviour again: it simply goes on (new lock period).
             cur.start = now
             return cur
         self.current = self._start(req, robot, world, now)
         return self.current
 
-    def _start(self, req: Request, robot: RobotState, world: WorldModel, now: float) -> Running:
+    def _start(self, req: Request, robot: RobotModel, world: WorldModel, now: float) -> Running:
         run = Running(req.kind, req, now, LOCK[req.kind])
-        if req.kind in (OPPONENT_TURN, FORWARD_OPPONENT_TURN):
+        if req.kind in (Behaviour.OPPONENT_TURN, Behaviour.FORWARD_OPPONENT_TURN):
             ball = world.ball.centre if world.ball.active else robot.centre
             run.region = opponent_turn_region(robot, ball)
-            table = OPPONENT_TURN_WAY if req.kind == OPPONENT_TURN else FORWARD_OPPONENT_TURN_WAY
+            table = (OPPONENT_TURN_WAY if req.kind == Behaviour.OPPONENT_TURN
+                     else FORWARD_OPPONENT_TURN_WAY)
             run.way = table[run.region]
-        elif req.kind == TURN:
+        elif req.kind == Behaviour.TURN:
             run.way = 4 if (req.side or LEFT) == LEFT else 6
-        elif req.kind == FORWARD_TURN:
+        elif req.kind == Behaviour.FORWARD_TURN:
             run.way = 7 if (req.side or LEFT) == LEFT else 9
         return run
 
-    def command(self, robot: RobotState, world: WorldModel, path: Sequence[Point] | None,
+    def command(self, robot: RobotModel, world: WorldModel, path: Sequence[Point] | None,
                 now: float) -> Command:
         """The running behaviour's command for this image (and the progress bookkeeping)."""
         run = self.current
@@ -135,47 +150,47 @@ class BehaviourManager:
         self._watch_progress(run, robot, cmd, now)
         return cmd
 
-    def _execute(self, run: Running, robot: RobotState, world: WorldModel,
+    def _execute(self, run: Running, robot: RobotModel, world: WorldModel,
                  path: Sequence[Point] | None) -> Command:
         k, req = run.kind, run.request
-        if k == SHOOT:
+        if k == Behaviour.SHOOT:
             return Command(C.SHOOT_WAY, C.SHOOT_POWER)
-        if k == GO_TO:
+        if k == Behaviour.GO_TO:
             assert req.target is not None
             if dist(robot.centre, req.target) < req.arrive:
                 run.finished = True
                 return STOP_COMMAND
             # The planner routes round the ball; dragging it (Defend) must go through it.
             return go_to(robot, world, None if req.direct else path, req.target, req.arrive)
-        if k == DO_ANGLE:
+        if k == Behaviour.DO_ANGLE:
             bearing = self._bearing(req.face, robot, world)
             cmd = turn_on_spot(robot.heading, bearing,
                                C.DO_ANGLE_TOLERANCE if req.tolerance is None else req.tolerance)
             if cmd == STOP_COMMAND:
                 run.finished = True
             return cmd
-        if k in (TURN, OPPONENT_TURN):
+        if k in (Behaviour.TURN, Behaviour.OPPONENT_TURN):
             return Command(run.way or 4, C.TURN_POWER)
-        if k in (FORWARD_TURN, FORWARD_OPPONENT_TURN):
+        if k in (Behaviour.FORWARD_TURN, Behaviour.FORWARD_OPPONENT_TURN):
             return Command(run.way or 7, C.FORWARD_TURN_POWER)
-        if k == KEEPER_PATH:
+        if k == Behaviour.KEEPER_PATH:
             assert req.target is not None
             return keeper_path_command(robot, req.target)
-        if k == BACK_OFF:
+        if k == Behaviour.BACK_OFF:
             return Command(run.way or 2, C.FULL_POWER)
         return STOP_COMMAND
 
     @staticmethod
-    def _bearing(face: str | float | None, robot: RobotState, world: WorldModel) -> float:
-        if face == FACE_BALL and world.ball.active:
+    def _bearing(face: Face | float | None, robot: RobotModel, world: WorldModel) -> float:
+        if face == Face.BALL and world.ball.active:
             return angle_to(robot.centre, world.ball.centre)
-        if face is None or face in (FACE_GOAL, FACE_BALL):
+        if face is None or face in (Face.GOAL, Face.BALL):
             return angle_to(robot.centre, ENEMY_GOAL)
         return float(face)
 
-    def _watch_progress(self, run: Running, robot: RobotState, cmd: Command, now: float) -> None:
+    def _watch_progress(self, run: Running, robot: RobotModel, cmd: Command, now: float) -> None:
         self.stalled = False
-        if cmd.way == 5 or cmd.power == 0 or run.kind == BACK_OFF:
+        if cmd.way == 5 or cmd.power == 0 or run.kind == Behaviour.BACK_OFF:
             self._anchor = None
             return
         a = self._anchor
@@ -189,4 +204,5 @@ class BehaviourManager:
             self.stalls += 1
             self._anchor = None
             back = 2 if cmd.way in (7, 8, 9) else 8
-            self.current = Running(BACK_OFF, Request(BACK_OFF), now, LOCK[BACK_OFF], way=back)
+            back_off = Behaviour.BACK_OFF
+            self.current = Running(back_off, Request(back_off), now, LOCK[back_off], way=back)

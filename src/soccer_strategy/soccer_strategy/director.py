@@ -6,35 +6,47 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from enum import StrEnum
 
 from . import constants as C
 from . import regions as R
 from . import roles as Ro
+from .roles import Role
 from .world_model import ENEMY_GOAL, WorldModel, dist
 
-NK, N1, N2 = 'NK', 'N1', 'N2'
+
+class Label(StrEnum):
+    """The director's labels (5.3): keeper, Robot Near Ball and the other player."""
+    NK = 'NK'
+    N1 = 'N1'
+    N2 = 'N2'
+
+
+class Team(StrEnum):
+    HOME = 'home'
+    OPPONENT = 'opponent'
 
 
 @dataclass(frozen=True)
 class Decision:
-    labels: dict[int, str]        # robot id -> label (active robots only)
-    roles: dict[int, str]         # robot id -> role asked for
+    labels: dict[int, Label]      # robot id -> label (active robots only)
+    roles: dict[int, Role]        # robot id -> role asked for
     region: int | None            # the ball's region
-    goal: str | None = None       # 'home' or 'opponent' when the ball is in a goal
+    goal: Team | None = None      # the team that scored, when the ball is in a goal
 
 
 def label_robots(world: WorldModel, keeper_id: int = 0,
-                 previous: dict[int, str] | None = None) -> dict[int, str]:
+                 previous: dict[int, Label] | None = None) -> dict[int, Label]:
     """First part of Figure 5.27. NK is always the keeper robot. In regions 8 and 9 (and in
     7, and when one player is not seen) the player nearest the ball is N1 (Robot Near Ball);
     otherwise by side: in 3 or 5 the higher-numbered player is N1, in 4 or 6 the lower.
     Within LABEL_HYSTERESIS of the centre line y = 0 the previous labels stay (ours: a ball
     rolling along y = 0 would swap N1 and N2 at every image)."""
-    labels: dict[int, str] = {}
+    labels: dict[int, Label] = {}
     players = sorted(r.id for r in world.robots if r.id != keeper_id)
     active = {r.id: r for r in world.robots if r.active}
     if keeper_id in active:
-        labels[keeper_id] = NK
+        labels[keeper_id] = Label.NK
     act_players = [i for i in players if i in active]
     if not act_players:
         return labels
@@ -44,7 +56,7 @@ def label_robots(world: WorldModel, keeper_id: int = 0,
         and len(act_players) == 2
         and region in (R.HOME_UP, R.OPP_UP, R.HOME_DOWN, R.OPP_DOWN)
         and abs(world.ball.centre[1]) < C.LABEL_HYSTERESIS
-        and sorted(previous.get(i, '') for i in act_players) == [N1, N2]
+        and sorted(previous.get(i, '') for i in act_players) == [Label.N1, Label.N2]
     ):
         for i in act_players:
             labels[i] = previous[i]
@@ -57,9 +69,9 @@ def label_robots(world: WorldModel, keeper_id: int = 0,
         ordered = [players[0], players[1]]      # "Robot 1 is labeled as Robot N1"
     else:
         ordered = sorted(act_players, key=lambda i: dist(active[i].centre, world.ball.centre))
-    labels[ordered[0]] = N1
+    labels[ordered[0]] = Label.N1
     if len(ordered) > 1:
-        labels[ordered[1]] = N2
+        labels[ordered[1]] = Label.N2
     return labels
 
 
@@ -85,31 +97,30 @@ def opponent_at_ball(world: WorldModel) -> bool:
     return False
 
 
-def decide(
-    world: WorldModel, keeper_id: int = 0, previous: dict[int, str] | None = None
-) -> Decision:
+def decide(world: WorldModel, keeper_id: int = 0,
+           previous: dict[int, Label] | None = None) -> Decision:
     """Both parts of Figure 5.27; the ball must be active."""
     labels = label_robots(world, keeper_id, previous)
     region = world.ball.region
     by_label = {lab: i for i, lab in labels.items()}
-    roles: dict[int, str] = {}
+    roles: dict[int, Role] = {}
     goal = None
     if region in (R.GOAL_HOME, R.GOAL_OPPONENT):
-        goal = 'opponent' if region == R.GOAL_HOME else 'home'
-        return Decision(labels, dict.fromkeys(labels, Ro.FORMATION), region, goal)
-    if NK in by_label:
-        roles[by_label[NK]] = Ro.KEEPER
-    n1, n2 = by_label.get(N1), by_label.get(N2)
+        goal = Team.OPPONENT if region == R.GOAL_HOME else Team.HOME
+        return Decision(labels, dict.fromkeys(labels, Role.FORMATION), region, goal)
+    if Label.NK in by_label:
+        roles[by_label[Label.NK]] = Role.KEEPER
+    n1, n2 = by_label.get(Label.N1), by_label.get(Label.N2)
     if opponent_at_ball(world):
-        r1, r2 = Ro.TAKE_ENEMY, Ro.WAIT_BALL
+        r1, r2 = Role.TAKE_ENEMY, Role.WAIT_BALL
     elif region in (R.HOME_UP, R.HOME_DOWN, R.KEEP_AREA):
-        r1, r2 = Ro.DEFEND, Ro.WAIT_BALL
+        r1, r2 = Role.DEFEND, Role.WAIT_BALL
     elif region in (R.WALL_HOME, R.WALL_OPPONENT):
-        r1, r2 = Ro.TAKE_CORNER, Ro.WAIT_BALL
+        r1, r2 = Role.TAKE_CORNER, Role.WAIT_BALL
     else:  # 5 or 6
-        r1, r2 = Ro.FORWARD, Ro.WAIT_BALL
+        r1, r2 = Role.FORWARD, Role.WAIT_BALL
         if n2 is not None and Ro.ball_approaching(world.robots[n2], world):
-            r1, r2 = Ro.WAIT_BALL, Ro.WAIT_SHOOT
+            r1, r2 = Role.WAIT_BALL, Role.WAIT_SHOOT
     if n1 is not None:
         roles[n1] = r1
     if n2 is not None:

@@ -14,7 +14,7 @@ from soccer_msgs_py.geometry import FIELD, normalize_angle
 from soccer_msgs_py.types import STOP_COMMAND, Command
 
 from . import constants as C
-from .world_model import Point, RobotState, WorldModel, angle_to, dist
+from .world_model import Point, RobotModel, WorldModel, angle_to, dist
 
 
 def power_for_angle(c: float) -> int:
@@ -35,7 +35,7 @@ def wall_distance(p: Point) -> float:
     return min(FIELD.half_length - abs(p[0]), FIELD.half_width - abs(p[1]))
 
 
-def run_fast(robot: RobotState, world: WorldModel) -> bool:
+def run_fast(robot: RobotModel, world: WorldModel) -> bool:
     """Part one (Figure 4.11): fast only when no ball, wall, corner or robot is near."""
     c = robot.centre
     if world.ball.active and dist(c, world.ball.centre) < C.RUN_FAST_CLEAR_BALL:
@@ -70,7 +70,7 @@ def turn_on_spot(
     return Command(4 if d > 0 else 6, power_for_angle(d))
 
 
-def steer_point(robot: RobotState, path: Sequence[Point] | None, goal: Point) -> Point:
+def steer_point(robot: RobotModel, path: Sequence[Point] | None, goal: Point) -> Point:
     """Where to head: a point PATH_LOOKAHEAD along the planner's path, or the goal itself.
 
     The path is used only when it ends near the goal asked for (an old path is for an old goal).
@@ -83,7 +83,7 @@ def steer_point(robot: RobotState, path: Sequence[Point] | None, goal: Point) ->
     return path[-1] if len(path) > 1 else goal
 
 
-def go_to(robot: RobotState, world: WorldModel, path: Sequence[Point] | None, goal: Point,
+def go_to(robot: RobotModel, world: WorldModel, path: Sequence[Point] | None, goal: Point,
           arrive: float = C.ARRIVE_DISTANCE) -> Command:
     """Go to Destination's command for this image."""
     if dist(robot.centre, goal) < arrive:

@@ -17,58 +17,50 @@ from std_msgs.msg import Bool, UInt8MultiArray
 
 from soccer_msgs_py import convert, topics
 from soccer_msgs_py.assembly import BALL, HOME, OPPONENTS, WorldAssembler
-from soccer_msgs_py.geometry import NUM_HOME_ROBOTS
 from soccer_msgs_py.node_runner import StartupError, declare, run_node
 from soccer_msgs_py.qos import LATCHED, RELIABLE, SENSOR_SUB
 from soccer_msgs_py.types import STOP_COMMAND, WorldSnapshot
 from soccer_msgs_py.wire import cdr
 
 from . import constants as C
-from .strategy import Status, Strategy
+from .strategy import State, Status, Strategy
 
 
 class StrategyNode(Node):
     def __init__(self, **kwargs) -> None:
-        super().__init__('soccer_strategy', **kwargs)
-        self.keeper_id = int(
-            declare(self, 'keeper_id', 0, 'home robot that keeps goal (NK, thesis 5.3)')
-        )
+        super().__init__(topics.NodeName.STRATEGY.value, **kwargs)
+        self.keeper_id = int(declare(self, 'keeper_id', 0,
+                                     'home robot that keeps goal (NK, thesis 5.3)'))
         self.max_age = float(declare(self, 'max_age', C.MAX_AGE,
                                      'seconds: older snapshots and paths are not acted on'))
-        self.lead = float(
-            declare(
-                self,
-                'lead',
-                C.CONTROL_LEAD,
-                'seconds our robots poses are extrapolated (image-to-air latency)',
-            )
-        )
+        # Pose extrapolation (WorldTracker), not the RF bridge's send-early `lead`.
+        self.lead = float(declare(self, 'lead', C.CONTROL_LEAD,
+                                  "seconds our robots' poses are extrapolated ahead "
+                                  '(image-to-air latency)'))
         if not 0.0 <= self.lead <= 0.5:
             raise StartupError(f'lead must be 0..0.5 s, got {self.lead}')
-        if not 0 <= self.keeper_id < NUM_HOME_ROBOTS:
-            raise StartupError(f'keeper_id must be 0..{NUM_HOME_ROBOTS - 1}, got {self.keeper_id}')
+        if self.keeper_id not in topics.ROBOT_IDS:
+            raise StartupError(f'keeper_id must be one of {list(topics.ROBOT_IDS)}, '
+                               f'got {self.keeper_id}')
         if not self.max_age > 0:
             raise StartupError(f'max_age must be positive, got {self.max_age}')
         self.strategy = Strategy(keeper_id=self.keeper_id, max_age=self.max_age, lead=self.lead)
         self.assembler = WorldAssembler()
         self.paths: dict[int, tuple[float, list[tuple[float, float]]]] = {}
         self.snapshots = 0
-        n = NUM_HOME_ROBOTS
-        self.goal_pubs = [
-            self.create_publisher(PointStamped, topics.robot_goal(i), RELIABLE) for i in range(n)
-        ]
-        self.cmd_pubs = [
-            self.create_publisher(UInt8MultiArray, topics.robot_command(i), RELIABLE)
-            for i in range(n)
-        ]
+        ids = topics.ROBOT_IDS
+        self.goal_pubs = [self.create_publisher(PointStamped, topics.robot_goal(i), RELIABLE)
+                          for i in ids]
+        self.cmd_pubs = [self.create_publisher(UInt8MultiArray, topics.robot_command(i), RELIABLE)
+                         for i in ids]
         self.status_pub = self.create_publisher(DiagnosticArray, topics.STRATEGY_STATUS, RELIABLE)
-        self.create_subscription(PoseArray, topics.VISION_HOME, self._on_home, SENSOR_SUB, raw=True)
-        self.create_subscription(PoseArray, topics.VISION_OPPONENTS, self._on_opponents, SENSOR_SUB,
+        self.create_subscription(PoseArray, topics.VISION_HOME, self._on_home, SENSOR_SUB,
                                  raw=True)
-        self.create_subscription(
-            PointStamped, topics.VISION_BALL, self._on_ball, SENSOR_SUB, raw=True
-        )
-        for i in range(n):
+        self.create_subscription(PoseArray, topics.VISION_OPPONENTS, self._on_opponents,
+                                 SENSOR_SUB, raw=True)
+        self.create_subscription(PointStamped, topics.VISION_BALL, self._on_ball, SENSOR_SUB,
+                                 raw=True)
+        for i in ids:
             self.create_subscription(Path, topics.robot_path(i), lambda d, i=i: self._on_path(i, d),
                                      RELIABLE, raw=True)
         self.create_subscription(Bool, topics.STOP, self._on_stop, LATCHED)
@@ -122,7 +114,7 @@ def status_to_cdr(status: Status, stamp_ns: int) -> bytes:
     """/strategy/status, serialized: one entry for the team (state, ball region, score), one
     per robot; header frame_id empty."""
     region = '' if status.ball_region is None else str(status.ball_region)
-    out = [cdr.StatusFields(level=_OK if status.state == 'play' else _WARN, name='strategy',
+    out = [cdr.StatusFields(level=_OK if status.state == State.PLAY else _WARN, name='strategy',
                             message=status.state, hardware_id='strategy',
                             values=[('state', status.state), ('ball_region', region),
                                     ('score', f'{status.score[0]}:{status.score[1]}')])]

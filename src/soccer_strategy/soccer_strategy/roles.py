@@ -8,37 +8,43 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from enum import StrEnum
 
 from soccer_msgs_py.geometry import FIELD, normalize_angle
 
 from . import behaviours as B
 from . import constants as C
+from .behaviours import Behaviour, Face
 from .world_model import (
     ENEMY_GOAL,
     HOME_GOAL,
     Line,
     Point,
-    RobotState,
+    RobotModel,
     WorldModel,
     angle_to,
     dist,
     intersection,
 )
 
-FORWARD = 'Forward'
-DEFEND = 'Defend'
-KEEPER = 'Keeper'
-TAKE_CORNER = 'TakeCorner'
-FORMATION = 'Formation'
-TAKE_ENEMY = 'TakeEnemy'
-WAIT_BALL = 'WaitBall'
-WAIT_SHOOT = 'WaitShoot'
-WAIT = 'Wait'
 
-ROLE_LOCK: dict[str, float] = {
-    FORWARD: C.FORWARD_ROLE_TIME, WAIT: C.WAIT_ROLE_TIME, DEFEND: C.ROLE_TIME,
-    KEEPER: C.ROLE_TIME, TAKE_CORNER: C.ROLE_TIME, FORMATION: C.ROLE_TIME,
-    TAKE_ENEMY: C.ROLE_TIME, WAIT_BALL: C.ROLE_TIME, WAIT_SHOOT: C.ROLE_TIME,
+class Role(StrEnum):
+    """The nine roles of 5.2.2; the values go out on /strategy/status."""
+    FORWARD = 'Forward'
+    DEFEND = 'Defend'
+    KEEPER = 'Keeper'
+    TAKE_CORNER = 'TakeCorner'
+    FORMATION = 'Formation'
+    TAKE_ENEMY = 'TakeEnemy'
+    WAIT_BALL = 'WaitBall'
+    WAIT_SHOOT = 'WaitShoot'
+    WAIT = 'Wait'
+
+
+ROLE_LOCK: dict[Role, float] = {
+    Role.FORWARD: C.FORWARD_ROLE_TIME, Role.WAIT: C.WAIT_ROLE_TIME, Role.DEFEND: C.ROLE_TIME,
+    Role.KEEPER: C.ROLE_TIME, Role.TAKE_CORNER: C.ROLE_TIME, Role.FORMATION: C.ROLE_TIME,
+    Role.TAKE_ENEMY: C.ROLE_TIME, Role.WAIT_BALL: C.ROLE_TIME, Role.WAIT_SHOOT: C.ROLE_TIME,
 }
 
 Memory = dict
@@ -55,7 +61,7 @@ def clamp_inside(p: Point, margin: float = C.CORNER_WALL_MARGIN) -> Point:
     return (min(max(p[0], -hl), hl), min(max(p[1], -hw), hw))
 
 
-def faces(robot: RobotState, p: Point, tol: float) -> bool:
+def faces(robot: RobotModel, p: Point, tol: float) -> bool:
     return abs(robot.relative(p)) < tol
 
 
@@ -76,7 +82,7 @@ def behind_ball(ball: Point, toward: Point, d: float = C.BEHIND_BALL) -> Point:
     return clamp_inside((ball[0] - d * u[0], ball[1] - d * u[1]))
 
 
-def approach_point(robot: RobotState, ball: Point, behind: Point, toward: Point) -> Point:
+def approach_point(robot: RobotModel, ball: Point, behind: Point, toward: Point) -> Point:
     """Where to go first so as not to push the ball the wrong way on the way behind it:
     a point beside the ball when the robot is on the ball's far side (ours)."""
     u = _unit((toward[0] - ball[0], toward[1] - ball[1]))
@@ -100,7 +106,7 @@ def approach_point(robot: RobotState, ball: Point, behind: Point, toward: Point)
     return q
 
 
-def lead_ball(robot: RobotState, world: WorldModel) -> Point:
+def lead_ball(robot: RobotModel, world: WorldModel) -> Point:
     """Where a moving ball will be when the robot gets there (ours: going for where the ball
     is now, a robot runs after a ball the chasers push, never in front of it). The time is
     the robot's distance at full speed, at most BALL_LEAD_MAX; kept inside the field."""
@@ -114,7 +120,7 @@ def lead_ball(robot: RobotState, world: WorldModel) -> Point:
     )
 
 
-def is_behind(robot: RobotState, ball: Point, toward: Point) -> bool:
+def is_behind(robot: RobotModel, ball: Point, toward: Point) -> bool:
     """The robot is in the cone behind the ball (toward `toward`), near enough to act."""
     u = _unit((toward[0] - ball[0], toward[1] - ball[1]))
     to_ball = (ball[0] - robot.centre[0], ball[1] - robot.centre[1])
@@ -125,9 +131,8 @@ def is_behind(robot: RobotState, ball: Point, toward: Point) -> bool:
     return cosang > math.cos(math.radians(30))
 
 
-def hit_running_ball(
-    robot: RobotState, world: WorldModel
-) -> tuple[bool, Point | None, float, float]:
+def hit_running_ball(robot: RobotModel,
+                     world: WorldModel) -> tuple[bool, Point | None, float, float]:
     """Hit Running Ball (5.2.2.9): the crossing of the ball's line and the robot's line, and
     whether ball and robot (shooting now) get there within HIT_TOLERANCE of each other.
     Returns (confirmed, crossing, ball time, robot time)."""
@@ -148,7 +153,7 @@ def hit_running_ball(
     return abs(tb - tr) <= C.HIT_TOLERANCE and tb <= C.HIT_HORIZON, p, tb, tr
 
 
-def ball_approaching(robot: RobotState, world: WorldModel) -> bool:
+def ball_approaching(robot: RobotModel, world: WorldModel) -> bool:
     """Director's test for Wait Shoot (5.3): the ball, coming back (from their keeper), will
     cross the robot's front line near the robot within HIT_HORIZON."""
     ball = world.ball
@@ -158,7 +163,7 @@ def ball_approaching(robot: RobotState, world: WorldModel) -> bool:
     return p is not None and tb <= C.HIT_HORIZON and dist(p, robot.centre) < 0.35
 
 
-def wait_ball_target(robot: RobotState, ball: Point) -> Point:
+def wait_ball_target(robot: RobotModel, ball: Point) -> Point:
     """Robot Wait Ball (5.2.2.8): h1 ahead of the ball in our half, h2 behind it in theirs,
     at the robot's own y; kept off the walls, the keep area and the ball. Ours: with the ball
     deep in our half (x < WAIT_COVER_X), on the line from the ball to our goal's centre."""
@@ -210,7 +215,7 @@ def keeper_place(world: WorldModel) -> Point:
 
 
 # --- the roles -------------------------------------------------------------------------------
-def role_forward(robot: RobotState, world: WorldModel, mem: Memory) -> B.Request:
+def role_forward(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request:
     """5.2.2.2, Figure 5.12: behind the ball toward the emptiest part of the goal, face, shoot."""
     ball = world.ball.centre
     aim = take_score_aim(world)
@@ -223,17 +228,18 @@ def role_forward(robot: RobotState, world: WorldModel, mem: Memory) -> B.Request
         and abs(normalize_angle(angle_to(robot.centre, ball) - angle_to(robot.centre, aim)))
         < C.PANIC_ALIGN
     ):
-        return B.Request(B.SHOOT)
+        return B.Request(Behaviour.SHOOT)
     behind = behind_ball(ball, aim)
     if is_behind(robot, ball, aim) or dist(robot.centre, behind) < C.BEHIND_TOLERANCE:
         if d < C.SHOOT_RANGE and faces(robot, ball, C.SHOOT_ALIGN):
-            return B.Request(B.SHOOT)
-        return B.Request(B.DO_ANGLE, face=B.FACE_BALL)
+            return B.Request(Behaviour.SHOOT)
+        return B.Request(Behaviour.DO_ANGLE, face=Face.BALL)
     lead = lead_ball(robot, world)
-    return B.Request(B.GO_TO, target=approach_point(robot, lead, behind_ball(lead, aim), aim))
+    target = approach_point(robot, lead, behind_ball(lead, aim), aim)
+    return B.Request(Behaviour.GO_TO, target=target)
 
 
-def role_defend(robot: RobotState, world: WorldModel, mem: Memory) -> B.Request:
+def role_defend(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request:
     """5.2.2.3, Figure 5.13: behind the ball, face it, then drag it toward the enemy goal."""
     ball = world.ball.centre
     aim = take_score_aim(world)
@@ -242,13 +248,14 @@ def role_defend(robot: RobotState, world: WorldModel, mem: Memory) -> B.Request:
         if faces(robot, ball, C.SHOOT_ALIGN * 1.5):
             u = _unit((aim[0] - ball[0], aim[1] - ball[1]))
             drag = clamp_inside((ball[0] + C.DRAG_AHEAD * u[0], ball[1] + C.DRAG_AHEAD * u[1]))
-            return B.Request(B.GO_TO, target=drag, direct=True)
-        return B.Request(B.DO_ANGLE, face=B.FACE_BALL)
+            return B.Request(Behaviour.GO_TO, target=drag, direct=True)
+        return B.Request(Behaviour.DO_ANGLE, face=Face.BALL)
     lead = lead_ball(robot, world)
-    return B.Request(B.GO_TO, target=approach_point(robot, lead, behind_ball(lead, aim), aim))
+    target = approach_point(robot, lead, behind_ball(lead, aim), aim)
+    return B.Request(Behaviour.GO_TO, target=target)
 
 
-def keeper_clearance(robot: RobotState, world: WorldModel, kx: float) -> B.Request | None:
+def keeper_clearance(robot: RobotModel, world: WorldModel, kx: float) -> B.Request | None:
     """Ours (5.2.2.4 gives the keeper no answer to it): a ball lying behind the keeper's line in
     the goal mouth cannot be reached from the field (the point behind it is in the goal) and
     is pushed in by the opponents. The keeper, on the inner side of it, goes into the goal
@@ -266,16 +273,17 @@ def keeper_clearance(robot: RobotState, world: WorldModel, kx: float) -> B.Reque
     by_c = min(max(by, -lim), lim)
     if x < bx - 0.03 and abs(y - by_c) < C.KEEPER_CLEAR_LATERAL:
         # Behind the ball: out through it.
-        return B.Request(B.GO_TO, target=(bx + C.DRAG_AHEAD, by_c), direct=True)
+        return B.Request(Behaviour.GO_TO, target=(bx + C.DRAG_AHEAD, by_c), direct=True)
     if x < bx - 0.03:
-        return B.Request(B.GO_TO, target=(deep, by_c), direct=True, arrive=C.ARRIVE_DISTANCE / 2)
+        return B.Request(Behaviour.GO_TO, target=(deep, by_c), direct=True,
+                         arrive=C.ARRIVE_DISTANCE / 2)
     # Into the goal beside the ball, on the side toward the goal's centre.
     side = -1.0 if by >= 0 else 1.0
     beside = (deep, min(max(by + side * C.KEEPER_CLEAR_PASS, -lim), lim))
-    return B.Request(B.GO_TO, target=beside, direct=True, arrive=C.ARRIVE_DISTANCE / 2)
+    return B.Request(Behaviour.GO_TO, target=beside, direct=True, arrive=C.ARRIVE_DISTANCE / 2)
 
 
-def role_keeper(robot: RobotState, world: WorldModel, mem: Memory) -> B.Request:
+def role_keeper(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request:
     """5.2.2.4, Figures 5.14, 5.15: back to the keep area, parallel to the goal line, then to
     the Keeper Place point: Stop when there, Keeper Path when not."""
     target = keeper_place(world)
@@ -287,7 +295,7 @@ def role_keeper(robot: RobotState, world: WorldModel, mem: Memory) -> B.Request:
     in_area = abs(x - kx) < 0.05 and abs(y) < FIELD.goal_width / 2.0 + 0.06
     if not in_area:
         return B.Request(
-            B.GO_TO, target=(kx, min(max(y, -FIELD.goal_width / 2), FIELD.goal_width / 2))
+            Behaviour.GO_TO, target=(kx, min(max(y, -FIELD.goal_width / 2), FIELD.goal_width / 2))
         )
     up = (
         math.pi / 2
@@ -295,17 +303,18 @@ def role_keeper(robot: RobotState, world: WorldModel, mem: Memory) -> B.Request:
         else -math.pi / 2
     )
     if abs(normalize_angle(robot.heading - up)) > C.KEEPER_PARALLEL:
-        return B.Request(B.DO_ANGLE, face=up, tolerance=C.KEEPER_PARALLEL / 2)
+        return B.Request(Behaviour.DO_ANGLE, face=up, tolerance=C.KEEPER_PARALLEL / 2)
     if abs(target[1] - y) < C.KEEPER_DEADBAND:
-        return B.Request(B.STOP_B)
-    return B.Request(B.KEEPER_PATH, target=target)
+        return B.Request(Behaviour.STOP)
+    return B.Request(Behaviour.KEEPER_PATH, target=target)
 
 
-def _stuck_sequence(robot: RobotState, world: WorldModel, mem: Memory, final: str) -> B.Request:
+def _stuck_sequence(robot: RobotModel, world: WorldModel, mem: Memory,
+                    final: Behaviour) -> B.Request:
     """Ball stuck for 2 s (5.2.2.5, 5.2.2.7): Do Angle to face the ball, then `final`."""
     ball = world.ball.centre
     if not mem.get('faced') and not faces(robot, ball, C.DO_ANGLE_TOLERANCE * 1.5):
-        return B.Request(B.DO_ANGLE, face=B.FACE_BALL)
+        return B.Request(Behaviour.DO_ANGLE, face=Face.BALL)
     mem['faced'] = True
     side = B.LEFT if robot.relative(ball) >= 0 else B.RIGHT
     return B.Request(final, side=side)
@@ -333,7 +342,7 @@ def corner_push(world: WorldModel) -> Point:
     return (1.0, 0.0)
 
 
-def role_take_corner(robot: RobotState, world: WorldModel, mem: Memory) -> B.Request:
+def role_take_corner(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request:
     """5.2.2.5, Figures 5.16, 5.17: to the Ball in Corner point behind the ball, face it and
     drive it along the wall (Go to Destination through the ball); Turn when close to the ball
     but not placed; ball stuck for 2 s: Do Angle to face it, then Forward Turn."""
@@ -341,7 +350,7 @@ def role_take_corner(robot: RobotState, world: WorldModel, mem: Memory) -> B.Req
     d = dist(robot.centre, ball)
     if world.ball.stuck and (mem.get('turned') or d < C.TURN_REACH):
         mem['turned'] = True
-        return _stuck_sequence(robot, world, mem, B.FORWARD_TURN)
+        return _stuck_sequence(robot, world, mem, Behaviour.FORWARD_TURN)
     mem.pop('faced', None)
     push = corner_push(world)
     toward = (ball[0] + push[0], ball[1] + push[1])
@@ -356,8 +365,8 @@ def role_take_corner(robot: RobotState, world: WorldModel, mem: Memory) -> B.Req
                 (ball[0] + C.DRAG_AHEAD * push[0], ball[1] + C.DRAG_AHEAD * push[1]),
                 C.CORNER_WALL_MARGIN,
             )
-            return B.Request(B.GO_TO, target=through, direct=True)
-        return B.Request(B.DO_ANGLE, face=B.FACE_BALL)
+            return B.Request(Behaviour.GO_TO, target=through, direct=True)
+        return B.Request(Behaviour.DO_ANGLE, face=Face.BALL)
     if d < C.TURN_REACH * 0.8:
         # Touching it from the wrong side: spin so the robot's side sweeps it along `push`.
         mem['turned'] = True
@@ -366,17 +375,17 @@ def role_take_corner(robot: RobotState, world: WorldModel, mem: Memory) -> B.Req
         side = (
             B.LEFT if tangential_left[0] * push[0] + tangential_left[1] * push[1] >= 0 else B.RIGHT
         )
-        return B.Request(B.TURN, side=side)
-    return B.Request(B.GO_TO, target=approach_point(robot, ball, behind, toward))
+        return B.Request(Behaviour.TURN, side=side)
+    return B.Request(Behaviour.GO_TO, target=approach_point(robot, ball, behind, toward))
 
 
-def role_take_enemy(robot: RobotState, world: WorldModel, mem: Memory) -> B.Request:
+def role_take_enemy(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request:
     """5.2.2.7, Figures 5.19, 5.20: to the Take Ball point (behind the ball as seen from the
     opponent, clear of it), Opponent Turn; stuck: Do Angle then Forward Opponent Turn."""
     ball = world.ball.centre
     opp, _ = world.nearest_opponent_to_ball()
     if world.ball.stuck and (mem.get('turned') or dist(robot.centre, ball) < C.TURN_REACH):
-        return _stuck_sequence(robot, world, mem, B.FORWARD_OPPONENT_TURN)
+        return _stuck_sequence(robot, world, mem, Behaviour.FORWARD_OPPONENT_TURN)
     mem.pop('faced', None)
     if opp is None:
         opp = ENEMY_GOAL
@@ -386,11 +395,11 @@ def role_take_enemy(robot: RobotState, world: WorldModel, mem: Memory) -> B.Requ
     )
     if dist(robot.centre, ball) < C.TURN_REACH or dist(robot.centre, target) < C.BEHIND_TOLERANCE:
         mem['turned'] = True
-        return B.Request(B.OPPONENT_TURN)
-    return B.Request(B.GO_TO, target=target)
+        return B.Request(Behaviour.OPPONENT_TURN)
+    return B.Request(Behaviour.GO_TO, target=target)
 
 
-def role_wait_ball(robot: RobotState, world: WorldModel, mem: Memory) -> B.Request:
+def role_wait_ball(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request:
     """5.2.2.8, Figures 5.21, 5.22: to the waiting point, face the enemy goal, stop. The point
     is kept while the ball stays in its safe area."""
     ball = world.ball.centre
@@ -399,16 +408,16 @@ def role_wait_ball(robot: RobotState, world: WorldModel, mem: Memory) -> B.Reque
         t = wait_ball_target(robot, ball)
         mem['target'], mem['ball_at'] = t, ball
     if dist(robot.centre, t) > C.ARRIVE_DISTANCE * 1.5:
-        return B.Request(B.GO_TO, target=t)
+        return B.Request(Behaviour.GO_TO, target=t)
     if not faces(robot, ENEMY_GOAL, C.DO_ANGLE_TOLERANCE * 1.5):
-        return B.Request(B.DO_ANGLE, face=B.FACE_GOAL)
-    return B.Request(B.STOP_B)
+        return B.Request(Behaviour.DO_ANGLE, face=Face.GOAL)
+    return B.Request(Behaviour.STOP)
 
 
-def role_wait_shoot(robot: RobotState, world: WorldModel, mem: Memory) -> B.Request:
+def role_wait_shoot(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request:
     """5.2.2.9, Figure 5.24: wait (Stop) until Hit Running Ball confirms, then shoot."""
     ok, _, _, _ = hit_running_ball(robot, world)
-    return B.Request(B.SHOOT) if ok else B.Request(B.STOP_B)
+    return B.Request(Behaviour.SHOOT) if ok else B.Request(Behaviour.STOP)
 
 
 def formation_point(robot_id: int, keeper_id: int, world: WorldModel) -> Point:
@@ -421,35 +430,35 @@ def formation_point(robot_id: int, keeper_id: int, world: WorldModel) -> Point:
     return (C.FORMATION_MID_X, C.FORMATION_MID_Y if robot_id == upper else -C.FORMATION_MID_Y)
 
 
-def make_formation(keeper_id: int) -> Callable[[RobotState, WorldModel, Memory], B.Request]:
-    def role_formation(robot: RobotState, world: WorldModel, mem: Memory) -> B.Request:
+def make_formation(keeper_id: int) -> Callable[[RobotModel, WorldModel, Memory], B.Request]:
+    def role_formation(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request:
         """5.2.2.6, Figure 5.18: to the formation point, face the enemy goal, stop."""
         t = formation_point(robot.id, keeper_id, world)
         if dist(robot.centre, t) > C.ARRIVE_DISTANCE * 1.5:
-            return B.Request(B.GO_TO, target=t)
+            return B.Request(Behaviour.GO_TO, target=t)
         if not faces(robot, ENEMY_GOAL, C.DO_ANGLE_TOLERANCE * 1.5):
-            return B.Request(B.DO_ANGLE, face=B.FACE_GOAL)
-        return B.Request(B.STOP_B)
+            return B.Request(Behaviour.DO_ANGLE, face=Face.GOAL)
+        return B.Request(Behaviour.STOP)
     return role_formation
 
 
-def role_wait(robot: RobotState, world: WorldModel, mem: Memory) -> B.Request:
+def role_wait(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request:
     """5.2.2.10: stop (for the role's 200 ms; the director then gives Formation)."""
-    return B.Request(B.STOP_B)
+    return B.Request(Behaviour.STOP)
 
 
 # --- the role manager ------------------------------------------------------------------------
 @dataclass
 class RoleManager:
     """One robot's role manager: a role is held for its time (ROLE_LOCK) before another."""
-    role: str | None = None
+    role: Role | None = None
     start: float = 0.0
     memory: Memory = field(default_factory=dict)
 
     def locked(self, now: float) -> bool:
         return self.role is not None and now - self.start < ROLE_LOCK[self.role] - 1e-9
 
-    def assign(self, role: str, now: float, force: bool = False) -> str:
+    def assign(self, role: Role, now: float, force: bool = False) -> Role:
         if self.role == role:
             return role
         if self.locked(now) and not force:

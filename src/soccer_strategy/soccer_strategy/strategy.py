@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from enum import StrEnum
 
 from soccer_msgs_py.geometry import FIELD, NUM_HOME_ROBOTS
 from soccer_msgs_py.types import STOP_COMMAND, Command, WorldSnapshot
@@ -20,17 +21,26 @@ from . import behaviours as B
 from . import constants as C
 from . import regions as R
 from . import roles as Ro
-from .director import decide
+from .behaviours import Behaviour
+from .director import Label, Team, decide
+from .roles import Role
 from .world_model import Point, WorldModel, WorldTracker, dist
 
-PLAY, STOPPED, STALE, BALL_LOST = 'play', 'stopped', 'stale', 'ball_lost'
+
+class State(StrEnum):
+    """The team's state on /strategy/status: playing, or why every robot is stopped."""
+    PLAY = 'play'
+    STOPPED = 'stopped'
+    STALE = 'stale'
+    BALL_LOST = 'ball_lost'
+
 
 
 @dataclass
 class RobotStatus:
-    label: str = ''
-    role: str = ''
-    behaviour: str = ''
+    label: Label | str = ''         # '' while not seen (and for a player with no label)
+    role: Role | str = ''
+    behaviour: Behaviour | str = ''
     region: int | None = None
     active: bool = False
     stalls: int = 0
@@ -38,7 +48,7 @@ class RobotStatus:
 
 @dataclass
 class Status:
-    state: str = PLAY
+    state: State = State.PLAY
     ball_region: int | None = None
     score: tuple[int, int] = (0, 0)
     robots: dict[int, RobotStatus] = field(default_factory=dict)
@@ -52,6 +62,9 @@ class StrategyOutput:
 
 
 class Strategy:
+    """The three levels for one team. `lead` (seconds, None: CONTROL_LEAD) is how far our
+    robots' poses are extrapolated before their commands are chosen (see WorldTracker)."""
+
     def __init__(self, keeper_id: int = 0, max_age: float = C.MAX_AGE,
                  robots: int = NUM_HOME_ROBOTS, lead: float | None = None) -> None:
         self.keeper_id = keeper_id
@@ -62,15 +75,15 @@ class Strategy:
         self.behaviours = [B.BehaviourManager() for _ in range(robots)]
         self.roles = [Ro.RoleManager() for _ in range(robots)]
         self.score = [0, 0]            # match score subroutine (5.3): [home, opponent]
-        self.goal_times: list[tuple[str, float]] = []
+        self.goal_times: list[tuple[Team, float]] = []
         self._in_goal = False
         self._last_ball: Point | None = None
-        self._labels: dict[int, str] = {}
+        self._labels: dict[int, Label] = {}
         self._role_fns = {
-            Ro.FORWARD: Ro.role_forward, Ro.DEFEND: Ro.role_defend, Ro.KEEPER: Ro.role_keeper,
-            Ro.TAKE_CORNER: Ro.role_take_corner, Ro.FORMATION: Ro.make_formation(keeper_id),
-            Ro.TAKE_ENEMY: Ro.role_take_enemy, Ro.WAIT_BALL: Ro.role_wait_ball,
-            Ro.WAIT_SHOOT: Ro.role_wait_shoot, Ro.WAIT: Ro.role_wait,
+            Role.FORWARD: Ro.role_forward, Role.DEFEND: Ro.role_defend, Role.KEEPER: Ro.role_keeper,
+            Role.TAKE_CORNER: Ro.role_take_corner, Role.FORMATION: Ro.make_formation(keeper_id),
+            Role.TAKE_ENEMY: Ro.role_take_enemy, Role.WAIT_BALL: Ro.role_wait_ball,
+            Role.WAIT_SHOOT: Ro.role_wait_shoot, Role.WAIT: Ro.role_wait,
         }
 
     def on_stop(self, flag: bool) -> None:
@@ -82,12 +95,12 @@ class Strategy:
         status = Status(score=(self.score[0], self.score[1]))
         active = [i for i, r in enumerate(world.home[:self.n]) if r.active]
         if self.stopped or now - world.stamp > self.max_age:
-            status.state = STOPPED if self.stopped else STALE
+            status.state = State.STOPPED if self.stopped else State.STALE
             return self._all_stop(active, status)
         model = self.tracker.update(world)
         status.ball_region = model.ball.region
         if not model.ball.active:
-            status.state = BALL_LOST
+            status.state = State.BALL_LOST
             self._last_ball = None
             return self._all_stop(active, status)
         self._watch_goals(model, now)
@@ -104,9 +117,9 @@ class Strategy:
                 continue
             rs.active, rs.region = True, robot.region
             rs.label = decision.labels.get(i, '')
-            wanted = decision.roles.get(i, Ro.WAIT)
-            role = self.roles[i].assign(wanted, now, force=wanted == Ro.FORMATION and
-                                        self.roles[i].role != Ro.WAIT)
+            wanted = decision.roles.get(i, Role.WAIT)
+            role = self.roles[i].assign(wanted, now, force=wanted == Role.FORMATION and
+                                        self.roles[i].role != Role.WAIT)
             if self.behaviours[i].stalled:
                 self.roles[i].release()  # no progress: let the director choose afresh
             req = self._role_fns[role](robot, model, self.roles[i].memory)
@@ -115,7 +128,7 @@ class Strategy:
             commands[i] = bm.command(robot, model, paths.get(i), now)
             run = bm.current or run
             rs.role, rs.behaviour, rs.stalls = role, run.kind, bm.stalls
-            if run.kind == B.GO_TO and run.request.target is not None:
+            if run.kind == Behaviour.GO_TO and run.request.target is not None:
                 goals[i] = run.request.target
         status.score = (self.score[0], self.score[1])
         return StrategyOutput(commands, goals, status)
@@ -123,7 +136,7 @@ class Strategy:
     # -------------------------------------------------------------------------------------
     def _all_stop(self, active: list[int], status: Status) -> StrategyOutput:
         for i in range(self.n):
-            status.robots[i] = RobotStatus(behaviour=B.STOP_B if i in active else '',
+            status.robots[i] = RobotStatus(behaviour=Behaviour.STOP if i in active else '',
                                            active=i in active)
             self.behaviours[i].current = None
         return StrategyOutput(
@@ -138,7 +151,7 @@ class Strategy:
         team = None
         in_goal = model.ball.region in (R.GOAL_HOME, R.GOAL_OPPONENT)
         if in_goal and not self._in_goal:
-            team = 'home' if ball[0] > 0 else 'opponent'
+            team = Team.HOME if ball[0] > 0 else Team.OPPONENT
         elif not in_goal and self._last_ball is not None and not self._in_goal:
             lb = self._last_ball
             if (
@@ -147,13 +160,13 @@ class Strategy:
                 and abs(lb[0]) > FIELD.half_length - 0.10
                 and abs(lb[1]) < FIELD.goal_width / 2 + 0.03
             ):
-                team = 'home' if lb[0] > 0 else 'opponent'
+                team = Team.HOME if lb[0] > 0 else Team.OPPONENT
         self._in_goal = in_goal
         self._last_ball = ball
         if team is None:
             return
-        self.score[0 if team == 'home' else 1] += 1
+        self.score[0 if team == Team.HOME else 1] += 1
         self.goal_times.append((team, now))
         for rm, bm in zip(self.roles, self.behaviours):
-            rm.assign(Ro.WAIT, now, force=True)
+            rm.assign(Role.WAIT, now, force=True)
             bm.current = None  # "all robots are stopped": running behaviours end too

@@ -73,7 +73,7 @@ def angle_to(p: Point, q: Point) -> float:
 
 # --- structures ----------------------------------------------------------------------------
 @dataclass(frozen=True)
-class RobotState:
+class RobotModel:
     """Figure 5.28 for one home robot."""
     id: int
     active: bool
@@ -109,7 +109,7 @@ class BallState:
 @dataclass(frozen=True)
 class WorldModel:
     stamp: float
-    robots: tuple[RobotState, ...]
+    robots: tuple[RobotModel, ...]
     opponents: tuple[Point, ...]
     ball: BallState
 
@@ -186,12 +186,11 @@ class BallTracker:
                          angle, line, predicted, stuck)
 
 
-def robot_state(
-    i: int, x: float, y: float, theta: float, active: bool, ball: BallState
-) -> RobotState:
+def robot_model(i: int, x: float, y: float, theta: float, active: bool,
+                ball: BallState) -> RobotModel:
     if not active:
         nan = (math.nan, math.nan)
-        return RobotState(i, False, nan, 0.0, None, None, 0.0, 0.0, 0.0)
+        return RobotModel(i, False, nan, 0.0, None, None, 0.0, 0.0, 0.0)
     c = (x, y)
     if ball.active:
         ba = normalize_angle(theta - angle_to(c, ball.centre))
@@ -199,7 +198,7 @@ def robot_state(
     else:
         ba = nba = 0.0
     ga = normalize_angle(theta - angle_to(c, ENEMY_GOAL))
-    return RobotState(i, True, c, theta, GRID.cell_of(x, y), region_of(x, y), ba, nba, ga)
+    return RobotModel(i, True, c, theta, GRID.cell_of(x, y), region_of(x, y), ba, nba, ga)
 
 
 class WorldTracker:
@@ -215,9 +214,9 @@ class WorldTracker:
         self.lead = lead
         self._last: dict[int, tuple[float, float, float, float]] = {}
 
-    def _lead_pose(
-        self, i: int, t: float, x: float, y: float, th: float
-    ) -> tuple[float, float, float]:
+    def _lead_pose(self, i: int, t: float, x: float, y: float,
+                   th: float) -> tuple[float, float, float]:
+        """The pose extrapolated `lead` seconds ahead from this image and the previous one."""
         prev = self._last.get(i)
         self._last[i] = (t, x, y, th)
         if self.lead <= 0 or prev is None:
@@ -240,7 +239,7 @@ class WorldTracker:
             else:
                 self._last.pop(i, None)
                 x, y, th = r.x, r.y, r.theta
-            robots.append(robot_state(i, x, y, th, r.active, ball))
+            robots.append(robot_model(i, x, y, th, r.active, ball))
         robots = tuple(robots)
         opps = tuple((float(x), float(y)) for x, y in world.opponents
                      if math.isfinite(x) and math.isfinite(y))

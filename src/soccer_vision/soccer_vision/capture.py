@@ -71,7 +71,7 @@ def to_rgb(frame: np.ndarray, width: int, height: int) -> np.ndarray:
 
 class CaptureNode(Node):
     def __init__(self, **kwargs) -> None:
-        super().__init__('soccer_camera_capture', **kwargs)
+        super().__init__(topics.NodeName.CAMERA_CAPTURE.value, **kwargs)
         from rcl_interfaces.msg import ParameterDescriptor
         # An index (0) or a URL/file: either type is accepted.
         device = str(self.declare_parameter('device', '0', ParameterDescriptor(
@@ -96,6 +96,7 @@ class CaptureNode(Node):
         # A video file or image sequence (frame_%03d.png) is read as fast as it decodes:
         # pace it to fps like a camera. A camera index is paced by the camera itself.
         self.pace_s = 0.0 if device.strip().isdigit() else 1.0 / fps
+        self.retry_s = 1.0 / fps  # after a failed read, try again one frame later
         self.loop = bool(declare(self, 'loop', True, 'play a video file again at its end'))
         self.pub_image = self.create_publisher(Image, topics.CAMERA_IMAGE, SENSOR_PUB)
         self.pub_info = self.create_publisher(CameraInfo, topics.CAMERA_INFO, SENSOR_PUB)
@@ -119,7 +120,7 @@ class CaptureNode(Node):
                 self.failures += 1
                 if self.failures in (1, 25) or self.failures % 250 == 0:
                     self.get_logger().warning(f'camera read failed ({self.failures} times)')
-                self._stop.wait(0.04)
+                self._stop.wait(self.retry_s)
                 continue
             stamp = self.get_clock().now().to_msg()
             rgb = to_rgb(frame, self.width, self.height)

@@ -22,7 +22,7 @@ from sensor_msgs.msg import CameraInfo, Image
 
 from soccer_msgs_py import convert, qos, topics
 from soccer_msgs_py.camera import CameraModel
-from soccer_msgs_py.geometry import BALL, NUM_HOME_ROBOTS
+from soccer_msgs_py.geometry import BALL
 from soccer_msgs_py.node_runner import StartupError, declare, run_node
 from soccer_msgs_py.types import Ball, RobotPose
 from soccer_msgs_py.wire import cdr
@@ -34,7 +34,7 @@ from .pipeline import VisionPipeline, VisionResult
 
 class VisionNode(Node):
     def __init__(self, **kwargs) -> None:
-        super().__init__('soccer_vision', **kwargs)
+        super().__init__(topics.NodeName.VISION.value, **kwargs)
         values = {k: declare(self, k, v) for k, v in config_to_params(VisionConfig()).items()}
         try:
             self.config = params_to_config(values)
@@ -120,7 +120,8 @@ class VisionNode(Node):
         except ValueError as e:
             self.get_logger().warning(str(e), throttle_duration_sec=5.0)
             # still one answer per image: nothing seen
-            self.pub_home.publish(convert.home_to_cdr([RobotPose.lost()] * NUM_HOME_ROBOTS, ns))
+            lost = [RobotPose.lost() for _ in topics.ROBOT_IDS]
+            self.pub_home.publish(convert.home_to_cdr(lost, ns))
             self.pub_opp.publish(convert.opponents_to_cdr([], ns))
             self.pub_ball.publish(convert.ball_to_cdr(Ball(), ns))
             self._publish_status(ns, None, [str(e)])

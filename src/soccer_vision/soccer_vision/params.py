@@ -3,6 +3,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from soccer_msgs_py.topics import NodeName
+
 from .config import COLOR_NAMES, VisionConfig
 
 # Scalar parameters of VisionConfig exposed as ROS parameters (name -> field).
@@ -64,7 +66,7 @@ def params_to_config(p: dict[str, Any]) -> VisionConfig:
     return VisionConfig(references=refs, radii=radii, patch_rgb=paint, **kw)
 
 
-def write_params_file(path: str, cfg: VisionConfig, node_name: str = 'soccer_vision',
+def write_params_file(path: str, cfg: VisionConfig, node_name: str = NodeName.VISION.value,
                       comment: str = '') -> None:
     """A ROS 2 parameter file (`--params-file`) for the vision node."""
     lines = [f'# {line}' for line in comment.splitlines()] if comment else []
