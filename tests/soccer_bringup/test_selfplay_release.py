@@ -1,0 +1,57 @@
+"""Hosting another checkout as the yellow team in self-play: the commanded yellow robots and
+the mirrored snapshot (the worker itself needs a second checkout and is not run here)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from soccer_bringup.release import CommandedTeam, ReleaseWorker, mirrored
+from soccer_msgs_py import rf_protocol as rf
+from soccer_msgs_py.types import Ball, RobotPose, WorldSnapshot
+from soccer_sim.policies import PolicyContext, RobotView, TeamView
+
+
+def ctx() -> PolicyContext:
+    return PolicyContext(top_speed=0.6, max_speed=0.36, track=0.08, robot_radius=0.05,
+                         ball_radius=0.0215, rng=np.random.default_rng(0))
+
+
+def view(t: float) -> TeamView:
+    own = tuple(RobotView(0.5, 0.1 * i, math.pi) for i in range(3))
+    return TeamView(time=t, own=own, others=(), ball=(0.0, 0.0), ball_velocity=(0.0, 0.0))
+
+
+def test_commanded_yellow_robots_obey_frames_as_ours_do_and_time_out():
+    team = CommandedTeam(ctx())
+    assert team.wheels(view(0.0)) == [(0.0, 0.0)] * 3
+    team.receive_frame(1, 8, 10, now_ns=1_000_000_000)
+    team.receive_frame(2, 4, 5, now_ns=1_000_000_000)
+    w = team.wheels(view(1.05))
+    assert w[0] == (0.0, 0.0)
+    assert w[1] == (0.6, 0.6)                       # power 10 is our top speed
+    assert w[2] == (-0.3, 0.3)                      # turn left at power 5
+    assert team.wheels(view(1.0 + rf.TIMEOUT_S + 0.001))[1] == (0.0, 0.0)   # 100 ms, then stop
+    with pytest.raises(ValueError):
+        team.receive_frame(0, 12, 3, now_ns=0)
+
+
+def test_the_mirrored_snapshot_puts_yellow_attacking_plus_x():
+    snap = WorldSnapshot(stamp=2.0, home=(RobotPose(-0.7, 0.1, 0.0), RobotPose(),
+                                          RobotPose(0.2, -0.3, 1.0)),
+                         opponents=((0.78, 0.0), (0.3, 0.2), (0.3, -0.2)), ball=Ball(0.1, 0.25))
+    yellow = [(0.78, 0.0, math.pi), (0.3, 0.2, math.pi), (0.3, -0.2, 3.0)]
+    m = mirrored(snap, yellow)
+    assert m['t'] == 2.0
+    assert m['ball'] == [-0.1, -0.25]
+    assert m['opponents'] == [[0.7, -0.1], [-0.2, 0.3]]        # the unseen one left out
+    (x, y, th), _, (_, _, th2) = m['home']
+    assert (x, y) == (-0.78, -0.0) and abs(th) < 1e-12         # their keeper faces +x now
+    assert abs(th2 - (3.0 - math.pi)) < 1e-12
+    assert mirrored(WorldSnapshot(stamp=0.0), yellow)['ball'] is None
+
+
+def test_a_checkout_without_a_venv_is_refused(tmp_path):
+    with pytest.raises(ValueError, match='.venv'):
+        ReleaseWorker(tmp_path)
