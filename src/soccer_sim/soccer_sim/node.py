@@ -168,8 +168,8 @@ class SimNode(Node):
         self._sim0_ns = 0
         self._behind_warned = 0.0
         if not self.lockstep:
-            self._timer = self.create_timer(float(p['wall_period']), self._tick,
-                                            clock=Clock(clock_type=ClockType.STEADY_TIME))
+            self.create_timer(float(p['wall_period']), self._tick,
+                              clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(
             f'simulating {p["width"]}x{p["height"]} at {p["camera_rate"]:g} Hz, opponent '
             f'{p["opponent"]}, seed {p["seed"]}, RF on {self.rf.host}:{self.rf_port}, '
