@@ -80,7 +80,8 @@ def test_match_in_hardware_mode_drives_the_radio_from_the_camera(tmp_path, ros_d
     master, slave = os.openpty()
     os.set_blocking(master, False)
     summary = tmp_path / 'summary.json'
-    cmd = [str(Path(sys.executable).parent / 'soccer-match'), '--hardware', '--domain', str(ros_domain),
+    cmd = [str(Path(sys.executable).parent / 'soccer-match'), '--hardware',
+           '--domain', str(ros_domain),
            '--camera-device', pattern, '--serial-port', os.ttyname(slave), '--duration', '4',
            '--no-progress', '--summary', str(summary), '--log-dir', str(tmp_path / 'logs')]
     p = subprocess.Popen(cmd, env=node_env(ros_domain), stdout=subprocess.PIPE,

@@ -28,7 +28,7 @@ def _finish(p: subprocess.Popen, timeout: float = 300.0) -> tuple[int, str]:
     except subprocess.TimeoutExpired:
         p.send_signal(signal.SIGINT)
         out, err = p.communicate(timeout=60)
-        raise AssertionError(f'soccer-match did not end: {err[-2000:]}')
+        raise AssertionError(f'soccer-match did not end: {err[-2000:]}') from None
     return p.returncode, out + err
 
 
@@ -160,11 +160,37 @@ def test_a_child_that_dies_stops_the_match_and_is_named(tmp_path, ros_domain, ro
 
 
 def test_a_node_that_cannot_start_is_named(tmp_path, ros_domain):
-    p = _match(tmp_path, ros_domain, '--duration', '10', '--params',
-               f'vision={tmp_path / "missing.yaml"}')
+    params = tmp_path / 'vision.yaml'
+    params.write_text('soccer_vision:\n  ros__parameters:\n    mode: no_such_mode\n')
+    p = _match(tmp_path, ros_domain, '--duration', '10', '--params', f'soccer_vision={params}')
     rc, text = _finish(p)
     assert rc == 1
     assert 'vision died' in text
+
+
+def test_a_parameter_no_node_declares_ends_the_match_in_one_line(tmp_path, ros_domain):
+    params = tmp_path / 'vision.yaml'
+    params.write_text('soccer_vision:\n  ros__parameters:\n    moed: chroma\n')
+    p = _match(tmp_path, ros_domain, '--duration', '30', '--params', f'soccer_vision={params}')
+    rc, text = _finish(p)
+    assert rc == 2
+    lines = [ln for ln in text.splitlines() if 'has no parameter' in ln]
+    assert lines == [f'soccer-match: --params soccer_vision={params}: soccer_vision has no '
+                     'parameter moed'], text
+    assert 'Traceback' not in text
+
+
+def test_params_for_an_unknown_node_are_refused_in_one_line(tmp_path, ros_domain):
+    params = tmp_path / 'p.yaml'
+    params.write_text('vision:\n  ros__parameters:\n    mode: chroma\n')
+    for name in ('bogus', 'vision'):   # 'vision' is a summary label, not a node name
+        p = _match(tmp_path, ros_domain, '--params', f'{name}={params}')
+        rc, text = _finish(p, 60)
+        assert rc == 2
+        assert text.strip().splitlines() == [
+            f"soccer-match: --params {name}={params}: no node {name!r} in this match; the "
+            'nodes are soccer_vision, soccer_planner, soccer_strategy, soccer_rf_bridge, '
+            'soccer_sim']
 
 
 def test_bad_options_are_refused(tmp_path, ros_domain):

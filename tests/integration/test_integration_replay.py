@@ -6,7 +6,8 @@ import math
 import pytest
 from rosutil import spin_until
 
-from soccer_bringup.lockstep import LockstepMatch, RunConfig
+from soccer_bringup.config import MatchConfig
+from soccer_bringup.lockstep import LockstepMatch
 
 pytestmark = pytest.mark.timeout(600)
 CAMERA = ('/camera/image_raw', '/camera/camera_info', '/camera/pose')
@@ -38,7 +39,7 @@ def test_recording_replays_into_vision_with_the_same_outputs(tmp_path, ros_conte
     from soccer_vision.node import VisionNode
 
     rec = tmp_path / 'rec'
-    with LockstepMatch(RunConfig(opponent='chasers', seed=4, record=str(rec)),
+    with LockstepMatch(MatchConfig(opponent='chasers', seed=4, record=str(rec)),
                        context=ros_context) as m:
         for _ in range(50):
             assert m.step()
@@ -84,7 +85,7 @@ def test_recording_replays_into_vision_with_the_same_outputs(tmp_path, ros_conte
             if topic == '/camera/camera_info':  # an image and its info are out: wait for vision
                 stamp = stamp_to_ns(deserialize_message(data, CameraInfo).header.stamp)
                 n_images += 1
-                assert spin_until(ex, lambda: all((t, stamp) in got for t in VISION), 20.0), \
+                assert spin_until(ex, lambda s=stamp: all((t, s) in got for t in VISION), 20.0), \
                     f'no vision output for the image at {stamp * 1e-9:.2f} s'
         assert n_images >= 45
     finally:

@@ -10,7 +10,10 @@ import math
 import numpy as np
 import pytest
 
-from soccer_bringup.lockstep import LockstepMatch, RunConfig
+from soccer_bringup.config import MatchConfig
+from soccer_bringup.lockstep import LockstepMatch
+from soccer_msgs_py.camera import FRAME_PERIOD_S
+from soccer_msgs_py.topics import ROBOT_IDS, NodeName
 from soccer_sim.world import free_ball_spots
 
 pytestmark = pytest.mark.timeout(600)
@@ -18,7 +21,7 @@ pytestmark = pytest.mark.timeout(600)
 
 def _stack(ros_context, **kw) -> LockstepMatch:
     kw.setdefault('frame_timeout', 20.0)
-    return LockstepMatch(RunConfig(**kw), context=ros_context)
+    return LockstepMatch(MatchConfig(**kw), context=ros_context)
 
 
 class _Collector:
@@ -39,18 +42,17 @@ class _Collector:
         ns = convert.stamp_to_ns
 
         def on_truth(m):
-            self.truth[ns(m.header.stamp)] = [(p.position.x, p.position.y, convert.pose_to_robot(p).theta)
-                                             for p in m.poses]
+            self.truth[ns(m.header.stamp)] = [
+                (p.position.x, p.position.y, convert.pose_to_robot(p).theta) for p in m.poses]
         self.node.create_subscription(PoseArray, topics.SIM_GROUND_TRUTH, on_truth, SENSOR_SUB)
+        def keep(store: dict, decode):
+            return lambda m: store.__setitem__(ns(m.header.stamp), decode(m))
         self.node.create_subscription(PoseArray, topics.VISION_HOME,
-                                      lambda m: self.home.__setitem__(ns(m.header.stamp), convert.msg_to_home(m)),
-                                      SENSOR_SUB)
+                                      keep(self.home, convert.msg_to_home), SENSOR_SUB)
         self.node.create_subscription(PoseArray, topics.VISION_OPPONENTS,
-                                      lambda m: self.opp.__setitem__(ns(m.header.stamp), convert.msg_to_opponents(m)),
-                                      SENSOR_SUB)
+                                      keep(self.opp, convert.msg_to_opponents), SENSOR_SUB)
         self.node.create_subscription(PointStamped, topics.VISION_BALL,
-                                      lambda m: self.ball.__setitem__(ns(m.header.stamp), convert.msg_to_ball(m)),
-                                      SENSOR_SUB)
+                                      keep(self.ball, convert.msg_to_ball), SENSOR_SUB)
 
 
 def _over_goal(x: float, y: float) -> bool:
@@ -155,7 +157,8 @@ def test_robot_goes_around_an_obstacle_to_its_goal(ros_context):
                     math.hypot(p.x - g[0], p.y - g[1]) < 0.06:
                 reached = k
                 break
-        assert reached is not None, f'robot 1 never reached its goal {goals.get(1)}; ended at {track[-1]}'
+        assert reached is not None, \
+            f'robot 1 never reached its goal {goals.get(1)}; ended at {track[-1]}'
         ox, oy = obstacle
         # It did not bulldoze through: the obstacle (an idle, pushable robot) stayed put.
         moved = w.opponent_poses()[0]
@@ -167,7 +170,7 @@ def test_robot_goes_around_an_obstacle_to_its_goal(ros_context):
 
 def test_one_minute_against_idle_scores(ros_context):
     with _stack(ros_context, opponent='idle', seed=1, duration=60.0) as m:
-        s = m.run()
+        s = m.run().to_dict()
         w = m.sim_world()
     assert s['duration'] == pytest.approx(60.0, abs=0.05)
     assert s['score'][0] >= 1, s
@@ -187,7 +190,7 @@ def _play_until_moving(m: LockstepMatch, max_frames: int = 125) -> None:
     raise AssertionError('no robot moving')
 
 
-def _stop_delay_after_kill(m: LockstepMatch, name: str, max_frames: int = 25) -> float:
+def _stop_delay_after_kill(m: LockstepMatch, name: NodeName, max_frames: int = 25) -> float:
     """Kills a node and returns the simulated time until every robot's wheels are stopped.
 
     Resolved to the physics substep: the world is watched after every substep.
@@ -210,11 +213,11 @@ def _stop_delay_after_kill(m: LockstepMatch, name: str, max_frames: int = 25) ->
                 break
     finally:
         w._substep = orig
-    assert stopped_at, f'robots still running {max_frames * 0.04:.1f} s after {name} died'
+    assert stopped_at, f'robots still running {max_frames * FRAME_PERIOD_S:.1f} s after {name} died'
     return stopped_at[0] - t_kill
 
 
-@pytest.mark.parametrize('victim', ['strategy', 'rf_bridge', 'vision'])
+@pytest.mark.parametrize('victim', [NodeName.STRATEGY, NodeName.RF_BRIDGE, NodeName.VISION])
 def test_killed_node_stops_every_robot_within_150_ms_and_the_stack_recovers(ros_context, victim):
     with _stack(ros_context, opponent='chasers', seed=2) as m:
         _play_until_moving(m)
@@ -246,7 +249,7 @@ def test_bridge_ticks_on_its_own_grid_and_counts_match_the_messages(ros_context)
     from soccer_msgs_py import topics
     from soccer_msgs_py.qos import RELIABLE
     with _stack(ros_context, opponent='chasers', seed=4) as m:
-        bridge = m.nodes['rf_bridge']
+        bridge = m.nodes[NodeName.RF_BRIDGE]
         assert not [s for n in m.nodes.values() for s in n.subscriptions
                     if s.topic_name == topics.CLOCK]  # the runner sets the clocks
         ticks: list[int] = []
@@ -255,7 +258,7 @@ def test_bridge_ticks_on_its_own_grid_and_counts_match_the_messages(ros_context)
         tm.callback = lambda *a: (ticks.append(bridge.get_clock().now().nanoseconds), inner(*a))
         seen = {'paths': 0, 'commands': 0}
         probe = Node('test_counter', context=m.context)
-        for i in range(3):
+        for i in ROBOT_IDS:
             probe.create_subscription(Path, topics.robot_path(i),
                                       lambda d: seen.__setitem__('paths', seen['paths'] + 1),
                                       RELIABLE, raw=True)
@@ -264,7 +267,7 @@ def test_bridge_ticks_on_its_own_grid_and_counts_match_the_messages(ros_context)
                                       RELIABLE, raw=True)
         m.executor.add_node(probe)
         m.spin_for(0.2)
-        paths0, cmds0 = m.frames_of('planner'), m.frames_of('rf_bridge')
+        paths0, cmds0 = m.frames_of(NodeName.PLANNER), m.frames_of(NodeName.RF_BRIDGE)
         t0 = m.sim_world().time_ns
         for _ in range(50):
             assert m.step()
@@ -274,7 +277,8 @@ def test_bridge_ticks_on_its_own_grid_and_counts_match_the_messages(ros_context)
                            for k in range(t0 // period + 1, t1 // period + 1)})
         assert ticks == expected
         # each clock reads the simulator's time at the frame's end
-        assert all(n.get_clock().now().nanoseconds == t1 for k, n in m.nodes.items() if k != 'sim')
-        assert m.frames_of('planner') - paths0 == seen['paths'] > 0
-        assert m.frames_of('rf_bridge') - cmds0 == seen['commands'] == 150
+        assert all(n.get_clock().now().nanoseconds == t1 for k, n in m.nodes.items()
+                   if k != NodeName.SIM)
+        assert m.frames_of(NodeName.PLANNER) - paths0 == seen['paths'] > 0
+        assert m.frames_of(NodeName.RF_BRIDGE) - cmds0 == seen['commands'] == 150
         probe.destroy_node()

@@ -17,11 +17,15 @@ from soccer_bringup.config import (
     child_specs,
     free_domain,
     node_parameters,
+    params_file_names,
     parse_resolution,
     ros_value,
+    undeclared_parameters,
 )
-from soccer_bringup.stats import GoalLog, StampMatcher, dropped, percentile
+from soccer_bringup.stats import GoalLog, StampMatcher, dropped
 from soccer_bringup.supervisor import ChildSpec, Supervisor
+from soccer_msgs_py.stats import percentile
+from soccer_msgs_py.topics import NodeName
 
 PY = sys.executable
 
@@ -60,8 +64,8 @@ def _wait_up(tmp_path, names, timeout=30.0) -> None:
 def test_a_child_that_dies_is_found_with_its_reason_and_output(tmp_path):
     sup = Supervisor(tmp_path / 'logs', {})
     ok = sup.start(_spec('ok', tmp_path, 'clean'))
-    bad = sup.start(ChildSpec('vision', [PY, '-c',
-                                         'import sys; print("vision: cannot start: no camera"); sys.exit(3)']))
+    bad = sup.start(ChildSpec('vision', [
+        PY, '-c', 'import sys; print("vision: cannot start: no camera"); sys.exit(3)']))
     end = time.monotonic() + 30
     while sup.dead() is None and time.monotonic() < end:
         time.sleep(0.02)
@@ -85,7 +89,8 @@ def test_stop_escalates_sigint_sigterm_sigkill_and_the_recorder_goes_last(tmp_pa
     assert children['term'].popen.returncode == 0
     assert children['stubborn'].popen.returncode == -9
     ev = {n: (tmp_path / f'{n}.events').read_text().split('\n') for n in names}
-    assert any('got SIGINT' in e for e in ev['term']) and any('got SIGTERM' in e for e in ev['term'])
+    assert any('got SIGINT' in e for e in ev['term'])
+    assert any('got SIGTERM' in e for e in ev['term'])
     assert any('got SIGTERM' in e for e in ev['stubborn'])
 
     def t(name, what):
@@ -146,10 +151,10 @@ def test_goal_log_from_score_messages():
 def test_cdr_header_stamp_of_a_real_serialized_image():
     from rclpy.serialization import serialize_message
 
-    from soccer_bringup.monitor import cdr_header_stamp_ns
     from soccer_msgs_py.convert import image_to_msg, sec_to_stamp
+    from soccer_msgs_py.wire import cdr
     msg = image_to_msg(np.zeros((24, 32, 3), np.uint8), sec_to_stamp(12.34))
-    assert cdr_header_stamp_ns(serialize_message(msg)) == 12_340_000_000
+    assert cdr.header_stamp_ns(serialize_message(msg)) == 12_340_000_000
     assert struct.calcsize('<iI') == 8
 
 
@@ -160,14 +165,22 @@ def test_match_command_lines_carry_the_options():
     assert list(specs) == ['recorder', 'vision', 'planner', 'strategy', 'rf_bridge', 'sim']
     assert specs['recorder'][1:3] == ['-o', '/tmp/x']
     sim = ' '.join(specs['sim'])
-    for p in ('seed:=7', 'opponent:=idle', 'width:=640', 'height:=480', 'rf_port:=7500'):
+    for p in ('seed:=7', 'opponent:=idle', 'width:=640', 'height:=480', 'rf_port:=7500',
+              '-r __node:=soccer_sim'):
         assert p in sim
     assert 'port:=socket://127.0.0.1:7500' in ' '.join(specs['rf_bridge'])
     for n in ('vision', 'planner', 'strategy', 'rf_bridge'):
         assert 'use_sim_time:=true' in specs[n]
+    # Parameter dicts and --params files are keyed by the node names.
+    cfg = MatchConfig(params_files={'soccer_planner': '/tmp/p.yaml'})
+    planner = next(s.argv for s in child_specs(cfg, 7500) if s.name == 'planner')
+    assert planner[planner.index('--params-file') + 1] == '/tmp/p.yaml'
+    assert '__node:=soccer_planner' in planner
     hw = node_parameters(MatchConfig(hardware=True, serial_port='/dev/ttyUSB3'), 7424)
-    assert 'sim' not in hw and hw['rf_bridge']['port'] == '/dev/ttyUSB3'
-    assert hw['vision']['use_sim_time'] is False
+    assert set(hw) == {NodeName.VISION, NodeName.PLANNER, NodeName.STRATEGY,
+                       NodeName.RF_BRIDGE, NodeName.CAMERA_CAPTURE}
+    assert hw['soccer_rf_bridge']['port'] == '/dev/ttyUSB3'
+    assert hw[NodeName.VISION]['use_sim_time'] is False
     assert ros_value([1.0, 0.5]) == '[1.0,0.5]' and ros_value(True) == 'true'
     assert parse_resolution('640x480') == (640, 480)
     with pytest.raises(ValueError):
@@ -187,8 +200,23 @@ def test_free_domain_is_not_one_in_use():
         s.close()
 
 
+def test_parameters_a_node_does_not_declare_are_found():
+    names = params_file_names('soccer_vision:\n  ros__parameters:\n    mode: chroma\n'
+                              '    moed: thesis\n    red: {radius: 3}\n'
+                              '/**:\n  ros__parameters:\n    use_sim_time: true\n    x: 1\n'
+                              'soccer_planner:\n  ros__parameters:\n    rows: 30\n')
+    assert names == {'soccer_vision': {'mode', 'moed', 'red.radius'},
+                     '/**': {'use_sim_time', 'x'}, 'soccer_planner': {'rows'}}
+    declared = {'mode', 'red.radius', 'use_sim_time'}
+    assert undeclared_parameters('soccer_vision', names, declared) == ['moed', 'x']
+    assert undeclared_parameters('soccer_strategy', names, declared) == ['x']
+    for bad in ('[1, 2]', 'soccer_vision: {mode: chroma}', 'a: [b'):
+        with pytest.raises(ValueError):
+            params_file_names(bad)
+
+
 def test_summary_text_names_every_figure():
-    from soccer_bringup.match import format_summary
+    from soccer_bringup.summary import format_summary
     s = {'score': [2, 1], 'goals': [{'team': 'home', 'time': 3.0}], 'duration': 60.0,
          'wall_time': 61.0, 'real_time_factor': 0.98, 'frames': {'sim': 1500},
          'dropped': {'vision': 0}, 'compute_latency': {'p50_ms': 4.0, 'p95_ms': 7.5, 'samples': 9},

@@ -10,22 +10,38 @@ import random
 import socket
 import sys
 from dataclasses import dataclass, field
+from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
 from soccer_msgs_py.dds import use_project_profile
+from soccer_msgs_py.topics import RF_HOST, RF_PORT, NodeName
 
 from .supervisor import ChildSpec
 
 BIN = Path(sys.executable).parent
-DEFAULT_RF_PORT = 7424  # INTERFACES.md: the simulator's receiver, 127.0.0.1:7424
-ROBOT_IDS = (0, 1, 2)
-# How long the RF bridge repeats a command before it sends stop frames (its `max_age`). The
-# issue: a node that dies must leave every robot stopped within 150 ms. The bridge needs up
-# to 10 ms (its tick) to notice and 3 x 25 ms (three robots' stop frames at 2400 baud) to
-# stop all, so 150 - 10 - 75 = 65 ms; 60 ms still spans one late image at 25 Hz (40 ms).
+# The bridge's `max_age` in a match: 60 ms, not the node's 0.15 s default (a safe value for a
+# robot driven by hand). A node that dies must leave every robot stopped within 150 ms: the
+# bridge needs up to 10 ms (its tick) to notice and 3 x 25 ms (three robots' stop frames at
+# 2400 baud) to stop them all, so 150 - 10 - 75 = 65 ms; 60 ms still spans one late image.
 BRIDGE_MAX_AGE_S = 0.06
+# /clock at 100 Hz, not the simulator's default: the finest timer of the stack is the
+# bridge's 10 ms tick, and every sim-time node takes every /clock message.
 CLOCK_PERIOD_S = 0.01
+
+# The nodes of a simulated match and of a match on real hardware (the camera source last).
+SIM_NODES = (NodeName.VISION, NodeName.PLANNER, NodeName.STRATEGY, NodeName.RF_BRIDGE,
+             NodeName.SIM)
+HARDWARE_NODES = (NodeName.VISION, NodeName.PLANNER, NodeName.STRATEGY, NodeName.RF_BRIDGE,
+                  NodeName.CAMERA_CAPTURE)
+
+# Each node's short label: its child process and log file, and its key in the summary
+# (`frames`, `cpu_seconds`, `exit_codes`, the profile), as docs/match.md lists them.
+SUMMARY_LABELS: dict[NodeName, str] = {
+    NodeName.SIM: 'sim', NodeName.VISION: 'vision', NodeName.PLANNER: 'planner',
+    NodeName.STRATEGY: 'strategy', NodeName.RF_BRIDGE: 'rf_bridge',
+    NodeName.RECORD: 'recorder', NodeName.CAMERA_CAPTURE: 'capture',
+}
 
 
 @dataclass
@@ -52,11 +68,17 @@ class Disturbances:
         return p
 
 
+class ExecutorKind(StrEnum):
+    EVENTS = 'events'   # rclpy's EventsExecutor: no wait set rebuilt per spin (~3x cheaper)
+    SINGLE = 'single'   # SingleThreadedExecutor
+
+
 @dataclass
 class MatchConfig:
+    """One match, for either runner: `match.Match` (processes) or `lockstep.LockstepMatch`."""
     duration: float = 60.0          # simulated seconds (wall seconds with --hardware)
     seed: int = 1
-    opponent: str = 'chasers'
+    opponent: str = 'chasers'       # a policy of soccer_sim.world.OPPONENT_POLICIES
     width: int = 320                # thesis 1.3: 320x240 at 25 Hz
     height: int = 240
     real_time_factor: float = 1.0
@@ -68,9 +90,25 @@ class MatchConfig:
     hardware: bool = False
     camera_device: str = '0'
     serial_port: str = '/dev/ttyUSB0'
-    params_files: dict[str, str] = field(default_factory=dict)  # node name -> YAML file
+    params_files: dict[str, str] = field(default_factory=dict)  # NodeName value -> YAML file
     log_dir: str | None = None
     progress: bool = True
+    # The lockstep runner only.
+    frame_timeout: float = 10.0     # wall seconds the stack may take to answer one frame
+    executor: ExecutorKind = ExecutorKind.EVENTS   # seeded runs repeat exactly with either
+    # The frame's 40 ms is played in this many slices, the stack spun between them, so that
+    # the RF bridge's 10 ms timer runs at its own pace on sim time as it does in real time
+    # (its pacing and the stop of stale robots are then not quantised to 40 ms).
+    substeps: int = 4
+    extra_parameters: dict[str, dict[str, Any]] = field(default_factory=dict)  # NodeName -> {}
+    profile: bool = True            # the per-node callback times in the summary
+    log_level: str = 'info'         # the nodes' log level when the runner makes the context
+
+    def __post_init__(self) -> None:
+        self.executor = ExecutorKind(self.executor)
+
+    def node_names(self) -> tuple[NodeName, ...]:
+        return HARDWARE_NODES if self.hardware else SIM_NODES
 
 
 def ros_value(v: Any) -> str:
@@ -84,13 +122,11 @@ def ros_value(v: Any) -> str:
     return str(v)
 
 
-def node_parameters(cfg: MatchConfig, rf_port: int) -> dict[str, dict[str, Any]]:
+def node_parameters(cfg: MatchConfig, rf_port: int) -> dict[NodeName, dict[str, Any]]:
     """Each node's parameters for this match (node name -> {parameter: value})."""
     sim = {'seed': int(cfg.seed), 'opponent': cfg.opponent, 'width': int(cfg.width),
            'height': int(cfg.height), 'real_time_factor': float(cfg.real_time_factor),
            'rf_port': int(rf_port),
-           # /clock at 100 Hz: the finest timer of the stack is the bridge's 10 ms tick, and
-           # every sim-time node takes every /clock message (200 Hz cost ~0.1 core each).
            'clock_period': CLOCK_PERIOD_S,
            # Time starts when vision, the monitor (and the recorder) read the image and the
            # four sim-time nodes, the monitor (and the recorder) read /clock: the recorder
@@ -98,32 +134,36 @@ def node_parameters(cfg: MatchConfig, rf_port: int) -> dict[str, dict[str, Any]]
            'start_image_subscribers': 2 + bool(cfg.record),
            'start_clock_subscribers': 5 + bool(cfg.record)}
     sim.update(cfg.disturbances.sim_parameters())
-    port = cfg.serial_port if cfg.hardware else f'socket://127.0.0.1:{rf_port}'
+    port = cfg.serial_port if cfg.hardware else f'socket://{RF_HOST}:{rf_port}'
     sim_time = not cfg.hardware
-    params = {
-        'sim': sim,
-        'vision': {'use_sim_time': sim_time},
-        'planner': {'use_sim_time': sim_time},
-        'strategy': {'use_sim_time': sim_time},
-        'rf_bridge': {'use_sim_time': sim_time, 'port': port, 'max_age': BRIDGE_MAX_AGE_S},
+    params: dict[NodeName, dict[str, Any]] = {
+        NodeName.VISION: {'use_sim_time': sim_time},
+        NodeName.PLANNER: {'use_sim_time': sim_time},
+        NodeName.STRATEGY: {'use_sim_time': sim_time},
+        NodeName.RF_BRIDGE: {'use_sim_time': sim_time, 'port': port,
+                             'max_age': BRIDGE_MAX_AGE_S},
     }
     if cfg.hardware:
-        del params['sim']
-        params['capture'] = {'device': cfg.camera_device, 'width': int(cfg.width),
-                             'height': int(cfg.height)}
+        params[NodeName.CAMERA_CAPTURE] = {'device': cfg.camera_device, 'width': int(cfg.width),
+                                           'height': int(cfg.height)}
+    else:
+        params[NodeName.SIM] = sim
     return params
 
 
-SCRIPTS = {'sim': 'soccer-sim', 'vision': 'soccer-vision', 'planner': 'soccer-planner',
-           'strategy': 'soccer-strategy', 'rf_bridge': 'soccer-rf-bridge'}
+SCRIPTS = {NodeName.SIM: 'soccer-sim', NodeName.VISION: 'soccer-vision',
+           NodeName.PLANNER: 'soccer-planner', NodeName.STRATEGY: 'soccer-strategy',
+           NodeName.RF_BRIDGE: 'soccer-rf-bridge'}
 
 
-def node_argv(name: str, params: dict[str, Any], params_file: str | None = None) -> list[str]:
-    if name == 'capture':
+def node_argv(name: NodeName, params: dict[str, Any],
+              params_file: str | None = None) -> list[str]:
+    if name == NodeName.CAMERA_CAPTURE:
         cmd = [sys.executable, '-m', 'soccer_vision.capture']
     else:
         cmd = [str(BIN / SCRIPTS[name])]
-    cmd.append('--ros-args')
+    # The node's name is the NodeName value, so that a parameter file's key is that name.
+    cmd += ['--ros-args', '-r', f'__node:={name.value}']
     if params_file:
         cmd += ['--params-file', params_file]
     for k, v in params.items():
@@ -138,20 +178,57 @@ def recorder_argv(out_dir: str, use_sim_time: bool) -> list[str]:
     return cmd
 
 
-CAMERA_SOURCES = ('sim', 'capture')
-
-
 def child_specs(cfg: MatchConfig, rf_port: int) -> list[ChildSpec]:
     """The match's processes in start order: the recorder first, so it misses nothing; the
     camera source (simulator or capture) last, once the others listen, so that no frame of
     the match goes unanswered while a node is still starting."""
     specs = []
     if cfg.record:
-        specs.append(ChildSpec('recorder', recorder_argv(cfg.record, not cfg.hardware)))
+        specs.append(ChildSpec(SUMMARY_LABELS[NodeName.RECORD],
+                               recorder_argv(cfg.record, not cfg.hardware)))
     params = node_parameters(cfg, rf_port)
-    for name in sorted(params, key=lambda n: n in CAMERA_SOURCES):
-        specs.append(ChildSpec(name, node_argv(name, params[name], cfg.params_files.get(name))))
+    for name in cfg.node_names():
+        specs.append(ChildSpec(SUMMARY_LABELS[name], node_argv(name, params[name],
+                                                             cfg.params_files.get(name))))
     return specs
+
+
+def params_file_names(text: str) -> dict[str, set[str]]:
+    """A ROS parameter file's parameter names per node key ('/**' and '/name' as written)."""
+    import yaml
+    try:
+        data = yaml.safe_load(text) or {}
+    except yaml.YAMLError as e:
+        raise ValueError(f'not YAML: {e}'.splitlines()[0]) from None
+    if not isinstance(data, dict):
+        raise ValueError('not a ROS parameter file (a mapping of node names)')
+    out: dict[str, set[str]] = {}
+    for key, body in data.items():
+        params = (body or {}).get('ros__parameters') if isinstance(body, dict) else None
+        if not isinstance(params, dict):
+            raise ValueError(f'{key}: no ros__parameters')
+        out[str(key)] = set(_flatten(params))
+    return out
+
+
+def _flatten(params: dict, prefix: str = '') -> list[str]:
+    names = []
+    for k, v in params.items():
+        if isinstance(v, dict):
+            names += _flatten(v, f'{prefix}{k}.')
+        else:
+            names.append(f'{prefix}{k}')
+    return names
+
+
+def undeclared_parameters(node: str, file_names: dict[str, set[str]],
+                          declared: set[str]) -> list[str]:
+    """The parameters a file gives this node (its own key or '/**') that it does not declare."""
+    given: set[str] = set()
+    for key, names in file_names.items():
+        if key.lstrip('/') in (node, '**'):
+            given |= names
+    return sorted(given - declared)
 
 
 def match_env(domain: int) -> dict[str, str]:
@@ -224,7 +301,7 @@ def free_tcp_port() -> int:
 def choose_rf_port(requested: int | None) -> int:
     if requested is not None:
         return requested
-    return DEFAULT_RF_PORT if tcp_port_free(DEFAULT_RF_PORT) else free_tcp_port()
+    return RF_PORT if tcp_port_free(RF_PORT) else free_tcp_port()
 
 
 def parse_resolution(text: str) -> tuple[int, int]:

@@ -1,7 +1,8 @@
 """The in-process lockstep runner: the real nodes in one process, on one executor.
 
-    from soccer_bringup.lockstep import RunConfig, run_match
-    summary = run_match(RunConfig(duration=60, seed=1, opponent='idle'))
+    from soccer_bringup.config import MatchConfig
+    from soccer_bringup.lockstep import run_match
+    summary = run_match(MatchConfig(duration=60, seed=1, opponent='idle'))
 
 The simulator node runs with `lockstep:=true`: it only moves when `step_frame()` is called
 (40 ms of play: /clock, image, camera_info, ground truth, score). After each step the runner
@@ -15,58 +16,37 @@ The nodes' ROS clocks are set by the runner itself, to the simulator's time afte
 messages a frame taken by four nodes were 16 of the 45 executor dispatches of a frame. The
 simulator still publishes /clock while a recorder or another tool listens.
 
-The summary dict has the keys of `soccer-match`'s summary (score, goals, duration, frames,
-dropped, compute_latency, record, ...) plus `profile`: wall time per node's callbacks.
+The summary (`summary.MatchSummary`) has the keys of `soccer-match`'s (score, goals, duration,
+frames, dropped, compute_latency, record, ...) plus the free balls and the wall time in each
+node's callbacks.
 """
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from typing import Any
 
 from rclpy.clock import ClockType
 from rclpy.time import Time
 
 from soccer_msgs_py import topics
+from soccer_msgs_py.camera import FRAME_PERIOD_S
+from soccer_msgs_py.topics import NodeName
 
 from .config import (
-    ROBOT_IDS,
-    Disturbances,
+    SUMMARY_LABELS,
+    ExecutorKind,
     MatchConfig,
     free_domain,
     free_tcp_port,
     node_parameters,
 )
-from .stats import latency_figures, result_of
+from .stats import latency_figures
+from .summary import MatchSummary
 
-FRAME_S = 0.04  # thesis 1.3: 25 Hz camera
 RF_SYNC_TIMEOUT_S = 0.2  # wall seconds to wait for the bridge's bytes in the receiver
-
-
-@dataclass
-class RunConfig:
-    duration: float = 60.0           # simulated seconds
-    seed: int = 1
-    opponent: str = 'chasers'
-    width: int = 320
-    height: int = 240
-    disturbances: Disturbances = field(default_factory=Disturbances)
-    record: str | None = None        # rosbag2 directory, recorded in-process
-    domain: int | None = None        # None: a free one
-    frame_timeout: float = 10.0      # wall seconds the stack may take to answer one frame
-    # 'events' (rclpy's EventsExecutor: no wait set rebuilt per spin, ~3x less overhead here,
-    # and seeded runs repeat exactly) or 'single' (SingleThreadedExecutor).
-    executor: str = 'events'
-    # The frame's 40 ms is played in this many slices, the stack spun between them, so that
-    # the RF bridge's 10 ms timer runs at its own pace on sim time as it does in real time
-    # (its pacing and the stop of robots whose commands went stale are then not quantised
-    # to 40 ms). 1 = one slice per frame.
-    substeps: int = 4
-    extra_parameters: dict[str, dict[str, Any]] = field(default_factory=dict)
-    profile: bool = True             # put the per-node callback times in the summary
-    log_level: str = 'info'          # the nodes' log level when the runner makes the context
 
 
 class CallbackTimer:
@@ -124,7 +104,7 @@ def _parameters(values: dict[str, Any]) -> list:
 class LockstepMatch:
     """Builds the stack in one process. `step()` plays one frame; `close()` ends it."""
 
-    def __init__(self, cfg: RunConfig, context: Any = None) -> None:
+    def __init__(self, cfg: MatchConfig, context: Any = None) -> None:
         import rclpy
         from rclpy.context import Context
 
@@ -142,16 +122,15 @@ class LockstepMatch:
         self.context = context
         fine_timer_slack()   # the thread that will spin (see there)
         self.rf_port = free_tcp_port()
-        mcfg = MatchConfig(duration=cfg.duration, seed=cfg.seed, opponent=cfg.opponent,
-                           width=cfg.width, height=cfg.height, disturbances=cfg.disturbances)
-        self.params = node_parameters(mcfg, self.rf_port)
-        self.params['sim']['lockstep'] = True
-        self.params['sim'].pop('real_time_factor', None)
+        self.params = node_parameters(cfg, self.rf_port)
+        sim = self.params[NodeName.SIM]
+        sim['lockstep'] = True
+        del sim['real_time_factor']
         # /clock once per slice is all the nodes need (fewer clock callbacks per frame).
-        self.params['sim']['clock_period'] = FRAME_S / max(1, cfg.substeps)
+        sim['clock_period'] = FRAME_PERIOD_S / max(1, cfg.substeps)
         for name, extra in cfg.extra_parameters.items():
-            self.params.setdefault(name, {}).update(extra)
-        self.nodes: dict[str, Any] = {}
+            self.params.setdefault(NodeName(name), {}).update(extra)
+        self.nodes: dict[NodeName, Any] = {}
         self.timer = CallbackTimer()
         self.step_seconds = 0.0
         self.frames_stepped = 0
@@ -159,7 +138,8 @@ class LockstepMatch:
         self.compute: list[float] = []
         self.recorder = None
         self._rf_base = 0       # bytes the simulator's receiver had from bridges now gone
-        self._gone = {'planner': 0, 'rf_bridge': 0}   # counts of removed nodes (frames)
+        # Frames counted by nodes since removed (the planner's plans, the bridge's commands).
+        self._gone = {NodeName.PLANNER: 0, NodeName.RF_BRIDGE: 0}
         try:
             self._build()
         except BaseException:
@@ -167,15 +147,15 @@ class LockstepMatch:
             raise
 
     # --- construction -------------------------------------------------------------------
-    def _make(self, name: str) -> Any:
+    def _make(self, name: NodeName) -> Any:
         ctor = _node_class(name)
         node = ctor(context=self.context, parameter_overrides=_parameters(self.params[name]))
         self.nodes[name] = node
-        if name != 'sim':
+        if name != NodeName.SIM:
             self._drive_clock(node)
         self.executor.add_node(node)
         # Always wrapped: the runner knows the stack is idle when a spin runs no callback.
-        self.timer.wrap_node(name, node)
+        self.timer.wrap_node(SUMMARY_LABELS[name], node)
         self._entities_changed()
         return node
 
@@ -188,14 +168,14 @@ class LockstepMatch:
         for sub in list(node.subscriptions):
             if sub.topic_name == topics.CLOCK:
                 node.destroy_subscription(sub)
-        sim = self.nodes.get('sim')
+        sim = self.nodes.get(NodeName.SIM)
         if sim is not None:
             clock.set_ros_time_override(Time(nanoseconds=sim.world.time_ns))
 
     def _entities_changed(self) -> None:
         """Caches what _settle and _set_time look at (rebuilt when a node comes or goes)."""
         driven = [(name, node) for name, node in self.nodes.items()
-                  if name != 'sim' and node.get_clock().clock_type == ClockType.ROS_TIME
+                  if name != NodeName.SIM and node.get_clock().clock_type == ClockType.ROS_TIME
                   and node.get_clock().ros_time_is_active]
         self._clocks = [node.get_clock() for _, node in driven]
         # Within a frame (the slices) only timers run, so only their nodes' clocks need the
@@ -204,14 +184,14 @@ class LockstepMatch:
         self._timers = self._sim_time_timers()
 
     def _build(self) -> None:
-        from .observer import StackObserver
+        from .monitor import MatchMonitor
         self.executor = _executor(self.cfg.executor, self.context)
-        self.observer = StackObserver(context=self.context, robot_ids=ROBOT_IDS)
+        self.observer = MatchMonitor(lockstep=True, context=self.context)
         self.executor.add_node(self.observer)
         self.timer.wrap_node('observer', self.observer)
         # The sim first: its RF receiver must listen before the bridge connects.
-        self.sim = self._make('sim')
-        for name in ('vision', 'planner', 'strategy', 'rf_bridge'):
+        self.sim = self._make(NodeName.SIM)
+        for name in (NodeName.VISION, NodeName.PLANNER, NodeName.STRATEGY, NodeName.RF_BRIDGE):
             self._make(name)
         if self.cfg.record:
             from soccer_recording.record import Recorder
@@ -224,7 +204,7 @@ class LockstepMatch:
                 break
 
     def _bridge_connected(self) -> bool:
-        bridge = self.nodes.get('rf_bridge')
+        bridge = self.nodes.get(NodeName.RF_BRIDGE)
         for attr in ('connected', 'is_connected'):
             v = getattr(bridge, attr, None)
             if v is not None:
@@ -278,7 +258,7 @@ class LockstepMatch:
             return
         advance = getattr(self.sim, 'advance_to_ns', None) or self.sim._advance_to
         t0 = self.sim_world().time_ns
-        frame_ns = int(round(FRAME_S * 1e9))
+        frame_ns = int(round(FRAME_PERIOD_S * 1e9))
         for j in range(1, n):
             t = t0 + frame_ns * j // n
             ts = time.perf_counter()
@@ -308,7 +288,7 @@ class LockstepMatch:
         Loopback TCP can hand them over some microseconds after the write (later on a loaded
         machine); read one step later, they would take effect later and change the match.
         """
-        bridge, rf = self.nodes.get('rf_bridge'), getattr(self.sim, 'rf', None)
+        bridge, rf = self.nodes.get(NodeName.RF_BRIDGE), getattr(self.sim, 'rf', None)
         link = getattr(bridge, 'link', None)
         if link is None or rf is None:
             return
@@ -334,7 +314,7 @@ class LockstepMatch:
     def _sim_time_timers(self) -> list:
         out = []
         for name, node in self.nodes.items():
-            if name == 'sim':
+            if name == NodeName.SIM:
                 continue
             for tm in node.timers:
                 if tm.clock.clock_type == ClockType.ROS_TIME:
@@ -384,11 +364,12 @@ class LockstepMatch:
         return all(not w.command_active(i) or wheels(*w.home[i].command) == (0, 0)
                    for i in range(len(w.home)))
 
-    def remove_node(self, name: str) -> None:
+    def remove_node(self, name: NodeName) -> None:
         """Takes a node out of the stack (as if its process died): destroyed, no goodbye."""
+        name = NodeName(name)
         node = self.nodes.pop(name)
         self.executor.remove_node(node)
-        link = getattr(node, 'link', None) if name == 'rf_bridge' else None
+        link = getattr(node, 'link', None) if name == NodeName.RF_BRIDGE else None
         if link is not None:
             self._rf_base += link.bytes_written   # still to be read from the closed socket
         if name in self._gone:
@@ -396,16 +377,16 @@ class LockstepMatch:
         node.destroy_node()
         self._entities_changed()
 
-    def add_node(self, name: str) -> Any:
+    def add_node(self, name: NodeName) -> Any:
         """(Re)starts a node of the stack, with the match's parameters."""
-        return self._make(name)
+        return self._make(NodeName(name))
 
     def run(self, progress: Callable[[dict], None] | None = None,
             every_s: float = 1.0) -> dict:
         self.cpu0 = time.process_time()
         wall0 = time.perf_counter()
         last = wall0
-        n_frames = int(math.ceil(self.cfg.duration / FRAME_S - 1e-9))
+        n_frames = int(math.ceil(self.cfg.duration / FRAME_PERIOD_S - 1e-9))
         for _ in range(n_frames):
             self.step()
             now = time.perf_counter()
@@ -415,10 +396,10 @@ class LockstepMatch:
         return self.summary(time.perf_counter() - wall0)
 
     @staticmethod
-    def _node_count(name: str, node: Any) -> int:
-        return int(getattr(node, 'plans' if name == 'planner' else 'commands_in', 0))
+    def _node_count(name: NodeName, node: Any) -> int:
+        return int(getattr(node, 'plans' if name == NodeName.PLANNER else 'commands_in', 0))
 
-    def frames_of(self, name: str) -> int:
+    def frames_of(self, name: NodeName) -> int:
         """Paths the planner published / commands the bridge received, restarts included."""
         node = self.nodes.get(name)
         return self._gone[name] + (self._node_count(name, node) if node is not None else 0)
@@ -428,15 +409,15 @@ class LockstepMatch:
         return {'time': self.sim_time, 'duration': self.cfg.duration, 'score': list(w.score),
                 'wall': wall, 'frames': self.frames_stepped}
 
-    def summary(self, wall: float) -> dict:
+    def summary(self, wall: float) -> MatchSummary:
         w = self.sim_world()
         cpu = time.process_time() - getattr(self, 'cpu0', 0.0)
-        played = self.frames_stepped * FRAME_S
+        played = self.frames_stepped * FRAME_PERIOD_S
         score = [int(v) for v in w.score]
         obs = self.observer
         frames = {'sim': self.frames_stepped, 'vision': obs.counts['vision'],
-                  'planner': self.frames_of('planner'), 'strategy': obs.counts['strategy'],
-                  'rf_bridge': self.frames_of('rf_bridge')}
+                  'planner': self.frames_of(NodeName.PLANNER), 'strategy': obs.counts['strategy'],
+                  'rf_bridge': self.frames_of(NodeName.RF_BRIDGE)}
         busy = dict(self.timer.seconds)
         busy['sim_step'] = self.step_seconds
         accounted = sum(busy.values())
@@ -444,46 +425,38 @@ class LockstepMatch:
         profile['executor_and_other'] = round(max(0.0, wall - accounted), 4)
         per_frame_ms = {k: round(1000.0 * v / max(1, self.frames_stepped), 3)
                         for k, v in profile.items()}
-        return {
-            'score': score,
-            'goals': [{'team': g['team'], 'time': round(float(g['time']), 3)} for g in w.goals],
+        extra: dict[str, Any] = {
             # The referee's free balls (a ball stuck 10 s; docs/sim.md): how much of the match
             # was deadlock.
-            'free_balls': [{'time': round(float(f['time']), 3), 'from': [round(v, 3) for v in f['from']],
+            'free_balls': [{'time': round(float(f['time']), 3),
+                            'from': [round(v, 3) for v in f['from']],
                             'to': [round(v, 3) for v in f['to']]} for f in w.free_balls],
-            'result': result_of(score),
-            'duration': round(self.sim_time, 3),
-            'requested_duration': self.cfg.duration,
-            'seed': self.cfg.seed,
-            'opponent': self.cfg.opponent,
-            'resolution': f'{self.cfg.width}x{self.cfg.height}',
-            'mode': 'in-process',
-            'frames': frames,
-            'dropped': {'unanswered': self.unanswered, 'vision': obs.dropped()['vision'],
-                        'strategy': obs.dropped()['strategy']},
-            'compute_latency': latency_figures(self.compute),
-            'air_latency': obs.air_latency(),
             'air_latency_note': 'command age on simulated time (lockstep)',
-            'wall_time': round(wall, 3),
-            'real_time_factor': round(self.sim_time / wall, 3) if wall > 0 else None,
             # This process's CPU time (all its threads): less disturbed than wall time when
             # other programs share the machine.
             'cpu_time': round(cpu, 3),
             'real_time_factor_cpu': round(played / cpu, 3) if cpu > 0 else None,
-            **({'profile_seconds': profile, 'profile_ms_per_frame': per_frame_ms}
-               if self.cfg.profile else {}),
-            'record': self.cfg.record,
-            'end': 'duration reached' if self.sim_time >= self.cfg.duration - 1e-9 else 'stopped',
-            'domain': self.domain,
         }
+        if self.cfg.profile:
+            extra.update(profile_seconds=profile, profile_ms_per_frame=per_frame_ms)
+        dropped = obs.dropped()
+        return MatchSummary(
+            cfg=self.cfg, mode='in-process', score=score,
+            goals=[{'team': g['team'], 'time': round(float(g['time']), 3)} for g in w.goals],
+            duration=round(self.sim_time, 3), frames=frames,
+            dropped={'unanswered': self.unanswered, **dropped},
+            compute_latency=latency_figures(self.compute), air_latency=obs.air_latency(),
+            wall_time=round(wall, 3),
+            real_time_factor=round(self.sim_time / wall, 3) if wall > 0 else None,
+            record=self.cfg.record,
+            end='duration reached' if self.sim_time >= self.cfg.duration - 1e-9 else 'stopped',
+            domain=self.domain, extra=extra)
 
     def close(self) -> None:
         import rclpy
         if self.recorder is not None:
-            try:
+            with contextlib.suppress(Exception):
                 self.recorder.close()
-            except Exception:
-                pass
             self.recorder = None
         ex = getattr(self, 'executor', None)
         for node in list(self.nodes.values()):
@@ -495,15 +468,11 @@ class LockstepMatch:
                 pass
         self.nodes.clear()
         if getattr(self, 'observer', None) is not None:
-            try:
+            with contextlib.suppress(Exception):
                 self.observer.destroy_node()
-            except Exception:
-                pass
         if ex is not None:
-            try:
+            with contextlib.suppress(Exception):
                 ex.shutdown()
-            except Exception:
-                pass
         if self._own_context:
             rclpy.try_shutdown(context=self.context)
 
@@ -514,69 +483,69 @@ class LockstepMatch:
         self.close()
 
 
-def _node_class(name: str) -> Any:
-    if name == 'sim':
+def _node_class(name: NodeName) -> Any:
+    if name == NodeName.SIM:
         from soccer_sim.node import SimNode
         return SimNode
-    if name == 'vision':
+    if name == NodeName.VISION:
         from soccer_vision.node import VisionNode
         return VisionNode
-    if name == 'planner':
+    if name == NodeName.PLANNER:
         from soccer_planner.node import PlannerNode
         return PlannerNode
-    if name == 'strategy':
+    if name == NodeName.STRATEGY:
         from soccer_strategy.node import StrategyNode
         return StrategyNode
-    if name == 'rf_bridge':
+    if name == NodeName.RF_BRIDGE:
         from soccer_rf_bridge.node import RfBridgeNode
         return RfBridgeNode
     raise KeyError(name)
 
 
-def _executor(kind: str, context: Any) -> Any:
-    if kind == 'events':
+def _executor(kind: ExecutorKind, context: Any) -> Any:
+    if kind == ExecutorKind.EVENTS:
         from rclpy.experimental import EventsExecutor
         return EventsExecutor(context=context)
     from rclpy.executors import SingleThreadedExecutor
     return SingleThreadedExecutor(context=context)
 
 
-def run_match(cfg: RunConfig | None = None, progress: Callable[[dict], None] | None = None,
-              **overrides: Any) -> dict:
+def run_match(cfg: MatchConfig | None = None,
+              progress: Callable[[dict], None] | None = None) -> MatchSummary:
     """Plays one lockstep match in this process and returns its summary."""
-    cfg = cfg or RunConfig()
-    for k, v in overrides.items():
-        setattr(cfg, k, v)
-    with LockstepMatch(cfg) as m:
+    with LockstepMatch(cfg or MatchConfig()) as m:
         return m.run(progress)
 
 
 def main(argv: list[str] | None = None) -> None:
-    """`python -m soccer_bringup.lockstep`: one lockstep match, its summary printed (and as JSON)."""
+    """`python -m soccer_bringup.lockstep`: one lockstep match; its summary printed, and JSON."""
     import argparse
     import json
     import sys
 
+    from soccer_sim.world import OPPONENT_POLICIES
+
     from .config import parse_resolution
-    from .match import format_summary
+    from .summary import format_summary
     p = argparse.ArgumentParser(prog='python -m soccer_bringup.lockstep',
-                                description='One lockstep in-process match (faster than real time).')
+                                description='One lockstep in-process match.')
     p.add_argument('--duration', type=float, default=60.0)
     p.add_argument('--seed', type=int, default=1)
-    p.add_argument('--opponent', choices=('idle', 'chasers'), default='chasers')
+    p.add_argument('--opponent', choices=OPPONENT_POLICIES, default='chasers')
     p.add_argument('--resolution', default='320x240')
     p.add_argument('--record', metavar='DIR')
     p.add_argument('--summary', metavar='FILE')
-    p.add_argument('--executor', choices=('events', 'single'), default='events')
+    p.add_argument('--executor', choices=[k.value for k in ExecutorKind],
+                   default=ExecutorKind.EVENTS.value)
     a = p.parse_args(argv)
     w, h = parse_resolution(a.resolution)
-    cfg = RunConfig(duration=a.duration, seed=a.seed, opponent=a.opponent, width=w, height=h,
-                    record=a.record, executor=a.executor, log_level='warn')
+    cfg = MatchConfig(duration=a.duration, seed=a.seed, opponent=a.opponent, width=w, height=h,
+                      record=a.record, executor=ExecutorKind(a.executor), log_level='warn')
 
     def progress(b: dict) -> None:
         print(f"\rt {b['time']:6.1f}/{b['duration']:.0f} s  score {b['score'][0]}:{b['score'][1]}"
               f"  x{b['time'] / max(b['wall'], 1e-9):.2f}", end='', file=sys.stderr, flush=True)
-    s = run_match(cfg, progress)
+    s = run_match(cfg, progress).to_dict()
     print(file=sys.stderr)
     if a.summary:
         with open(a.summary, 'w') as f:

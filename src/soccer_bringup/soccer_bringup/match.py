@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import signal
 import sys
@@ -21,17 +20,24 @@ from pathlib import Path
 from typing import Any
 
 from soccer_msgs_py.camera import DEFAULT_RATE_HZ as CAMERA_RATE_HZ
+from soccer_msgs_py.topics import RF_PORT
+from soccer_sim.world import OPPONENT_POLICIES
 
 from .config import (
+    HARDWARE_NODES,
+    SIM_NODES,
     Disturbances,
     MatchConfig,
     child_specs,
     choose_rf_port,
     default_domain,
     match_env,
+    params_file_names,
     parse_resolution,
+    undeclared_parameters,
 )
-from .stats import latency_figures, percentile, progress_line, result_of
+from .stats import latency_figures, progress_line
+from .summary import MatchSummary, air_latency, format_summary
 from .supervisor import Supervisor
 
 PROG = 'soccer-match'
@@ -46,14 +52,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--duration', type=float, default=60.0,
                    help='match length in simulated seconds (wall seconds with --hardware)')
     p.add_argument('--seed', type=int, default=1)
-    p.add_argument('--opponent', choices=('idle', 'chasers'), default='chasers')
+    p.add_argument('--opponent', choices=OPPONENT_POLICIES, default='chasers')
     p.add_argument('--resolution', default='320x240', help='camera WxH (default 320x240)')
     p.add_argument('--real-time-factor', type=float, default=1.0,
                    help='simulated seconds per wall second the simulator aims for')
     p.add_argument('--record', metavar='DIR', help='record every topic to this rosbag2 (MCAP) dir')
     p.add_argument('--summary', metavar='FILE', help='write the summary as JSON here')
-    p.add_argument('--domain', type=int, help='ROS domain id (default: ROS_DOMAIN_ID or a free one)')
-    p.add_argument('--rf-port', type=int, help='TCP port of the simulated radio (default 7424 or a free one)')
+    p.add_argument('--domain', type=int,
+                   help='ROS domain id (default: ROS_DOMAIN_ID or a free one)')
+    p.add_argument('--rf-port', type=int,
+                   help=f'TCP port of the simulated radio (default {RF_PORT} or a free one)')
     g = p.add_argument_group('camera disturbances (simulator)')
     g.add_argument('--noise', type=float, help='pixel noise standard deviation (grey levels)')
     g.add_argument('--gain', type=float, help='lighting gain (1.0 = none, 0.7 = 30%% darker)')
@@ -66,7 +74,8 @@ def build_parser() -> argparse.ArgumentParser:
     h.add_argument('--camera-device', default='0', help='OpenCV capture device index or URL')
     h.add_argument('--serial-port', default='/dev/ttyUSB0', help="the radio's serial port")
     p.add_argument('--params', action='append', default=[], metavar='NODE=FILE',
-                   help='a --params-file for one node (sim, vision, planner, strategy, rf_bridge, capture)')
+                   help='a --params-file for one node: '
+                        + ', '.join(n.value for n in dict.fromkeys(SIM_NODES + HARDWARE_NODES)))
     p.add_argument('--log-dir', help="where the children's output goes (default: a temp dir)")
     p.add_argument('--no-progress', action='store_true', help='no progress line')
     return p
@@ -79,11 +88,19 @@ def config_from_args(a: argparse.Namespace) -> MatchConfig:
         cast = tuple(float(v) for v in a.cast.split(','))
         if len(cast) != 3:
             raise ValueError('--cast needs three numbers R,G,B')
+    nodes = HARDWARE_NODES if a.hardware else SIM_NODES
     params = {}
     for item in a.params:
         name, _, path = item.partition('=')
         if not path:
             raise ValueError(f'--params wants NODE=FILE, got {item!r}')
+        if name not in [n.value for n in nodes]:
+            raise ValueError(f'--params {item}: no node {name!r} in this match; the nodes are '
+                             + ', '.join(n.value for n in nodes))
+        try:
+            params_file_names(Path(path).read_text())
+        except (OSError, ValueError) as e:
+            raise ValueError(f'--params {item}: {e}') from None
         params[name] = path
     if a.duration <= 0:
         raise ValueError('--duration must be positive')
@@ -110,47 +127,6 @@ def recorded_messages(record: str | None) -> int | None:
         return None
 
 
-def _window_values(rf_history: list[dict], key: str) -> list[float]:
-    out = []
-    for status in rf_history:
-        v = status.get('rf_bridge', {}).get(key)
-        try:
-            f = float(v)
-        except (TypeError, ValueError):
-            continue
-        if math.isfinite(f):
-            out.append(f)
-    return out
-
-
-def air_latency(rf_history: list[dict], compute: dict | None = None) -> dict:
-    """Air latency from the bridge's /rf/status windows (about one a second).
-
-    The bridge measures command age: from a command's arrival to the first byte of its frame
-    on the wire. Per window it gives a median and a p95; here the median over the windows of
-    each, the worst window's p95, the link use and the longest refresh gap. With the compute
-    latency (image to command) added, `image_to_air_*` estimates image to first byte.
-    """
-    ages50 = _window_values(rf_history, 'age_median_ms')
-    ages95 = _window_values(rf_history, 'age_p95_ms')
-    use = _window_values(rf_history, 'link_use')
-    gaps = _window_values(rf_history, 'refresh_max_ms')
-    if not (ages50 or use):
-        return {}
-    out: dict[str, Any] = {
-        'command_age_p50_ms': percentile(ages50, 50),
-        'command_age_p95_ms': percentile(ages95, 50),
-        'command_age_worst_p95_ms': max(ages95) if ages95 else None,
-        'link_use': percentile(use, 50),
-        'refresh_max_ms': max(gaps) if gaps else None,
-        'windows': len(rf_history),
-    }
-    if compute and compute.get('p50_ms') is not None and out['command_age_p50_ms'] is not None:
-        out['image_to_air_p50_ms'] = compute['p50_ms'] + out['command_age_p50_ms']
-        out['image_to_air_p95_ms'] = compute['p95_ms'] + (out['command_age_p95_ms'] or 0.0)
-    return {k: (round(v, 3) if isinstance(v, float) else v) for k, v in out.items()}
-
-
 class Match:
     """One multi-process match; `run()` returns the process exit status."""
 
@@ -160,6 +136,7 @@ class Match:
         self.stop_requested = threading.Event()
         self.end_reason = ''
         self.failed_child: str | None = None
+        self.refused = False   # a --params file the nodes refuse: its one line says all
         self.summary: dict[str, Any] = {}
         self.hw_start: float | None = None
         self.played = 0.0
@@ -199,7 +176,8 @@ class Match:
         # it rebuilds no wait set per message (a third of the CPU of the plain executor).
         executor = EventsExecutor(context=ctx)
         executor.add_node(monitor)
-        self.say(f'domain {domain}, logs in {log_dir}' + (f', recording to {cfg.record}' if cfg.record else ''))
+        self.say(f'domain {domain}, logs in {log_dir}'
+                 + (f', recording to {cfg.record}' if cfg.record else ''))
         wall0 = time.monotonic()
         cpu0 = os.times()
         rc = 0
@@ -217,6 +195,8 @@ class Match:
                     self.cpu_start = {c.name: c.cpu_seconds() for c in sup.children}
                     self.play_start = time.monotonic()
                     sup.start(spec)
+                    if cfg.params_files:
+                        rc = self._check_params(sup, monitor, executor)
             except OSError as e:  # a console script missing: the install is broken
                 self.end_reason = f'cannot start {spec.name}: {e}'
                 self.failed_child = spec.name
@@ -228,7 +208,8 @@ class Match:
                     print(file=self.out)  # end the progress line
             t_end = time.monotonic()
         finally:
-            self.say('stopping' + (f' ({self.end_reason})' if self.end_reason else ''))
+            self.say('stopping' + (f' ({self.end_reason})'
+                                   if self.end_reason and not self.refused else ''))
             cpu_final = {c.name: c.cpu_seconds() for c in sup.children}
             sup.stop_all(last=('recorder',))
             # Last messages in flight.
@@ -265,6 +246,35 @@ class Match:
         for line in (dead.tail().splitlines() or ['(none)']):
             print(f'  {dead.name}| {line}', file=self.out)
         return 1
+
+    def _check_params(self, sup: Supervisor, monitor, executor) -> int:
+        """Every parameter of a --params file is one its node declares (rclpy would ignore the
+        others without a word): asks each node for its parameter names."""
+        from rclpy.parameter_client import AsyncParameterClient
+        for name, path in self.cfg.params_files.items():
+            client = AsyncParameterClient(monitor, name)
+            end = time.monotonic() + READY_TIMEOUT_S
+            while not client.services_are_ready() and time.monotonic() < end:
+                executor.spin_once(timeout_sec=0.05)
+                dead = sup.dead()
+                if dead is not None:
+                    return self._report_dead(dead)
+            future = client.list_parameters()
+            while not future.done() and time.monotonic() < end:
+                executor.spin_once(timeout_sec=0.05)
+            if not future.done():
+                self.say(f'{name} did not list its parameters: {path} not checked')
+                continue
+            declared = set(future.result().result.names)
+            bad = undeclared_parameters(name, params_file_names(Path(path).read_text()),
+                                        declared)
+            if bad:
+                self.end_reason = (f'--params {name}={path}: {name} has no parameter '
+                                   + ', '.join(bad))
+                self.say(self.end_reason)
+                self.refused = True
+                return 2
+        return 0
 
     def _wait_ready(self, sup: Supervisor, monitor, executor, count: int) -> int:
         """Waits until `count` nodes besides the monitor are on the graph (DDS discovery)."""
@@ -330,12 +340,12 @@ class Match:
         # not reached
 
     def _summary(self, monitor, wall: float, cpu: dict, stack_cpu: float, codes: dict,
-                 domain: int, log_dir: Path, rf_port: int, own_cpu: float) -> dict:
+                 domain: int, log_dir: Path, rf_port: int, own_cpu: float) -> dict[str, Any]:
         cfg = self.cfg
         sim_time = monitor.sim_time if not cfg.hardware else self.played
-        wait = (self.clock_start - self.play_start
-                if self.clock_start is not None and self.play_start is not None else 0.0)
-        played_wall = wall - wait
+        played_wall = wall - (self.clock_start - self.play_start
+                              if self.clock_start is not None and self.play_start is not None
+                              else 0.0)
         frames = monitor.frames()
         if cfg.hardware:  # the images came from the capture node
             frames = {('capture' if k == 'sim' else k): v for k, v in frames.items()}
@@ -347,80 +357,41 @@ class Match:
         rec_msgs = recorded_messages(cfg.record)
         if rec_msgs is not None:
             frames['recorder'] = rec_msgs
-        score = list(monitor.goals.score)
         compute = latency_figures(monitor.compute_lat.latencies)
-        return {
-            'score': score,
-            'goals': monitor.goals.goals,
-            'result': result_of(score),
-            'duration': round(sim_time, 3),
-            'requested_duration': cfg.duration,
-            'seed': cfg.seed,
-            'opponent': cfg.opponent,
-            'resolution': f'{cfg.width}x{cfg.height}',
-            'mode': 'hardware' if cfg.hardware else 'multi-process',
-            'frames': frames,
-            'dropped': monitor.dropped(),
-            'compute_latency': compute,
-            'vision_latency': latency_figures(monitor.vision_lat.latencies),
-            'air_latency': air_latency(monitor.rf_history, compute),
-            'cpu_seconds': cpu,
-            'cpu_cores': round(stack_cpu / wall, 3) if wall > 0 else None,
-            'monitor_cpu_seconds': round(own_cpu, 3),
-            'wall_time': round(wall, 3),
-            'startup_s': round(self.startup_s, 3) if self.startup_s is not None else None,
+        clock_wait = (self.clock_start - self.play_start
+                      if self.clock_start is not None and self.play_start is not None else None)
+        return MatchSummary(
+            cfg=cfg, mode='hardware' if cfg.hardware else 'multi-process',
+            score=list(monitor.goals.score), goals=monitor.goals.goals,
+            duration=round(sim_time, 3), frames=frames, dropped=monitor.dropped(),
+            compute_latency=compute, air_latency=air_latency(monitor.rf_history, compute),
+            wall_time=round(wall, 3),
             # Simulated seconds per wall second from the moment simulated time started (after
             # the simulator's wait for its readers, `clock_wait_s`).
-            'real_time_factor': round(sim_time / played_wall, 3) if played_wall > 0 else None,
-            'clock_wait_s': (round(self.clock_start - self.play_start, 3)
-                             if self.clock_start is not None and self.play_start is not None else None),
-            'record': str(Path(cfg.record).resolve()) if cfg.record else None,
-            'end': self.end_reason,
-            'failed': self.failed_child,
-            'exit_codes': codes,
-            'domain': domain,
-            'rf_port': rf_port,
-            'logs': str(log_dir),
-        }
+            real_time_factor=round(sim_time / played_wall, 3) if played_wall > 0 else None,
+            record=str(Path(cfg.record).resolve()) if cfg.record else None,
+            end=self.end_reason, domain=domain,
+            extra={
+                'vision_latency': latency_figures(monitor.vision_lat.latencies),
+                'cpu_seconds': cpu,
+                'cpu_cores': round(stack_cpu / wall, 3) if wall > 0 else None,
+                'monitor_cpu_seconds': round(own_cpu, 3),
+                'startup_s': round(self.startup_s, 3) if self.startup_s is not None else None,
+                'clock_wait_s': round(clock_wait, 3) if clock_wait is not None else None,
+                'failed': self.failed_child,
+                'exit_codes': codes,
+                'rf_port': rf_port,
+                'logs': str(log_dir),
+            }).to_dict()
 
     def _report(self) -> None:
         s = self.summary
         if self.cfg.summary:
             Path(self.cfg.summary).parent.mkdir(parents=True, exist_ok=True)
             Path(self.cfg.summary).write_text(json.dumps(s, indent=2) + '\n')
-        print(file=self.out)
-        print(format_summary(s), file=self.out, flush=True)
-
-
-def format_summary(s: dict) -> str:
-    goals = ', '.join(f"{g['team']} {g['time']:.1f}s" for g in s.get('goals', [])) or 'none'
-    cl, vl = s.get('compute_latency', {}), s.get('vision_latency', {})
-
-    def lat(d: dict) -> str:
-        if not d or d.get('p50_ms') is None:
-            return 'n/a'
-        return f"p50 {d['p50_ms']:.1f} ms, p95 {d['p95_ms']:.1f} ms ({d['samples']} frames)"
-    lines = [
-        f"score      {s['score'][0]}:{s['score'][1]}  ({s.get('result', '')}, "
-        f"{s.get('opponent', '')} opponents, seed {s.get('seed')})",
-        f"goals      {goals}",
-        f"duration   {s['duration']:.1f} s simulated in {s.get('wall_time', 0):.1f} s wall"
-        f" (x{s.get('real_time_factor') or 0:.2f})",
-        'frames     ' + ', '.join(f'{k} {v}' for k, v in s.get('frames', {}).items()),
-        'dropped    ' + ', '.join(f'{k} {v}' for k, v in s.get('dropped', {}).items()),
-        f"compute    image -> strategy output: {lat(cl)}",
-    ]
-    if 'vision_latency' in s:
-        lines.append(f"vision     image -> vision output:   {lat(vl)}")
-    air = s.get('air_latency') or {}
-    if air:
-        lines.append('air        ' + ', '.join(f'{k} {v}' for k, v in air.items()))
-    if s.get('cpu_cores') is not None:
-        lines.append(f"cpu        {s['cpu_cores']:.2f} cores for the stack: "
-                     + ', '.join(f'{k} {v:.1f}s' for k, v in s.get('cpu_seconds', {}).items()))
-    lines.append(f"record     {s.get('record') or '(not recorded)'}")
-    lines.append(f"end        {s.get('end', '')}")
-    return '\n'.join(lines)
+        if not self.refused:
+            print(file=self.out)
+            print(format_summary(s), file=self.out, flush=True)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -429,7 +400,8 @@ def main(argv: list[str] | None = None) -> None:
     try:
         cfg = config_from_args(args)
     except ValueError as e:
-        parser.error(str(e))
+        print(f'{PROG}: {e}', file=sys.stderr)
+        sys.exit(2)
     match = Match(cfg)
 
     def on_signal(signum: int, _frame: Any) -> None:

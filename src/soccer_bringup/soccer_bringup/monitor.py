@@ -1,13 +1,17 @@
-"""The match's own observer node: counts frames per node and measures latencies.
+"""The match's observer node, for both runners: frames per node, dropped frames, latencies.
 
-It listens the way any user's tool would, through the topics of INTERFACES.md: /clock, the
-camera image (raw CDR, only its stamp is read), ground truth, vision, paths, commands, the
-strategy's status (its header stamp is the stamp of the image it was made from) and the RF
-bridge's status (the bridge's own measure of command age to the first byte on the wire).
+It listens the way any user's tool would, through the topics of INTERFACES.md: ground truth,
+vision and the strategy's status (its header stamp is the stamp of the image it was made
+from), all taken serialized (only their stamps are read), and the RF bridge's status (the
+bridge's own measure of command age to the first byte on the wire). For the multi-process
+match (`lockstep=False`) also /clock, the score, the camera image, paths and commands. The
+lockstep runner knows when it stepped and counts paths and commands in the nodes, so it
+leaves those out (six messages a frame).
 """
 from __future__ import annotations
 
 import time
+from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseArray
@@ -20,19 +24,15 @@ from std_msgs.msg import UInt8MultiArray
 
 from soccer_msgs_py import topics
 from soccer_msgs_py.qos import SENSOR_SUB
+from soccer_msgs_py.topics import ROBOT_IDS, NodeName
 from soccer_msgs_py.wire import cdr
 
 from .stats import GoalLog, StampMatcher, dropped
+from .summary import air_latency
 
 # Best effort matches every publisher (reliable or not); deep enough for bursts.
 ANY_SUB = QoSProfile(depth=50, history=HistoryPolicy.KEEP_LAST,
                      reliability=ReliabilityPolicy.BEST_EFFORT)
-
-
-def cdr_header_stamp_ns(data: bytes) -> int:
-    """The header stamp of a serialized message that starts with std_msgs/Header (12 bytes
-    read: it beats deserialising a 230 kB image)."""
-    return cdr.header_stamp_ns(data)
 
 
 def parse_diagnostics(msg: DiagnosticArray) -> dict[str, dict[str, str]]:
@@ -40,28 +40,18 @@ def parse_diagnostics(msg: DiagnosticArray) -> dict[str, dict[str, str]]:
     return {s.name: {kv.key: kv.value for kv in s.values} for s in msg.status}
 
 
-def subscribe_outputs(node: Node) -> None:
-    """What both the monitor and the runner's observer take: ground truth, vision and strategy
-    outputs serialized (their stamps are all that is read), and the bridge's /rf/status, into
-    the node's `_on_truth`, `_on_vision`, `_on_strategy` and `_on_rf`."""
-    node.create_subscription(PoseArray, topics.SIM_GROUND_TRUTH, node._on_truth, ANY_SUB, raw=True)
-    node.create_subscription(PoseArray, topics.VISION_HOME, node._on_vision, ANY_SUB, raw=True)
-    node.create_subscription(DiagnosticArray, topics.STRATEGY_STATUS, node._on_strategy, ANY_SUB,
-                             raw=True)
-    node.create_subscription(DiagnosticArray, topics.RF_STATUS, node._on_rf, ANY_SUB)
-
-
 class MatchMonitor(Node):
-    def __init__(self, robot_ids=(0, 1, 2), keep_stamps: int = 100_000, **kwargs) -> None:
-        super().__init__('soccer_match_monitor', **kwargs)
+    def __init__(self, lockstep: bool = False, keep_stamps: int = 100_000,
+                 **kwargs: Any) -> None:
+        super().__init__(NodeName.MATCH_MONITOR.value, **kwargs)
         self.wall = time.monotonic
         self.sim_time = 0.0
-        self.clock_seen = False
         self.goals = GoalLog()
         self.image_stamps: list[int] = []
         self.truth_stamps: list[int] = []
         self.vision_stamps: list[int] = []
         self.strategy_stamps: list[int] = []
+        self._strategy_set: set[int] = set()
         self.counts = {'sim': 0, 'vision': 0, 'planner': 0, 'strategy': 0, 'commands': 0,
                        'rf_status': 0}
         self.vision_lat = StampMatcher()
@@ -69,14 +59,22 @@ class MatchMonitor(Node):
         self.rf_status: dict[str, dict[str, str]] = {}
         self.rf_history: list[dict[str, dict[str, str]]] = []
         self._keep = keep_stamps
+        # Raw where a stamp or a count is all the monitor needs (no deserialising: the
+        # monitor shares the machine with the nodes it measures).
+        self.create_subscription(PoseArray, topics.SIM_GROUND_TRUTH, self._on_truth, ANY_SUB,
+                                 raw=True)
+        self.create_subscription(PoseArray, topics.VISION_HOME, self._on_vision, ANY_SUB,
+                                 raw=True)
+        self.create_subscription(DiagnosticArray, topics.STRATEGY_STATUS, self._on_strategy,
+                                 ANY_SUB, raw=True)
+        self.create_subscription(DiagnosticArray, topics.RF_STATUS, self._on_rf, ANY_SUB)
+        if lockstep:
+            return
         self.create_subscription(Clock, topics.CLOCK, self._on_clock, ANY_SUB, raw=True)
         self.create_subscription(UInt8MultiArray, topics.GAME_SCORE, self._on_score, ANY_SUB,
                                  raw=True)
         self.create_subscription(Image, topics.CAMERA_IMAGE, self._on_image, SENSOR_SUB, raw=True)
-        # Raw where a stamp or a count is all the monitor needs (no deserialising: the
-        # monitor shares the machine with the nodes it measures).
-        subscribe_outputs(self)
-        for n in robot_ids:
+        for n in ROBOT_IDS:
             self.create_subscription(Path, topics.robot_path(n), self._on_path, ANY_SUB,
                                      raw=True)
             self.create_subscription(UInt8MultiArray, topics.robot_command(n), self._on_command,
@@ -84,9 +82,8 @@ class MatchMonitor(Node):
 
     # --- callbacks -----------------------------------------------------------------------
     def _on_clock(self, data: bytes) -> None:
-        sec, nsec = cdr.decode_clock(data)   # 200 a second: taken serialized
+        sec, nsec = cdr.decode_clock(data)   # 100 a second: taken serialized
         self.sim_time = sec + nsec * 1e-9
-        self.clock_seen = True
 
     def _on_score(self, raw: bytes) -> None:
         data = cdr.decode_uint8_multi_array(raw)[2]
@@ -94,7 +91,7 @@ class MatchMonitor(Node):
             self.goals.update(data[0], data[1], self.sim_time)
 
     def _on_image(self, data: bytes) -> None:
-        stamp = cdr_header_stamp_ns(data)
+        stamp = cdr.header_stamp_ns(data)
         self._append(self.image_stamps, stamp)
         self.counts['sim'] += 1
         now = self.wall()
@@ -102,17 +99,18 @@ class MatchMonitor(Node):
         self.compute_lat.source(stamp, now)
 
     def _on_truth(self, data: bytes) -> None:
-        self._append(self.truth_stamps, cdr_header_stamp_ns(data))
+        self._append(self.truth_stamps, cdr.header_stamp_ns(data))
 
     def _on_vision(self, data: bytes) -> None:
-        stamp = cdr_header_stamp_ns(data)
+        stamp = cdr.header_stamp_ns(data)
         self._append(self.vision_stamps, stamp)
         self.counts['vision'] += 1
         self.vision_lat.answer(stamp, self.wall())
 
     def _on_strategy(self, data: bytes) -> None:
-        stamp = cdr_header_stamp_ns(data)
+        stamp = cdr.header_stamp_ns(data)
         self._append(self.strategy_stamps, stamp)
+        self._strategy_set.add(stamp)
         self.counts['strategy'] += 1
         self.compute_lat.answer(stamp, self.wall())
 
@@ -134,6 +132,9 @@ class MatchMonitor(Node):
             del lst[: len(lst) - self._keep]
 
     # --- figures ----------------------------------------------------------------------
+    def strategy_answered(self, stamp_ns: int) -> bool:
+        return stamp_ns in self._strategy_set
+
     def frames(self) -> dict[str, int]:
         return {'sim': self.counts['sim'], 'vision': self.counts['vision'],
                 'planner': self.counts['planner'], 'strategy': self.counts['strategy'],
@@ -143,3 +144,6 @@ class MatchMonitor(Node):
         produced = set(self.image_stamps) | set(self.truth_stamps)
         return {'vision': dropped(produced, self.vision_stamps),
                 'strategy': dropped(self.vision_stamps, self.strategy_stamps)}
+
+    def air_latency(self, compute: dict | None = None) -> dict:
+        return air_latency(self.rf_history, compute)

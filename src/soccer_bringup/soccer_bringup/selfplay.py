@@ -26,15 +26,13 @@ from collections import Counter, deque
 from pathlib import Path
 
 from soccer_msgs_py import rf_protocol as rf
+from soccer_msgs_py.camera import FRAME_PERIOD_S
 from soccer_planner.automaton import Planner
 from soccer_rf_bridge.scheduler import LinkScheduler
-from soccer_sim.world import SimConfig, SimWorld
+from soccer_sim.world import OPPONENT_POLICIES, SimConfig, SimWorld
 from soccer_strategy.strategy import Strategy
 
 from .config import BRIDGE_MAX_AGE_S
-
-FRAME = 0.04  # 25 Hz (thesis 1.3)
-
 
 # The full stack's image-to-air latency is about 75 ms at the median (soccer-match's summary,
 # 320x240, one machine): commands reach the robots two images after the image they answer.
@@ -68,7 +66,8 @@ class RfLink:
             if t_next == self.next_tick:
                 for sent in self.sched.poll(t_next / 1e9):
                     start_ns = int(round(sent.start * 1e9))
-                    self.landing.append((start_ns + self.frame_ns, sent.robot, sent.way, sent.power))
+                    self.landing.append((start_ns + self.frame_ns, sent.robot, sent.way,
+                                         sent.power))
                 self.next_tick += self.frame_ns
             if t_next >= end:
                 break
@@ -98,14 +97,14 @@ def play(seed: int, opponent: str, duration: float, keeper_id: int = 0,
         # The planner answers this image's goals; the strategy sees the paths next image.
         paths = planner.paths(world, out.goals)
         if trace is not None:
-            for i, rs in out.status.robots.items():
+            for rs in out.status.robots.values():
                 trace[(rs.role, rs.behaviour)] += 1
             if strategy.tracker.ball_tracker is not None and out.status.ball_region is not None:
                 trace[('ball region', str(out.status.ball_region))] += 3
         if radio is not None:
-            radio.advance(FRAME)
+            radio.advance(FRAME_PERIOD_S)
         else:
-            w.step(FRAME)
+            w.step(FRAME_PERIOD_S)
     home_goals = [g['time'] for g in w.goals if g['team'] == 'home']
     return {'seed': seed, 'opponent': opponent, 'score': list(w.score), 'goals': list(w.goals),
             'first_home_goal': home_goals[0] if home_goals else None,
@@ -114,21 +113,24 @@ def play(seed: int, opponent: str, duration: float, keeper_id: int = 0,
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
-    p.add_argument('--opponent', choices=('idle', 'chasers', 'both'), default='both')
+    p.add_argument('--opponent', choices=(*OPPONENT_POLICIES, 'both'), default='both')
     p.add_argument('--matches', type=int, default=10)
     p.add_argument('--duration', type=float, default=120.0, help='simulated seconds per match')
     p.add_argument('--seed', type=int, default=1, help='first seed; match k uses seed + k')
     p.add_argument('--keeper-id', type=int, default=0)
     p.add_argument('--latency-frames', type=int, default=LATENCY_FRAMES,
-                   help="with --link frames: images between a snapshot and its commands reaching the robots")
+                   help='with --link frames: images between a snapshot and its commands '
+                        'reaching the robots')
     p.add_argument('--link', choices=('rf', 'frames'), default='rf',
-                   help='radio model: the RF bridge scheduler at 2400 baud (rf) or a fixed delay (frames)')
+                   help='radio model: the RF bridge scheduler at 2400 baud (rf) or a fixed '
+                        'delay (frames)')
     p.add_argument('--json', help='write every match result here')
     p.add_argument('--trace', action='store_true', help='print how often each role/behaviour ran')
     a = p.parse_args(argv)
-    opponents = ('idle', 'chasers') if a.opponent == 'both' else (a.opponent,)
+    opponents = OPPONENT_POLICIES if a.opponent == 'both' else (a.opponent,)
     results = []
-    print(f'{"opponent":<8} {"seed":>4} {"for":>4} {"against":>7} {"first goal (s)":>14} {"wall (s)":>8}')
+    print(f'{"opponent":<8} {"seed":>4} {"for":>4} {"against":>7} {"first goal (s)":>14} '
+          f'{"wall (s)":>8}')
     for opp in opponents:
         trace: Counter | None = Counter() if a.trace else None
         for k in range(a.matches):
@@ -137,12 +139,13 @@ def main(argv: list[str] | None = None) -> int:
             r['wall_s'] = time.perf_counter() - t0
             results.append(r)
             fg = '-' if r['first_home_goal'] is None else f'{r["first_home_goal"]:.1f}'
-            print(f'{opp:<8} {r["seed"]:>4} {r["score"][0]:>4} {r["score"][1]:>7} {fg:>14} {r["wall_s"]:>8.1f}',
-                  flush=True)
+            print(f'{opp:<8} {r["seed"]:>4} {r["score"][0]:>4} {r["score"][1]:>7} {fg:>14} '
+                  f'{r["wall_s"]:>8.1f}', flush=True)
         mine = [r for r in results if r['opponent'] == opp]
         gf, ga = sum(r['score'][0] for r in mine), sum(r['score'][1] for r in mine)
         firsts = [r['first_home_goal'] for r in mine if r['first_home_goal'] is not None]
-        fg = f'{max(firsts):.1f}' if len(firsts) == len(mine) else f'{len(mine) - len(firsts)} without'
+        fg = (f'{max(firsts):.1f}' if len(firsts) == len(mine)
+              else f'{len(mine) - len(firsts)} without')
         print(f'{opp:<8} {"all":>4} {gf:>4} {ga:>7}   latest first goal: {fg}')
         if trace:
             total = sum(trace.values())

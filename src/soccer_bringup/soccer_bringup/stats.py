@@ -7,21 +7,11 @@ observer, so the two clocks are one.
 """
 from __future__ import annotations
 
-import math
 from collections import OrderedDict
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 
-
-def percentile(values: Sequence[float], q: float) -> float | None:
-    """The q-th percentile (0..100) with linear interpolation (numpy's default); None if empty."""
-    v = sorted(x for x in values if x is not None and math.isfinite(x))
-    if not v:
-        return None
-    pos = (len(v) - 1) * q / 100.0
-    lo = math.floor(pos)
-    hi = min(lo + 1, len(v) - 1)
-    return v[lo] + (v[hi] - v[lo]) * (pos - lo)
+from soccer_msgs_py.stats import percentile
 
 
 def latency_figures(samples_s: Sequence[float]) -> dict:

@@ -7,6 +7,7 @@ also told to end if the match process dies (Linux parent-death signal).
 """
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import os
 import signal
@@ -23,10 +24,8 @@ _PR_SET_PDEATHSIG = 1
 
 
 def _child_setup() -> None:  # runs in the child between fork and exec
-    try:
+    with contextlib.suppress(Exception):
         ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
-    except Exception:
-        pass
 
 
 @dataclass
@@ -99,15 +98,12 @@ class Supervisor:
 
     def start(self, spec: ChildSpec) -> Child:
         log_path = self.log_dir / f'{spec.name}.log'
-        log = open(log_path, 'w')
         env = dict(self.env)
         env.update(spec.env or {})
-        try:
+        with open(log_path, 'w') as log:   # the child keeps its own descriptor
             p = subprocess.Popen(spec.argv, env=env, stdin=subprocess.DEVNULL, stdout=log,
                                  stderr=subprocess.STDOUT, process_group=0,
                                  preexec_fn=_child_setup)
-        finally:
-            log.close()
         child = Child(spec, p, log_path)
         self.children.append(child)
         return child
@@ -131,10 +127,8 @@ class Supervisor:
             if not live:
                 return
             for c in live:
-                try:
+                with contextlib.suppress(ProcessLookupError):
                     c.popen.send_signal(sig)
-                except ProcessLookupError:
-                    pass
             end = time.monotonic() + wait
             while time.monotonic() < end and any(c.alive() for c in live):
                 time.sleep(0.02)

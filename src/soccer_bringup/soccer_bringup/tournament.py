@@ -15,7 +15,9 @@ import time
 from pathlib import Path
 from typing import Any
 
-from .config import parse_resolution
+from soccer_sim.world import OPPONENT_POLICIES
+
+from .config import MatchConfig, domain_in_use, parse_resolution
 
 PROG = 'soccer-tournament'
 _worker_domain: int | None = None
@@ -27,13 +29,13 @@ def _init_worker(domains: Any) -> None:
 
 
 def _play(job: dict) -> dict:
-    from .lockstep import RunConfig, run_match
-    cfg = RunConfig(duration=job['duration'], seed=job['seed'], opponent=job['opponent'],
-                    width=job['width'], height=job['height'], domain=_worker_domain,
-                    profile=False, log_level='warn')
+    from .lockstep import run_match
+    cfg = MatchConfig(duration=job['duration'], seed=job['seed'], opponent=job['opponent'],
+                      width=job['width'], height=job['height'], domain=_worker_domain,
+                      profile=False, log_level='warn')
     t0 = time.monotonic()
     try:
-        s = run_match(cfg)
+        s = run_match(cfg).to_dict()
         s['error'] = None
     except Exception as e:  # one broken match must not end the tournament
         s = {'score': [0, 0], 'goals': [], 'error': f'{type(e).__name__}: {e}'}
@@ -95,12 +97,11 @@ def main(argv: list[str] | None = None) -> None:
     except ValueError as e:
         p.error(str(e))
     opponents = [o.strip() for o in a.opponents.split(',') if o.strip()]
-    bad = [o for o in opponents if o not in ('idle', 'chasers')]
+    bad = [o for o in opponents if o not in OPPONENT_POLICIES]
     if bad or a.matches < 1 or a.jobs < 1:
         p.error(f'bad --opponents {bad}' if bad else '--matches and --jobs must be >= 1')
     jobs = [{'opponent': o, 'seed': a.seed + k, 'duration': a.duration, 'width': w, 'height': h}
             for o in opponents for k in range(a.matches)]
-    from .config import domain_in_use
     n_workers = min(a.jobs, len(jobs))
     ctx = mp.get_context('spawn')  # a fresh interpreter per worker: no inherited DDS state
     domains = ctx.Queue()
@@ -113,7 +114,8 @@ def main(argv: list[str] | None = None) -> None:
     results: list[dict] = []
     tty = sys.stderr.isatty()
     t0 = time.monotonic()
-    print(progress_bar(0, len(jobs), results), file=sys.stderr, end='\r' if tty else '\n', flush=True)
+    print(progress_bar(0, len(jobs), results), file=sys.stderr, end='\r' if tty else '\n',
+          flush=True)
     try:
         with ctx.Pool(n_workers, initializer=_init_worker, initargs=(domains,)) as pool:
             for r in pool.imap_unordered(_play, jobs):
