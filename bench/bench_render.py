@@ -66,11 +66,17 @@ def _time_ms(r: Renderer, states, rounds: int, clock=time.perf_counter) -> float
 
 
 def _renderer_at(rev: str, tmp: str):
-    """The Renderer class of soccer_sim/render.py as it was at git revision rev."""
+    """The Renderer class of soccer_sim as it was at git revision rev (renderer.py; render.py
+    in revisions before the package split)."""
     root = Path(__file__).resolve().parent.parent
-    spec = f'{rev}:src/soccer_sim/soccer_sim/render.py'
-    src = subprocess.run(['git', '-C', str(root), 'show', spec], check=True,
-                         capture_output=True, text=True).stdout
+    for name in ('renderer.py', 'render.py'):
+        shown = subprocess.run(['git', '-C', str(root), 'show',
+                                f'{rev}:src/soccer_sim/soccer_sim/{name}'],
+                               capture_output=True, text=True)
+        if shown.returncode == 0:
+            break
+    shown.check_returncode()
+    src = shown.stdout
     path = Path(tmp) / 'render_at_rev.py'
     path.write_text(src.replace('from .world import', 'from soccer_sim.world import'))
     spec = importlib.util.spec_from_file_location('render_at_rev', path)

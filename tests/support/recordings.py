@@ -12,7 +12,10 @@ from rclpy.serialization import serialize_message
 from sensor_msgs.msg import Image
 from std_msgs.msg import UInt8MultiArray
 
+from soccer_msgs_py import topics
+from soccer_msgs_py.camera import DEFAULT_RATE_HZ, FRAME_PERIOD_S
 from soccer_msgs_py.convert import pose_from_xy_yaw, sec_to_stamp
+from soccer_msgs_py.geometry import NUM_OPPONENTS
 from soccer_recording.bagfile import BagWriter
 
 
@@ -20,8 +23,8 @@ def image_msg(i: int, w: int = 320, h: int = 240) -> Image:
     """An rgb8 frame whose bytes depend on i (random, so compression cannot hide them)."""
     rng = np.random.default_rng(i)
     m = Image(height=h, width=w, encoding='rgb8', step=w * 3)
-    m.header.stamp = sec_to_stamp(i * 0.04)
-    m.header.frame_id = 'camera_optical'
+    m.header.stamp = sec_to_stamp(i * FRAME_PERIOD_S)
+    m.header.frame_id = topics.CAMERA_FRAME
     m.data = rng.integers(0, 256, h * w * 3, dtype=np.uint8).tobytes()
     return m
 
@@ -31,35 +34,38 @@ def truth_msg(t: float) -> PoseArray:
     home robot i sits at (-0.5 + 0.3 i, -0.3) heading i * 90 deg, opponents at y = +0.4."""
     m = PoseArray()
     m.header.stamp = sec_to_stamp(t)
-    m.header.frame_id = 'field'
+    m.header.frame_id = topics.FIELD_FRAME
     m.poses = [pose_from_xy_yaw(-0.2 + 0.2 * t, 0.1)]
-    m.poses += [pose_from_xy_yaw(-0.5 + 0.3 * i, -0.3, i * math.pi / 2) for i in range(3)]
-    m.poses += [pose_from_xy_yaw(0.2 + 0.2 * i, 0.4) for i in range(3)]
+    m.poses += [pose_from_xy_yaw(-0.5 + 0.3 * i, -0.3, i * math.pi / 2)
+                for i in topics.ROBOT_IDS]
+    m.poses += [pose_from_xy_yaw(0.2 + 0.2 * i, 0.4) for i in range(NUM_OPPONENTS)]
     return m
 
 
-def match_messages(seconds: float = 2.0, rate: float = 25.0) -> list[tuple[str, int, object]]:
+def match_messages(seconds: float = 2.0,
+                   rate: float = DEFAULT_RATE_HZ) -> list[tuple[str, int, object]]:
     """A small synthetic match: (topic, log time ns, message) in time order."""
     out = []
     t0 = 1_000_000_000_000
     for k in range(int(seconds * rate) + 1):
         t = k / rate
         ns = t0 + int(round(t * 1e9))
-        out.append(('/sim/ground_truth', ns, truth_msg(t)))
+        out.append((topics.SIM_GROUND_TRUTH, ns, truth_msg(t)))
         if k % 5 == 0:
             path = PathMsg()
             path.header.frame_id = 'field'
             path.poses = [PoseStamped(pose=pose_from_xy_yaw(-0.5 + 0.05 * j, -0.3 + 0.03 * j))
                           for j in range(8)]
-            out.append(('/robot_0/path', ns + 1000, path))
+            out.append((topics.robot_path(0), ns + 1000, path))
             status = DiagnosticArray()
             st = DiagnosticStatus(name='strategy/robot_0', hardware_id='robot_0')
             st.values = [KeyValue(key='label', value='N1'), KeyValue(key='role', value='attack')]
             status.status = [st]
-            out.append(('/strategy/status', ns + 2000, status))
-            out.append(('/robot_0/command', ns + 3000, UInt8MultiArray(data=bytes([8, k % 11]))))
+            out.append((topics.STRATEGY_STATUS, ns + 2000, status))
+            command = UInt8MultiArray(data=bytes([8, k % 11]))
+            out.append((topics.robot_command(0), ns + 3000, command))
         if k == int(rate):
-            out.append(('/game/score', ns + 4000, UInt8MultiArray(data=bytes([1, 0]))))
+            out.append((topics.GAME_SCORE, ns + 4000, UInt8MultiArray(data=bytes([1, 0]))))
     return out
 
 
