@@ -9,6 +9,9 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
+        # every parameter of each node with its default (--params-file)
+        ('share/' + package_name + '/config',
+         ['config/soccer_vision.yaml', 'config/soccer_camera_capture.yaml']),
     ],
     install_requires=['setuptools'],
     zip_safe=False,

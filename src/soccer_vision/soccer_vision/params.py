@@ -37,8 +37,7 @@ def config_to_params(cfg: VisionConfig) -> dict[str, Any]:
         p[f'{n}_paint'] = [int(v) for v in cfg.patch_rgb[n]]
     p['cover_rgb'] = [int(v) for v in cfg.cover_rgb]
     for k in ('min_saturation', 'area_lo', 'area_hi', 'window_m', 'lonely_m', 'opp_area_lo',
-              'companion_m', 'opp_area_lo', 'companion_m', 'layout_tol_m',
-              'ring_ratio', 'refine_margin_px'):
+              'companion_m', 'layout_tol_m', 'ring_ratio', 'refine_margin_px'):
         p[k] = float(p[k])
     for k in ('min_value', 'min_blob_area', 'connectivity'):
         p[k] = int(p[k])
