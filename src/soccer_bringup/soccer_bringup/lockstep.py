@@ -200,16 +200,8 @@ class LockstepMatch:
         end = time.monotonic() + 5.0
         while time.monotonic() < end:
             self.executor.spin_once(timeout_sec=0.01)
-            if self._bridge_connected():
+            if self.nodes[NodeName.RF_BRIDGE].connected:
                 break
-
-    def _bridge_connected(self) -> bool:
-        bridge = self.nodes.get(NodeName.RF_BRIDGE)
-        for attr in ('connected', 'is_connected'):
-            v = getattr(bridge, attr, None)
-            if v is not None:
-                return bool(v() if callable(v) else v)
-        return True
 
     # --- play ------------------------------------------------------------------------------
     @property
@@ -256,7 +248,7 @@ class LockstepMatch:
         n = max(1, self.cfg.substeps)
         if n == 1:
             return
-        advance = getattr(self.sim, 'advance_to_ns', None) or self.sim._advance_to
+        advance = self.sim.advance_to_ns
         t0 = self.sim_world().time_ns
         frame_ns = int(round(FRAME_PERIOD_S * 1e9))
         for j in range(1, n):

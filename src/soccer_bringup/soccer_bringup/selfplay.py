@@ -9,7 +9,7 @@ the radio (`--link`):
   reaching its robot when its last byte is on the air (6 bytes at 2400 baud, 25 ms after its
   first), as in the lockstep runner: three robots share 40 frames a second, so a robot's
   command is 25 to 100 ms old when it runs;
-- `frames`: every robot gets every command `--latency-frames` images later (the older, simpler
+- `frames`: every robot gets every command `--latency-frames` images later (a simpler
   model).
 Vision errors are left out: this tunes the strategy, the full-stack table comes from
 `soccer-tournament` / `soccer-match`.
