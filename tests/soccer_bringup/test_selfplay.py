@@ -3,7 +3,10 @@ from __future__ import annotations
 
 import pytest
 
+from soccer_bringup.config import MatchConfig
 from soccer_msgs_py import rf_protocol as rf
+from soccer_msgs_py.camera import FRAME_PERIOD_S
+from soccer_msgs_py.topics import ROBOT_IDS
 from soccer_sim.world import SimConfig, SimWorld
 
 
@@ -24,11 +27,11 @@ def test_rf_link_paces_frames_and_lands_them_when_their_last_byte_is_sent():
     link.sched.poll = lambda now: [sent.append(f) or f for f in poll(now)]
     issued = {}
     for k in range(50):                                   # 2 s of 25 Hz commands
-        for r in range(3):
+        for r in ROBOT_IDS:
             cmd = (8, 10) if r == 1 else (4 if (k // 5) % 2 else 6, 3)
             link.command(r, *cmd)
             issued.setdefault((r, cmd), w.time)
-        link.advance(0.04)
+        link.advance(FRAME_PERIOD_S)
     in_flight = [f for f in sent if f.start + rf.FRAME_TIME_S > w.time + 1e-9]
     assert sent and len(landed) + len(in_flight) == len(sent) and len(in_flight) <= 1
     # Each frame lands one frame time (6 bytes at 2400 baud) after its first byte.
@@ -40,7 +43,7 @@ def test_rf_link_paces_frames_and_lands_them_when_their_last_byte_is_sent():
     for i, s in enumerate(starts):
         assert sum(1 for x in starts[i:] if x < s + 1.0) <= 1.0 / rf.FRAME_TIME_S + 1
     # No robot waits longer than its 100 ms timeout between frames once running.
-    for r in range(3):
+    for r in ROBOT_IDS:
         times = [t for t, q, _, _ in landed if q == r]
         assert max(b - a for a, b in zip(times, times[1:])) * 1e-9 <= rf.TIMEOUT_S + 1e-6
     # A command is never on the air before it was issued.
@@ -52,6 +55,6 @@ def test_rf_link_paces_frames_and_lands_them_when_their_last_byte_is_sent():
 
 def test_selfplay_plays_a_short_match_with_either_radio_model():
     sp = load_selfplay()
-    for link in ('rf', 'frames'):
-        r = sp.play(1, 'idle', 20.0, link=link)
+    for link in sp.Link:
+        r = sp.play(MatchConfig(seed=1, opponent='idle', duration=20.0), link=link)
         assert r['score'][0] >= 1 and r['score'][1] == 0, (link, r)

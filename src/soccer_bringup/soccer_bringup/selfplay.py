@@ -23,6 +23,7 @@ import json
 import sys
 import time
 from collections import Counter, deque
+from enum import StrEnum
 from pathlib import Path
 
 from soccer_msgs_py import rf_protocol as rf
@@ -32,11 +33,17 @@ from soccer_rf_bridge.scheduler import LinkScheduler
 from soccer_sim.world import OPPONENT_POLICIES, SimConfig, SimWorld
 from soccer_strategy.strategy import Strategy
 
-from .config import BRIDGE_MAX_AGE_S
+from .config import BRIDGE_MAX_AGE_S, MatchConfig
 
 # The full stack's image-to-air latency is about 75 ms at the median (soccer-match's summary,
 # 320x240, one machine): commands reach the robots two images after the image they answer.
 LATENCY_FRAMES = 2
+
+
+class Link(StrEnum):
+    """How commands reach the robots (see the module's docstring)."""
+    RF = 'rf'
+    FRAMES = 'frames'
 
 
 class RfLink:
@@ -73,16 +80,19 @@ class RfLink:
                 break
 
 
-def play(seed: int, opponent: str, duration: float, keeper_id: int = 0,
-         trace: Counter | None = None, latency_frames: int = LATENCY_FRAMES,
-         link: str = 'rf', config: dict | None = None) -> dict:
-    """One match; returns score, goals and the time of the first home goal."""
-    w = SimWorld(SimConfig(seed=seed, opponent=opponent, **(config or {})))
+def play(cfg: MatchConfig, keeper_id: int = 0, trace: Counter | None = None,
+         latency_frames: int = LATENCY_FRAMES, link: Link = Link.RF,
+         config: dict | None = None) -> dict:
+    """One match of cfg's seed, opponent and duration (the rest of MatchConfig is the ROS
+    stack's); returns score, goals and the time of the first home goal. `config`: SimConfig
+    fields."""
+    seed, duration = cfg.seed, cfg.duration
+    w = SimWorld(SimConfig(seed=seed, opponent=cfg.opponent, **(config or {})))
     planner = Planner()
     strategy = Strategy(keeper_id=keeper_id)
     paths: dict[int, list[tuple[float, float]]] = {}
     in_flight: deque = deque()
-    radio = RfLink(w) if link == 'rf' else None
+    radio = RfLink(w) if Link(link) == Link.RF else None
     while w.time < duration - 1e-9:
         world = w.ground_truth()
         out = strategy.update(world, paths, w.time)
@@ -106,7 +116,7 @@ def play(seed: int, opponent: str, duration: float, keeper_id: int = 0,
         else:
             w.step(FRAME_PERIOD_S)
     home_goals = [g['time'] for g in w.goals if g['team'] == 'home']
-    return {'seed': seed, 'opponent': opponent, 'score': list(w.score), 'goals': list(w.goals),
+    return {'seed': seed, 'opponent': cfg.opponent, 'score': list(w.score), 'goals': list(w.goals),
             'first_home_goal': home_goals[0] if home_goals else None,
             'strategy_score': list(strategy.score), 'free_balls': len(w.free_balls)}
 
@@ -121,7 +131,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument('--latency-frames', type=int, default=LATENCY_FRAMES,
                    help='with --link frames: images between a snapshot and its commands '
                         'reaching the robots')
-    p.add_argument('--link', choices=('rf', 'frames'), default='rf',
+    p.add_argument('--link', choices=[k.value for k in Link], default=Link.RF.value,
                    help='radio model: the RF bridge scheduler at 2400 baud (rf) or a fixed '
                         'delay (frames)')
     p.add_argument('--json', help='write every match result here')
@@ -135,7 +145,8 @@ def main(argv: list[str] | None = None) -> int:
         trace: Counter | None = Counter() if a.trace else None
         for k in range(a.matches):
             t0 = time.perf_counter()
-            r = play(a.seed + k, opp, a.duration, a.keeper_id, trace, a.latency_frames, a.link)
+            cfg = MatchConfig(seed=a.seed + k, opponent=opp, duration=a.duration)
+            r = play(cfg, a.keeper_id, trace, a.latency_frames, Link(a.link))
             r['wall_s'] = time.perf_counter() - t0
             results.append(r)
             fg = '-' if r['first_home_goal'] is None else f'{r["first_home_goal"]:.1f}'
