@@ -14,12 +14,12 @@ from rclpy.node import Node
 from rosutil import start_node, stop_node
 
 from soccer_msgs_py import convert, qos, topics
-from soccer_msgs_py.camera import DEFAULT_RATE_HZ
+from soccer_msgs_py.camera import FRAME_PERIOD_S
 from soccer_msgs_py.types import Ball, RobotPose, WorldSnapshot
 
 DX, DY = 1.80 / 40, 1.40 / 30
 
-FRAME_NS = round(1e9 / DEFAULT_RATE_HZ)  # one camera frame
+FRAME_NS = round(FRAME_PERIOD_S * 1e9)  # one camera frame
 
 
 def cell(x, y):

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from soccer_msgs_py.camera import DEFAULT_RATE_HZ
+from soccer_msgs_py.camera import FRAME_PERIOD_S
 from soccer_msgs_py.geometry import FIELD
 from soccer_msgs_py.types import STOP_COMMAND, Ball, Command, RobotPose, WorldSnapshot
 from soccer_strategy import behaviours as B
@@ -20,7 +20,7 @@ from soccer_strategy.roles import Role
 from soccer_strategy.strategy import Strategy
 from soccer_strategy.world_model import WorldTracker, dist
 
-DT = 1.0 / DEFAULT_RATE_HZ  # one camera frame
+DT = FRAME_PERIOD_S
 
 
 def snap(t=0.0, home=None, opponents=(), ball=(0.3, 0.2)):

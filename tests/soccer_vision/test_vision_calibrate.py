@@ -10,6 +10,7 @@ from rosutil import BIN
 from vision_render import VisionRenderer, make_camera, random_scene
 from vision_score import evaluate
 
+from soccer_msgs_py import topics
 from soccer_vision.config import VisionConfig
 from soccer_vision.params import params_to_config
 
@@ -55,8 +56,8 @@ def _write_bag(path, images, cam):
     ts = get_typestore(Stores.ROS2_JAZZY)
     T = ts.types
     with Writer(path, version=8) as w:
-        ci = w.add_connection('/camera/camera_info', 'sensor_msgs/msg/CameraInfo', typestore=ts)
-        c = w.add_connection('/camera/image_raw', 'sensor_msgs/msg/Image', typestore=ts)
+        ci = w.add_connection(topics.CAMERA_INFO, 'sensor_msgs/msg/CameraInfo', typestore=ts)
+        c = w.add_connection(topics.CAMERA_IMAGE, 'sensor_msgs/msg/Image', typestore=ts)
         for i, img in enumerate(images):
             h = T['std_msgs/msg/Header'](stamp=T['builtin_interfaces/msg/Time'](sec=i, nanosec=0),
                                          frame_id='camera_optical')

@@ -16,7 +16,7 @@ from sensor_msgs.msg import CameraInfo, Image
 from vision_render import DISTORTION, VisionRenderer, make_camera, random_scene
 
 from soccer_msgs_py import convert, qos, topics
-from soccer_msgs_py.camera import DEFAULT_RATE_HZ
+from soccer_msgs_py.camera import FRAME_PERIOD_S
 
 pytestmark = pytest.mark.timeout(120)
 
@@ -69,7 +69,7 @@ def test_node_answers_every_image_with_all_outputs(ros_domain, ros_context):
 
         def send() -> None:
             frame[0] += 1
-            stamp = convert.sec_to_stamp(frame[0] / DEFAULT_RATE_HZ)
+            stamp = convert.sec_to_stamp(frame[0] * FRAME_PERIOD_S)
             pub_img.publish(convert.image_to_msg(img, stamp))
             pub_info.publish(convert.camera_to_info(cam, stamp))
             sent.append(convert.stamp_to_ns(stamp))
@@ -175,7 +175,7 @@ def test_changed_camera_info_is_used_and_unchanged_info_keeps_the_camera(ros_con
         assert spin_until(ex, lambda: pub_img.get_subscription_count() > 0, 30.0)
         seen_cameras = []
         for k, cam in enumerate([cam_a, cam_a, cam_a, cam_b, cam_b]):
-            stamp = convert.sec_to_stamp((k + 1) / DEFAULT_RATE_HZ)
+            stamp = convert.sec_to_stamp((k + 1) * FRAME_PERIOD_S)
             pub_img.publish(convert.image_to_msg(imgs[cam], stamp))
             pub_info.publish(convert.camera_to_info(cam, stamp))
             s = convert.stamp_to_ns(stamp)

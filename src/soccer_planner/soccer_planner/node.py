@@ -32,8 +32,6 @@ from soccer_msgs_py.wire import cdr
 from .automaton import Planner, PlanResult
 from .obstacles import THESIS_OBSTACLE_VALUES, default_band_widths
 
-PLANNER_STATUS = '/planner/status'
-
 
 class PlannerNode(Node):
     def __init__(self, **kwargs) -> None:
@@ -74,7 +72,8 @@ class PlannerNode(Node):
             Path, topics.robot_path(r), qos.RELIABLE) for r in robots}
         self.potential_pub = self.create_publisher(OccupancyGrid, topics.PLANNER_POTENTIAL,
                                                    qos.SENSOR_PUB)
-        self.status_pub = self.create_publisher(DiagnosticArray, PLANNER_STATUS, qos.RELIABLE)
+        self.status_pub = self.create_publisher(DiagnosticArray, topics.PLANNER_STATUS,
+                                                qos.RELIABLE)
         self.create_subscription(PoseArray, topics.VISION_HOME,
                                  lambda d: self._piece(HOME, *convert.cdr_to_home(d)),
                                  qos.SENSOR_SUB, raw=True)

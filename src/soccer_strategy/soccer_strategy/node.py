@@ -47,7 +47,6 @@ class StrategyNode(Node):
         self.strategy = Strategy(keeper_id=self.keeper_id, max_age=self.max_age, lead=self.lead)
         self.assembler = WorldAssembler()
         self.paths: dict[int, tuple[float, list[tuple[float, float]]]] = {}
-        self.snapshots = 0
         ids = topics.ROBOT_IDS
         self.goal_pubs = [self.create_publisher(PointStamped, topics.robot_goal(i), RELIABLE)
                           for i in ids]
@@ -104,7 +103,6 @@ class StrategyNode(Node):
             if 0 <= i < len(self.cmd_pubs):
                 self.cmd_pubs[i].publish(convert.command_to_cdr(cmd))
         self.status_pub.publish(status_to_cdr(out.status, ns))
-        self.snapshots += 1
 
 
 _OK, _WARN = DiagnosticStatus.OK[0], DiagnosticStatus.WARN[0]   # level is a byte

@@ -111,7 +111,7 @@ def lead_ball(robot: RobotModel, world: WorldModel) -> Point:
     is now, a robot runs after a ball the chasers push, never in front of it). The time is
     the robot's distance at full speed, at most BALL_LEAD_MAX; kept inside the field."""
     ball = world.ball
-    if C.BALL_LEAD_MAX <= 0 or ball.line is None:
+    if ball.line is None:
         return ball.centre
     t = min(C.BALL_LEAD_MAX, dist(robot.centre, ball.centre) / C.ROBOT_SHOOT_SPEED)
     return clamp_inside(

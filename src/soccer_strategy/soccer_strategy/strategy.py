@@ -75,7 +75,6 @@ class Strategy:
         self.behaviours = [B.BehaviourManager() for _ in range(robots)]
         self.roles = [Ro.RoleManager() for _ in range(robots)]
         self.score = [0, 0]            # match score subroutine (5.3): [home, opponent]
-        self.goal_times: list[tuple[Team, float]] = []
         self._in_goal = False
         self._last_ball: Point | None = None
         self._labels: dict[int, Label] = {}
@@ -166,7 +165,6 @@ class Strategy:
         if team is None:
             return
         self.score[0 if team == Team.HOME else 1] += 1
-        self.goal_times.append((team, now))
         for rm, bm in zip(self.roles, self.behaviours):
             rm.assign(Role.WAIT, now, force=True)
             bm.current = None  # "all robots are stopped": running behaviours end too

@@ -102,7 +102,6 @@ class CaptureNode(Node):
         self.pub_info = self.create_publisher(CameraInfo, topics.CAMERA_INFO, SENSOR_PUB)
         self.pub_pose = self.create_publisher(PoseStamped, topics.CAMERA_POSE, LATCHED)
         self.pub_pose.publish(camera_pose_msg(self.camera, self.get_clock().now().to_msg()))
-        self.frames = 0
         self.failures = 0
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._grab_loop, daemon=True)
@@ -129,7 +128,6 @@ class CaptureNode(Node):
                 self.pub_info.publish(camera_to_info(self.camera, stamp))
             except Exception:  # context shut down under us while stopping
                 return
-            self.frames += 1
             if self.pace_s:
                 self._stop.wait(max(0.0, self.pace_s - (time.monotonic() - t0)))
 
