@@ -54,7 +54,7 @@ def world(robot_xy, others=(), opponents=(), ball=None, robot=0):
 
 
 def random_world(rng):
-    pt = lambda: (rng.uniform(-0.85, 0.85), rng.uniform(-0.65, 0.65))  # noqa: E731
+    pt = lambda: (rng.uniform(-0.85, 0.85), rng.uniform(-0.65, 0.65))
     n_opp = rng.randint(0, 3)
     w = world(pt(), others=[pt(), pt()][:rng.randint(0, 2)], opponents=[pt() for _ in range(n_opp)],
               ball=pt() if rng.random() < 0.8 else None)

@@ -125,7 +125,7 @@ def test_goals_and_images_give_paths(ros_domain, harness):
             assert max(abs(a[0] - b[0]), abs(a[1] - b[1])) == 1
         # around the opponent's 7x7 template: as short as a BFS that avoids it and the ball's
         obst = [cell(*opp), cell(0.5, -0.4), cell(0.4, 0.5)]
-        blocked = lambda c: any(max(abs(c[0] - o[0]), abs(c[1] - o[1])) <= 3 for o in obst)  # noqa: E731
+        blocked = lambda c: any(max(abs(c[0] - o[0]), abs(c[1] - o[1])) <= 3 for o in obst)
         assert not any(blocked(c) for c in cells)
         assert len(cells) - 1 == bfs_len(blocked, cells[0], cells[-1])
         grid = harness.potentials[-1]

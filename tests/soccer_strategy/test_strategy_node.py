@@ -133,7 +133,7 @@ def test_node_drives_robots_publishes_goals_status_and_obeys_stop(strategy_node,
         )
         # Ball lost: every seen robot stops; a robot not seen gets no command.
         h.clear()
-        lost = lambda t: world_at(t, ball=None, robot1_seen=False)  # noqa: E731
+        lost = lambda t: world_at(t, ball=None, robot1_seen=False)
         assert h.feed_until(lost, lambda: len(h.status) >= 5)
         assert status_of(h.status[-1])['strategy']['state'] == 'ball_lost'
         # Commands published while the ball was lost are all Stop, and none went to robot 1.
@@ -146,7 +146,7 @@ def test_node_drives_robots_publishes_goals_status_and_obeys_stop(strategy_node,
 def test_node_ignores_stale_snapshots(strategy_node, ros_context):
     h = Harness(ros_context)
     try:
-        old = lambda t: world_at(t - 5.0)  # noqa: E731  five seconds old
+        old = lambda t: world_at(t - 5.0)  # five seconds old
         assert h.feed_until(old, lambda: len(h.status) >= 3)
         assert status_of(h.status[-1])['strategy']['state'] == 'stale'
         assert all(c == (5, 0) for c in h.commands[1])

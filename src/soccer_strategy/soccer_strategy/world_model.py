@@ -50,9 +50,8 @@ class Line:
 
     def along(self, p: Point) -> float:
         """Signed distance of p's projection from the origin, along the direction."""
-        return (p[0] - self.origin[0]) * self.direction[0] + (
-            p[1] - self.origin[1]
-        ) * self.direction[1]
+        (ox, oy), (dx, dy) = self.origin, self.direction
+        return (p[0] - ox) * dx + (p[1] - oy) * dy
 
 
 def intersection(l1: Line, l2: Line) -> Point | None:

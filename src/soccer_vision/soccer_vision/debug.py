@@ -21,17 +21,9 @@ def draw_debug(rgb: np.ndarray, result: VisionResult, camera: CameraModel) -> np
         if not pose.active or px is None:
             continue
         c = (int(round(px[0])), int(round(px[1])))
-        tip = camera.project(
-            np.array(
-                [
-                    [
-                        pose.x + 0.07 * math.cos(pose.theta),
-                        pose.y + 0.07 * math.sin(pose.theta),
-                        COVER.top_height,
-                    ]
-                ]
-            )
-        )[0]
+        ahead = [pose.x + 0.07 * math.cos(pose.theta), pose.y + 0.07 * math.sin(pose.theta),
+                 COVER.top_height]
+        tip = camera.project(np.array([ahead]))[0]
         cv2.circle(img, c, r, (80, 160, 255), scale)
         cv2.arrowedLine(img, c, (int(round(tip[0])), int(round(tip[1]))), (255, 255, 255), scale,
                         tipLength=0.3)

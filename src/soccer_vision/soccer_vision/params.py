@@ -8,24 +8,9 @@ from soccer_msgs_py.topics import NodeName
 from .config import COLOR_NAMES, VisionConfig
 
 # Scalar parameters of VisionConfig exposed as ROS parameters (name -> field).
-SCALARS = (
-    'mode',
-    'min_value',
-    'min_saturation',
-    'area_lo',
-    'area_hi',
-    'min_blob_area',
-    'window_m',
-    'lonely_m',
-    'opp_area_lo',
-    'companion_m',
-    'layout_tol_m',
-    'ring_ratio',
-    'connectivity',
-    'subpixel',
-    'mask_outside_field',
-    'refine_margin_px',
-)
+SCALARS = ('mode', 'min_value', 'min_saturation', 'area_lo', 'area_hi', 'min_blob_area',
+           'window_m', 'lonely_m', 'opp_area_lo', 'companion_m', 'layout_tol_m', 'ring_ratio',
+           'connectivity', 'subpixel', 'mask_outside_field', 'refine_margin_px')
 
 
 def config_to_params(cfg: VisionConfig) -> dict[str, Any]:
