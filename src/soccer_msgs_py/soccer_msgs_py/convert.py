@@ -1,4 +1,10 @@
-"""Conversions between the domain types and the ROS messages of INTERFACES.md."""
+"""Conversions between the domain types and the ROS messages of INTERFACES.md.
+
+What no camera can see counts as not seen here, for every node at once: a pose with a non-finite
+value, a non-unit quaternion or a position beyond the walls by more than PLAUSIBLE_MARGIN_M is
+a lost robot (a missing opponent, no ball, no goal). A message in a frame other than `field`
+is refused (RefusedInput: the node's callback guard logs it and the node goes on).
+"""
 from __future__ import annotations
 
 import math
@@ -11,10 +17,34 @@ from sensor_msgs.msg import CameraInfo
 from std_msgs.msg import Header, UInt8MultiArray
 
 from .camera import CameraModel
-from .geometry import NUM_HOME_ROBOTS, quaternion_to_yaw, yaw_to_quaternion
+from .geometry import FIELD, NUM_HOME_ROBOTS, quaternion_to_yaw, yaw_to_quaternion
+from .node_runner import RefusedInput
 from .topics import CAMERA_FRAME, FIELD_FRAME
 from .types import NAN, Ball, Command, RobotPose, WorldSnapshot
 from .wire import cdr
+
+# Beyond the walls by more than this: no piece on the field can be there (a goal is 0.15 m
+# deep, a robot 0.1 m across).
+PLAUSIBLE_MARGIN_M = 0.3
+# A unit quaternion, up to what float32 publishers and rounding leave.
+QUATERNION_NORM_TOLERANCE = 1e-3
+
+
+def plausible_xy(x: float, y: float) -> bool:
+    """Finite and on the field or at most PLAUSIBLE_MARGIN_M beyond its walls."""
+    return (math.isfinite(x) and math.isfinite(y)
+            and FIELD.inside(x, y, margin=-PLAUSIBLE_MARGIN_M))
+
+
+def plausible_quaternion(x: float, y: float, z: float, w: float) -> bool:
+    n = x * x + y * y + z * z + w * w   # NaN compares False
+    return abs(n - 1.0) <= 2.0 * QUATERNION_NORM_TOLERANCE
+
+
+def check_frame(frame_id: str, expected: str = FIELD_FRAME) -> None:
+    """Raises RefusedInput unless a message is in the expected frame."""
+    if frame_id != expected:
+        raise RefusedInput(f"frame_id {frame_id!r}, expected {expected!r}")
 
 
 # --- time ------------------------------------------------------------------------------
@@ -52,10 +82,8 @@ def robot_to_pose(r: RobotPose) -> Pose:
 
 
 def pose_to_robot(p: Pose) -> RobotPose:
-    if not (math.isfinite(p.position.x) and math.isfinite(p.position.y)):
-        return RobotPose.lost()
     o = p.orientation
-    return RobotPose(p.position.x, p.position.y, quaternion_to_yaw(o.x, o.y, o.z, o.w))
+    return _pose7_to_robot((p.position.x, p.position.y, p.position.z, o.x, o.y, o.z, o.w))
 
 
 def home_to_msg(robots: Sequence[RobotPose], stamp: Time) -> PoseArray:
@@ -64,6 +92,7 @@ def home_to_msg(robots: Sequence[RobotPose], stamp: Time) -> PoseArray:
 
 
 def msg_to_home(msg: PoseArray, count: int = NUM_HOME_ROBOTS) -> tuple[RobotPose, ...]:
+    check_frame(msg.header.frame_id)
     robots = [pose_to_robot(p) for p in msg.poses[:count]]
     robots += [RobotPose.lost()] * (count - len(robots))
     return tuple(robots)
@@ -75,8 +104,9 @@ def opponents_to_msg(opponents: Iterable[tuple[float, float]], stamp: Time) -> P
 
 
 def msg_to_opponents(msg: PoseArray) -> tuple[tuple[float, float], ...]:
+    check_frame(msg.header.frame_id)
     return tuple((p.position.x, p.position.y) for p in msg.poses
-                 if math.isfinite(p.position.x) and math.isfinite(p.position.y))
+                 if plausible_xy(p.position.x, p.position.y))
 
 
 def ball_to_msg(ball: Ball, stamp: Time, z: float = 0.0) -> PointStamped:
@@ -85,7 +115,8 @@ def ball_to_msg(ball: Ball, stamp: Time, z: float = 0.0) -> PointStamped:
 
 
 def msg_to_ball(msg: PointStamped) -> Ball:
-    if not (math.isfinite(msg.point.x) and math.isfinite(msg.point.y)):
+    check_frame(msg.header.frame_id)
+    if not plausible_xy(msg.point.x, msg.point.y):
         return Ball()
     return Ball(msg.point.x, msg.point.y)
 
@@ -97,7 +128,9 @@ def point_to_msg(xy: tuple[float, float] | None, stamp: Time) -> PointStamped:
 
 
 def msg_to_point(msg: PointStamped) -> tuple[float, float] | None:
-    if not (math.isfinite(msg.point.x) and math.isfinite(msg.point.y)):
+    """A goal; NaN (no goal) and an implausible point are None."""
+    check_frame(msg.header.frame_id)
+    if not plausible_xy(msg.point.x, msg.point.y):
         return None
     return (msg.point.x, msg.point.y)
 
@@ -154,6 +187,15 @@ def info_to_camera(info: CameraInfo, pose: PoseStamped | None = None) -> CameraM
     if info.distortion_model not in ('plumb_bob', 'rational_polynomial', ''):
         raise ValueError(f'unsupported distortion model {info.distortion_model!r}')
     k = info.k
+    # A NaN or zero focal length would put every pixel nowhere: vision says why instead.
+    for name, v in (('fx', k[0]), ('fy', k[4])):
+        if not (math.isfinite(v) and v > 0):
+            raise ValueError(f'focal length {name} must be finite and positive, got {v}')
+    for name, v in (('cx', k[2]), ('cy', k[5])):
+        if not math.isfinite(v):
+            raise ValueError(f'principal point {name} must be finite, got {v}')
+    if not all(math.isfinite(v) for v in d[:5]):
+        raise ValueError(f'distortion must be finite, got {list(info.d)}')
     cam = CameraModel(int(info.width), int(info.height), k[0], k[4], k[2], k[5],
                       tuple(float(v) for v in d[:5]))
     if pose is not None:
@@ -183,6 +225,8 @@ def msg_to_image(msg):
     import numpy as np
     if msg.encoding not in ('rgb8', 'bgr8'):
         raise ValueError(f'unsupported image encoding {msg.encoding!r} (need rgb8 or bgr8)')
+    if msg.width <= 0 or msg.height <= 0:
+        raise ValueError(f'image size must be positive, got {msg.width}x{msg.height}')
     buf = np.frombuffer(msg.data, dtype=np.uint8)
     img = buf.reshape(msg.height, msg.step)[:, :msg.width * 3].reshape(msg.height, msg.width, 3)
     return img[:, :, ::-1] if msg.encoding == 'bgr8' else img
@@ -206,7 +250,8 @@ def _robot_pose7(r: RobotPose) -> tuple[float, ...]:
 
 
 def _pose7_to_robot(p: Sequence[float]) -> RobotPose:
-    if not (math.isfinite(p[0]) and math.isfinite(p[1])):
+    """NaN x/y is a lost robot; so is any pose no camera could have seen."""
+    if not (plausible_xy(p[0], p[1]) and plausible_quaternion(p[3], p[4], p[5], p[6])):
         return RobotPose.lost()
     return RobotPose(p[0], p[1], quaternion_to_yaw(p[3], p[4], p[5], p[6]))
 
@@ -224,7 +269,8 @@ def home_to_cdr(robots: Sequence[RobotPose], stamp_ns: int) -> bytes:
 
 
 def cdr_to_home(data: bytes, count: int = NUM_HOME_ROBOTS) -> tuple[int, tuple[RobotPose, ...]]:
-    stamp, _, poses = cdr.decode_pose_array(data)
+    stamp, frame, poses = cdr.decode_pose_array(data)
+    check_frame(frame)
     robots = [_pose7_to_robot(p) for p in poses[:count]]
     robots += [RobotPose.lost()] * (count - len(robots))
     return cdr.stamp_to_ns(stamp), tuple(robots)
@@ -236,9 +282,9 @@ def opponents_to_cdr(opponents: Iterable[tuple[float, float]], stamp_ns: int) ->
 
 
 def cdr_to_opponents(data: bytes) -> tuple[int, tuple[tuple[float, float], ...]]:
-    stamp, _, poses = cdr.decode_pose_array(data)
-    return cdr.stamp_to_ns(stamp), tuple((p[0], p[1]) for p in poses
-                                         if math.isfinite(p[0]) and math.isfinite(p[1]))
+    stamp, frame, poses = cdr.decode_pose_array(data)
+    check_frame(frame)
+    return cdr.stamp_to_ns(stamp), tuple((p[0], p[1]) for p in poses if plausible_xy(p[0], p[1]))
 
 
 def ball_to_cdr(ball: Ball, stamp_ns: int, z: float = 0.0) -> bytes:
@@ -247,8 +293,9 @@ def ball_to_cdr(ball: Ball, stamp_ns: int, z: float = 0.0) -> bytes:
 
 
 def cdr_to_ball(data: bytes) -> tuple[int, Ball]:
-    stamp, _, (x, y, _z) = cdr.decode_point_stamped(data)
-    ball = Ball(x, y) if math.isfinite(x) and math.isfinite(y) else Ball()
+    stamp, frame, (x, y, _z) = cdr.decode_point_stamped(data)
+    check_frame(frame)
+    ball = Ball(x, y) if plausible_xy(x, y) else Ball()
     return cdr.stamp_to_ns(stamp), ball
 
 
@@ -259,8 +306,9 @@ def point_to_cdr(xy: tuple[float, float] | None, stamp_ns: int) -> bytes:
 
 
 def cdr_to_point(data: bytes) -> tuple[int, tuple[float, float] | None]:
-    stamp, _, (x, y, _z) = cdr.decode_point_stamped(data)
-    xy = (x, y) if math.isfinite(x) and math.isfinite(y) else None
+    stamp, frame, (x, y, _z) = cdr.decode_point_stamped(data)
+    check_frame(frame)
+    xy = (x, y) if plausible_xy(x, y) else None
     return cdr.stamp_to_ns(stamp), xy
 
 

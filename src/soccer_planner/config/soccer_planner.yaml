@@ -9,3 +9,4 @@ soccer_planner:
     band_widths: [1, 1, 1]              # cells per protection band (from robot and cell size)
     ball_is_obstacle: true              # the ball is an obstacle (thesis 4.2.3)
     potential_robot: -1                 # robot of /planner/potential; -1: the lowest planned
+    max_future: 1.0                     # vision stamped further ahead of the clock is refused (s)

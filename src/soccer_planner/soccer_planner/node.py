@@ -8,6 +8,8 @@ Out: /robot_N/path (RELIABLE; cell centres from the robot's cell to the goal cel
      /planner/status (DiagnosticArray: per robot the plan's status, path length, time);
      these two only while someone listens (volatile, for people and recorders).
 Replans every robot that has a goal on every new image, and one robot on its new goal.
+Vision stamped more than `max_future` ahead of the clock is refused; vision stamped well before
+the last image (a restarted simulator, a replay) starts the node afresh (soccer_msgs_py.assembly).
 Inputs are taken and outputs published serialized (soccer_msgs_py.wire.cdr: the bytes rclpy would
 make from the same messages): a path's 30 PoseStamped objects cost more than its plan.
 """
@@ -23,7 +25,7 @@ from nav_msgs.msg import OccupancyGrid, Path
 from rclpy.node import Node
 
 from soccer_msgs_py import convert, qos, topics
-from soccer_msgs_py.assembly import BALL, HOME, OPPONENTS, WorldAssembler
+from soccer_msgs_py.assembly import MAX_FUTURE_S, Piece, WorldAssembler
 from soccer_msgs_py.geometry import FieldGeometry, GridGeometry
 from soccer_msgs_py.node_runner import StartupError, declare, run_node
 from soccer_msgs_py.types import WorldSnapshot
@@ -32,14 +34,18 @@ from soccer_msgs_py.wire import cdr
 from .automaton import Planner, PlanResult
 from .obstacles import THESIS_OBSTACLE_VALUES, default_band_widths
 
+# Ten times the thesis' grid per side: beyond it a plan costs seconds and gigabytes.
+MAX_COLUMNS, MAX_ROWS = 400, 300
+
 
 class PlannerNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__(topics.NodeName.PLANNER.value, **kwargs)
         cols = declare(self, 'columns', 40, 'grid columns along x (thesis 4.2: 40)')
         rows = declare(self, 'rows', 30, 'grid rows along y (thesis 4.2: 30)')
-        if cols < 3 or rows < 3:
-            raise StartupError(f'columns and rows must be >= 3, got {cols}x{rows}')
+        if not (3 <= cols <= MAX_COLUMNS and 3 <= rows <= MAX_ROWS):
+            raise StartupError(f'columns must be 3..{MAX_COLUMNS} and rows 3..{MAX_ROWS}, '
+                               f'got {cols}x{rows}')
         self.grid = GridGeometry(columns=cols, rows=rows, field=FieldGeometry())
         robots = list(declare(self, 'robots', list(topics.ROBOT_IDS),
                               'home robot ids to plan for'))
@@ -57,6 +63,14 @@ class PlannerNode(Node):
         self.potential_robot = declare(self, 'potential_robot', -1,
                                        'robot whose potentials go to /planner/potential; '
                                        '-1: the lowest-numbered robot planned each time')
+        if self.potential_robot != -1 and self.potential_robot not in robots:
+            raise StartupError(f'potential_robot must be -1 or one of robots {robots}, '
+                               f'got {self.potential_robot}')
+        max_future = float(declare(self, 'max_future', MAX_FUTURE_S,
+                                   'seconds: vision stamped further ahead of the clock is '
+                                   'refused'))
+        if not max_future > 0:
+            raise StartupError(f'max_future must be positive, got {max_future}')
         try:
             self.planner = Planner(self.grid, obstacle_values=values, band_widths=widths,
                                    ball_is_obstacle=ball)
@@ -66,7 +80,7 @@ class PlannerNode(Node):
         self.goals: dict[int, tuple[float, float] | None] = dict.fromkeys(robots)
         self.world: WorldSnapshot | None = None
         self.world_ns = 0
-        self.assembler = WorldAssembler()
+        self.assembler = WorldAssembler(max_future_s=max_future)
         self.plans = 0
         self.path_pubs = {r: self.create_publisher(
             Path, topics.robot_path(r), qos.RELIABLE) for r in robots}
@@ -75,13 +89,14 @@ class PlannerNode(Node):
         self.status_pub = self.create_publisher(DiagnosticArray, topics.PLANNER_STATUS,
                                                 qos.RELIABLE)
         self.create_subscription(PoseArray, topics.VISION_HOME,
-                                 lambda d: self._piece(HOME, *convert.cdr_to_home(d)),
+                                 lambda d: self._piece(Piece.HOME, *convert.cdr_to_home(d)),
                                  qos.SENSOR_SUB, raw=True)
         self.create_subscription(PoseArray, topics.VISION_OPPONENTS,
-                                 lambda d: self._piece(OPPONENTS, *convert.cdr_to_opponents(d)),
+                                 lambda d: self._piece(Piece.OPPONENTS,
+                                                       *convert.cdr_to_opponents(d)),
                                  qos.SENSOR_SUB, raw=True)
         self.create_subscription(PointStamped, topics.VISION_BALL,
-                                 lambda d: self._piece(BALL, *convert.cdr_to_ball(d)),
+                                 lambda d: self._piece(Piece.BALL, *convert.cdr_to_ball(d)),
                                  qos.SENSOR_SUB, raw=True)
         for r in robots:
             self.create_subscription(PointStamped, topics.robot_goal(r),
@@ -92,8 +107,12 @@ class PlannerNode(Node):
             f'band widths {widths}')
 
     # --- inputs ----------------------------------------------------------------------------
-    def _piece(self, kind: str, ns: int, value) -> None:
-        world = self.assembler.add(kind, ns, value)
+    def _piece(self, kind: Piece, ns: int, value) -> None:
+        resets = self.assembler.resets
+        world = self.assembler.add(kind, ns, value, self.get_clock().now().nanoseconds)
+        if self.assembler.resets != resets:
+            self.get_logger().warning('vision time jumped back: planning afresh')
+            self.world = None   # no goal is planned on the old time's image any more
         if world is None:
             return
         self.world, self.world_ns = world, ns

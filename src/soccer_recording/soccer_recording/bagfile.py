@@ -378,6 +378,9 @@ def _one_line(e: BaseException) -> str:
 
 
 # --- recovery -----------------------------------------------------------------------------
+MCAP_MAGIC = b'\x89MCAP0\r\n'
+
+
 def recover(src: str | Path, dst: str | Path | None = None) -> tuple[Path, int]:
     """Rebuilds a readable bag from a recording whose recorder was killed hard.
 
@@ -393,6 +396,10 @@ def recover(src: str | Path, dst: str | Path | None = None) -> tuple[Path, int]:
     files = [src] if src.is_file() else sorted(src.glob('*.mcap'))
     if not files:
         raise RecordingError(f'no .mcap file in {src}')
+    for fpath in files:   # random bytes would "recover" 0 messages and look fine
+        with open(fpath, 'rb') as f:
+            if f.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
+                raise RecordingError(f'{fpath} is not an MCAP file (no MCAP magic at its start)')
     dst = Path(dst) if dst else src.with_name(src.name + '-recovered')
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}

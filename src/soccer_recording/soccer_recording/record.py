@@ -237,6 +237,17 @@ class Recorder:
 
 
 # --- the console script --------------------------------------------------------------------
+def _number(low: float, strict: bool, kind: type = float):
+    """An argparse type: a number above `low` (strict) or at least `low`."""
+    def parse(text: str):
+        v = kind(text)
+        if not (v > low if strict else v >= low):   # NaN fails both
+            raise argparse.ArgumentTypeError(f'must be {">" if strict else ">="} {low}, '
+                                             f'got {text}')
+        return v
+    return parse
+
+
 def parse_args(argv: Sequence[str]) -> argparse.Namespace:
     ap = argparse.ArgumentParser(prog='soccer-record',
                                  description='Record topics to a rosbag2 MCAP directory.')
@@ -246,16 +257,16 @@ def parse_args(argv: Sequence[str]) -> argparse.Namespace:
                     help='new directory for the recording (default: recording_<date>_<time>)')
     ap.add_argument('--no-images', action='store_true',
                     help='leave out sensor_msgs Image and CompressedImage topics')
-    ap.add_argument('--image-every', type=int, default=1, metavar='N',
+    ap.add_argument('--image-every', type=_number(1, False, int), default=1, metavar='N',
                     help='keep one image in N on each image topic (default 1: all)')
     ap.add_argument('--exclude', nargs='+', default=[], metavar='TOPIC',
                     help='topics not to record (besides /parameter_events)')
     ap.add_argument('--compression', choices=COMPRESSIONS, default='zstd',
                     help='MCAP chunk compression (default zstd)')
-    ap.add_argument('--chunk-seconds', type=float, default=1.0, metavar='S',
+    ap.add_argument('--chunk-seconds', type=_number(0, True), default=1.0, metavar='S',
                     help='close and flush a chunk at least this often (default 1.0): a hard '
                          'kill loses at most this much')
-    ap.add_argument('--min-free-mb', type=float, default=50.0, metavar='MB',
+    ap.add_argument('--min-free-mb', type=_number(0, False), default=50.0, metavar='MB',
                     help='stop cleanly when the disk has less free space (default 50)')
     ap.add_argument('--recover', metavar='DIR',
                     help='rebuild DIR-recovered from a recording whose recorder was killed')

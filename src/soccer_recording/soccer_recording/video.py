@@ -225,11 +225,19 @@ def render(recording: str | Path, output: str | Path, source: str = 'topdown',
     """Renders and returns the number of frames written."""
     output = Path(output)
     kind = output.suffix.lower()
-    fps = fps or (10.0 if kind == '.gif' else DEFAULT_RATE_HZ)
-    scale = scale or (0.5 if kind == '.gif' else 1.0)
-    if not fps > 0 or not scale > 0:
-        raise RecordingError('fps and scale must be > 0')
+    fps = (10.0 if kind == '.gif' else DEFAULT_RATE_HZ) if fps is None else fps
+    scale = (0.5 if kind == '.gif' else 1.0) if scale is None else scale
+    if not (fps > 0 and scale > 0 and px_per_m > 0):   # (0 is no default: NaN fails too)
+        raise RecordingError(f'fps, scale and px_per_m must be > 0, got {fps}, {scale}, '
+                             f'{px_per_m}')
+    if not start >= 0 or (duration is not None and not duration > 0):
+        raise RecordingError(f'start must be >= 0 and duration > 0, got {start}, {duration}')
     bag = BagReader(recording)
+    length = (bag.end_ns - bag.start_ns) * 1e-9
+    if start > length:
+        bag.close()
+        raise RecordingError(f'--start {start:g} s is past the end of the recording '
+                             f'({length:.3f} s long)')
     out = VideoOut(output, fps, scale)
     if source == 'topdown':
         n, states = topdown_frames(bag, fps, start, duration)
@@ -253,6 +261,20 @@ def render(recording: str | Path, output: str | Path, source: str = 'topdown',
     return out.count
 
 
+def _positive(text: str) -> float:
+    v = float(text)
+    if not v > 0:   # NaN too
+        raise argparse.ArgumentTypeError(f'must be > 0, got {text}')
+    return v
+
+
+def _not_negative(text: str) -> float:
+    v = float(text)
+    if not v >= 0:
+        raise argparse.ArgumentTypeError(f'must be >= 0, got {text}')
+    return v
+
+
 def parse_args(argv: Sequence[str]) -> argparse.Namespace:
     ap = argparse.ArgumentParser(prog='soccer-render',
                                  description='Render a recording to MP4, GIF or PNG.')
@@ -261,11 +283,12 @@ def parse_args(argv: Sequence[str]) -> argparse.Namespace:
                     help='FILE.mp4, FILE.gif or FILE.png (one frame, at --start)')
     ap.add_argument('--source', default='topdown', metavar='TOPDOWN|TOPIC',
                     help='"topdown" (default) or an image topic, e.g. /vision/debug_image')
-    ap.add_argument('--fps', type=float, help='frames per second (default 25, GIF 10)')
-    ap.add_argument('--scale', type=float, help='size factor (default 1, GIF 0.5)')
-    ap.add_argument('--start', type=float, default=0.0, metavar='S', help='skip S seconds')
-    ap.add_argument('--duration', type=float, metavar='S', help='render S seconds')
-    ap.add_argument('--px-per-m', type=float, default=300.0, help='top-down scale (default 300)')
+    ap.add_argument('--fps', type=_positive, help='frames per second (default 25, GIF 10)')
+    ap.add_argument('--scale', type=_positive, help='size factor (default 1, GIF 0.5)')
+    ap.add_argument('--start', type=_not_negative, default=0.0, metavar='S', help='skip S seconds')
+    ap.add_argument('--duration', type=_positive, metavar='S', help='render S seconds')
+    ap.add_argument('--px-per-m', type=_positive, default=300.0,
+                    help='top-down scale (default 300)')
     ap.add_argument('--no-progress', action='store_true', help='no progress bar')
     return ap.parse_args(list(argv))
 

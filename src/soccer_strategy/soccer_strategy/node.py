@@ -16,7 +16,7 @@ from rclpy.node import Node
 from std_msgs.msg import Bool, UInt8MultiArray
 
 from soccer_msgs_py import convert, topics
-from soccer_msgs_py.assembly import BALL, HOME, OPPONENTS, WorldAssembler
+from soccer_msgs_py.assembly import MAX_FUTURE_S, Piece, WorldAssembler
 from soccer_msgs_py.node_runner import StartupError, declare, run_node
 from soccer_msgs_py.qos import LATCHED, RELIABLE, SENSOR_SUB
 from soccer_msgs_py.types import STOP_COMMAND, WorldSnapshot
@@ -44,8 +44,13 @@ class StrategyNode(Node):
                                f'got {self.keeper_id}')
         if not self.max_age > 0:
             raise StartupError(f'max_age must be positive, got {self.max_age}')
-        self.strategy = Strategy(keeper_id=self.keeper_id, max_age=self.max_age, lead=self.lead)
-        self.assembler = WorldAssembler()
+        max_future = float(declare(self, 'max_future', MAX_FUTURE_S,
+                                   'seconds: snapshots stamped further ahead of the clock are '
+                                   'refused'))
+        if not max_future > 0:
+            raise StartupError(f'max_future must be positive, got {max_future}')
+        self.strategy = self._new_strategy()
+        self.assembler = WorldAssembler(max_future_s=max_future)
         self.paths: dict[int, tuple[float, list[tuple[float, float]]]] = {}
         ids = topics.ROBOT_IDS
         self.goal_pubs = [self.create_publisher(PointStamped, topics.robot_goal(i), RELIABLE)
@@ -64,18 +69,21 @@ class StrategyNode(Node):
                                      RELIABLE, raw=True)
         self.create_subscription(Bool, topics.STOP, self._on_stop, LATCHED)
 
+    def _new_strategy(self) -> Strategy:
+        return Strategy(keeper_id=self.keeper_id, max_age=self.max_age, lead=self.lead)
+
     # --- inputs ----------------------------------------------------------------------------
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
     def _on_home(self, data: bytes) -> None:
-        self._add(HOME, *convert.cdr_to_home(data))
+        self._add(Piece.HOME, *convert.cdr_to_home(data))
 
     def _on_opponents(self, data: bytes) -> None:
-        self._add(OPPONENTS, *convert.cdr_to_opponents(data))
+        self._add(Piece.OPPONENTS, *convert.cdr_to_opponents(data))
 
     def _on_ball(self, data: bytes) -> None:
-        self._add(BALL, *convert.cdr_to_ball(data))
+        self._add(Piece.BALL, *convert.cdr_to_ball(data))
 
     def _on_path(self, i: int, data: bytes) -> None:
         self.paths[i] = (self._now(), convert.cdr_to_path(data)[1])
@@ -86,8 +94,16 @@ class StrategyNode(Node):
             for pub in self.cmd_pubs:
                 pub.publish(convert.command_to_cdr(STOP_COMMAND))
 
-    def _add(self, kind: str, stamp_ns: int, value: object) -> None:
-        world = self.assembler.add(kind, stamp_ns, value)
+    def _add(self, kind: Piece, stamp_ns: int, value: object) -> None:
+        resets = self.assembler.resets
+        world = self.assembler.add(kind, stamp_ns, value, self.get_clock().now().nanoseconds)
+        if self.assembler.resets != resets:
+            # Time restarted (a new simulator, a replay): trackers and role timers start afresh.
+            self.get_logger().warning('vision time jumped back: strategy starts afresh')
+            stopped = self.strategy.stopped
+            self.strategy = self._new_strategy()
+            self.strategy.on_stop(stopped)
+            self.paths.clear()
         if world is not None:
             self._on_world(world)
 

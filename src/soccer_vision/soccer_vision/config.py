@@ -5,6 +5,7 @@ node (see docs/vision.md) and can be written by `soccer-vision-calibrate`.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 from soccer_msgs_py.colors import PAINT, TABLE_3_2
@@ -94,3 +95,19 @@ class VisionConfig:
                 raise ValueError(f'radius of {n} must be positive')
             if len(self.references[n]) != 3 or not all(0 <= v <= 255 for v in self.references[n]):
                 raise ValueError(f'reference of {n} must be 3 values 0..255')
+        # A negative window or an empty area range would see nothing, without a word.
+        for name in ('window_m', 'lonely_m', 'companion_m', 'layout_tol_m', 'area_lo',
+                     'opp_area_lo', 'ring_ratio'):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f'{name} must be positive, got {v}')
+        if not (math.isfinite(self.area_hi) and self.area_hi > self.area_lo):
+            raise ValueError(f'area_hi must be above area_lo, got {self.area_lo}..{self.area_hi}')
+        if self.min_blob_area < 1:
+            raise ValueError(f'min_blob_area must be >= 1 pixel, got {self.min_blob_area}')
+        if not 0 <= self.min_value <= 255:
+            raise ValueError(f'min_value must be 0..255, got {self.min_value}')
+        if not 0.0 <= self.min_saturation <= 1.0:
+            raise ValueError(f'min_saturation must be 0..1, got {self.min_saturation}')
+        if not (math.isfinite(self.refine_margin_px) and self.refine_margin_px >= 0):
+            raise ValueError(f'refine_margin_px must be >= 0, got {self.refine_margin_px}')
