@@ -338,3 +338,108 @@ def test_paths_plans_every_seen_robot_with_a_goal_and_nothing_else():
     out = planner.paths(w, goals)
     assert set(out) == {0}
     assert out[0] == list(planner.plan(w, 0, goals[0]).points)
+
+
+# --- clearance (issue 17): 5 cm from every other robot's and the ball's centre -------------------
+CLEAR = 0.05  # the issue's figure: half a 0.10 m robot body
+
+
+def obstacle_points_of(w, robot=0):
+    pts = [(r.x, r.y) for n, r in enumerate(w.home) if n != robot and r.active]
+    return pts + list(w.opponents) + ([(w.ball.x, w.ball.y)] if w.ball.active else [])
+
+
+def near_of(pts):
+    """Cells whose centre is closer than CLEAR to one of the points, by brute force."""
+    return {(i, j) for i in range(COLS) for j in range(ROWS)
+            if any(math.dist(centre(i, j), p) < CLEAR for p in pts)}
+
+
+def test_issue_17_line_of_robots_is_gone_round_not_through(planner):
+    home = (RobotPose(0.057, -0.501, 0.0), RobotPose(0.1945, -0.65, 0.0),
+            RobotPose(0.1914, -0.558, 0.0))
+    w = WorldSnapshot(0.0, home=home, opponents=((0.1948, -0.466), (0.1891, -0.374),
+                                                 (0.1889, -0.282)), ball=Ball(0.386, -0.012))
+    goal = (0.266, -0.492)
+    r = planner.plan(w, 0, goal)
+    check_path(r, w, goal)
+    pts = obstacle_points_of(w)
+    # no cell of the path within 5 cm of a centre (the old path passed 2.5 cm from one)
+    assert min(math.dist(c, p) for c in r.points for p in pts) >= CLEAR
+    # approached from free space: free cells, then only climbing into the goal's band
+    g = brute_obstacles(obstacle_cells_of(w))
+    vals = [g[j, i] for i, j in r.cells[1:]]
+    first = next(k for k, v in enumerate(vals) if v)
+    assert all(v == 0 for v in vals[:first]) and vals[first:] == sorted(set(vals[first:]))
+    # and as short as that allows: BFS through free cells to the foot of the climb
+    foot = r.cells[1 + first - 1]
+    assert first == bfs(lambda c: g[c[1], c[0]] == 0, r.cells[1], foot) + 1
+
+
+def crowded_world(rng):
+    """Robots in lines and clumps (covers a few mm apart) around the robot and the goal."""
+    pt = lambda: (rng.uniform(-0.85, 0.85), rng.uniform(-0.65, 0.65))
+    me, goal = pt(), pt()
+    obstacles = []
+    while len(obstacles) < 6:
+        if rng.random() < 0.5:  # a line of touching robots across the way
+            a = rng.uniform(0.2, 0.8)
+            x, y = me[0] + a * (goal[0] - me[0]), me[1] + a * (goal[1] - me[1])
+            ang = rng.uniform(0, math.pi)
+            for k in range(rng.randint(2, 4)):
+                s = (k - 1.5) * rng.uniform(0.09, 0.11)
+                obstacles.append((x + s * math.cos(ang), y + s * math.sin(ang)))
+        else:  # something near the goal (the goal in a band) or anywhere
+            c = goal if rng.random() < 0.5 else pt()
+            obstacles.append((c[0] + rng.uniform(-0.12, 0.12), c[1] + rng.uniform(-0.12, 0.12)))
+    obstacles = [(min(max(x, -0.88), 0.88), min(max(y, -0.68), 0.68)) for x, y in obstacles]
+    w = world(me, others=obstacles[:2], opponents=obstacles[2:5], ball=obstacles[5])
+    return w, goal
+
+
+def test_path_keeps_5_cm_clear_whenever_a_clear_way_exists(planner):
+    """Oracle: BFS through cells off the wall ring and 5 cm clear of every centre (the robot's
+    and the goal's own cells excepted). When it finds a way, the plan's inner cells are clear;
+    when the robot starts in free space and the goal is in a band, the plan is free cells then
+    a straight climb, whenever BFS finds such a way."""
+    rng = random.Random(17)
+    clear_cases = forced = climbs = 0
+    for _ in range(300):
+        w, goal = crowded_world(rng)
+        r = planner.plan(w, 0, goal)
+        assert r.cells, r.status
+        check_path(r, w, goal)
+        rc, gc = r.cells[0], r.cells[-1]
+        near = near_of(obstacle_points_of(w))
+        g = brute_obstacles(obstacle_cells_of(w))
+        clear = lambda c, g=g, near=near, gc=gc: c == gc or (g[c[1], c[0]] < 100 and c not in near)
+        inner_near = [c for c in r.cells[1:-1] if c in near]
+        if bfs(clear, rc, gc) is not None:
+            clear_cases += 1
+            assert not inner_near, (w, goal, r.cells)
+        elif inner_near:
+            forced += 1
+        if g[rc[1], rc[0]] == 0 and g[gc[1], gc[0]] > 0:
+            # the cells from which the goal is reached by a strict climb through clear cells
+            foot = {gc}
+            grew = True
+            while grew:
+                grew = False
+                for i in range(COLS):
+                    for j in range(ROWS):
+                        c = (i, j)
+                        if c in foot or c in near or g[j, i] >= 100:
+                            continue
+                        if any((i + a, j + b) in foot and g[j + b, i + a] > g[j, i]
+                               for a, b in MOORE):
+                            foot.add(c)
+                            grew = True
+            starts = {c for c in foot if g[c[1], c[0]] == 0}
+            free = lambda c, g=g, rc=rc: g[c[1], c[0]] == 0 or c == rc
+            if any(bfs(free, rc, s) is not None for s in starts):
+                climbs += 1
+                vals = [g[j, i] for i, j in r.cells[1:]]
+                first = next(k for k, v in enumerate(vals) if v)
+                assert all(v == 0 for v in vals[:first]), (w, goal, r.cells)
+                assert vals[first:] == sorted(set(vals[first:])), (w, goal, r.cells)
+    assert clear_cases > 200 and forced > 0 and climbs > 30, (clear_cases, forced, climbs)

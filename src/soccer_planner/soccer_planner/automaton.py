@@ -23,6 +23,7 @@ from soccer_msgs_py.types import WorldSnapshot
 
 from .descent import Descent
 from .obstacles import (
+    CLEARANCE,
     THESIS_OBSTACLE_VALUES,
     WALL,
     Stamper,
@@ -97,6 +98,11 @@ class Planner:
         self.descent = Descent(self.width, grid.cell_dx, grid.cell_dy)
         self.stamper = Stamper(self.base, self.template, grid)
         self._pad = [0] * self.width
+        # Free cells lie beyond the template; they can be near an obstacle (obstacles.CLEARANCE)
+        # only when the template is narrower than the clearance (an obstacle sits anywhere in
+        # its cell): then the common case must leave near cells out of its free cells too.
+        radius = sum(self.band_widths)
+        self._free_may_be_near = (radius + 0.5) * min(grid.cell_dx, grid.cell_dy) < CLEARANCE
         self._xs = [grid.cell_centre(i, 0)[0] for i in range(grid.columns)]
         self._ys = [grid.cell_centre(0, j)[1] for j in range(grid.rows)]
 
@@ -167,6 +173,8 @@ class Planner:
             footprint = stamper.footprint
             for oi, oj in ocells:
                 blocked |= footprint(oi, oj)
+            if self._free_may_be_near:
+                blocked |= stamper.near(points)
             # The plan needs the wave only up to the robot's cell: it pauses there, and the
             # potential (if read) finishes it.
             layers = [1 << gp]
@@ -180,7 +188,8 @@ class Planner:
             # Approach and escape waves need the obstacle values themselves.
             levels = stamper.grid_with(points)
             levels.flat[rp] = 0
-            wave = spread(self.board, levels, gp, rp, self.escape_thresholds, WALL)
+            wave = spread(self.board, levels, gp, rp, self.escape_thresholds, WALL,
+                          near=stamper.near(points))
             levels.flat[rp] = robot_level
 
         def potential() -> np.ndarray:
@@ -206,5 +215,8 @@ class Planner:
         result.points = [(xs[i], ys[j]) for i, j in cells]
         if wave.stage.startswith('escape'):
             notes.append(f'path crosses obstacle bands ({wave.stage})')
+        elif wave.stage.startswith('close'):
+            notes.append(f'path crosses obstacle bands closer than {CLEARANCE:g} m to an '
+                         f'obstacle: no other way ({wave.stage})')
         result.status = '; '.join(['at goal' if len(cells) == 1 else 'ok'] + notes)
         return result

@@ -22,6 +22,10 @@ from soccer_msgs_py.types import WorldSnapshot
 THESIS_OBSTACLE_VALUES: tuple[int, ...] = (60, 55, 50, 45)
 # Thesis 4.2.3 / Figure 4.2: corners and outside of the field get 100, "which is maximum".
 WALL = 100
+# A path cell whose centre is closer than this to another robot's or the ball's centre puts
+# the planning robot half a body (0.05 m) onto it: the planner goes there only when no other
+# way exists (issue 17). The bands alone cannot say so: a band-1 cell is 0.02-0.09 m away.
+CLEARANCE = COVER.body_size / 2
 
 
 def default_band_widths(grid: GridGeometry, bands: int = 3,
@@ -90,6 +94,10 @@ class Stamper:
         self._footprints: list[int | None] = [None] * (rows * width)
         self._base_rows = base.tolist()
         self._template_rows = template.tolist()
+        # Cell centres (x along columns, y along rows) for near().
+        self._centres = (
+            np.array([grid.cell_centre(i, 0)[0] for i in range(self.cols)])[None, :],
+            np.array([grid.cell_centre(0, j)[1] for j in range(rows)])[:, None])
 
     def footprint(self, i: int, j: int) -> int:
         """Bit-board of the cells the template of an obstacle in cell (i, j) covers."""
@@ -121,6 +129,17 @@ class Stamper:
         cols, rows = self.cols, self.rows
         return (0 if i < 0 else cols - 1 if i >= cols else i,
                 0 if j < 0 else rows - 1 if j >= rows else j)
+
+    def near(self, points: Iterable[tuple[float, float]],
+             clearance: float = CLEARANCE) -> int:
+        """Bit-board of the cells whose centre is closer than `clearance` to one of the points
+        (the padding column never set)."""
+        xs, ys = self._centres
+        mask = np.zeros((self.rows, self.width), dtype=bool)
+        c2 = clearance * clearance
+        for x, y in points:
+            mask[:, :self.cols] |= (xs - x) ** 2 + (ys - y) ** 2 < c2
+        return int.from_bytes(np.packbits(mask.ravel(), bitorder='little').tobytes(), 'little')
 
     def grid_with(self, points: Iterable[tuple[float, float]]) -> np.ndarray:
         """rows x W obstacle values (a new contiguous array)."""

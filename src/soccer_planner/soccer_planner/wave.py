@@ -10,17 +10,21 @@ Each wave step's new cells are kept as one integer (layers[v - 1]: the cells of 
 the wave loop only appends; numpy turns the layers into an array only when someone asks for
 `values` (the descent reads the layers directly, see descent.py).
 
-Cases the thesis leaves open (documented in docs/planner.md):
+Cases the thesis leaves open (documented in docs/planner.md). `near` cells are those closer
+than obstacles.CLEARANCE (0.05 m) to another robot's or the ball's centre; the robot's and the
+goal's own cells never count as near.
 - Approach: when the goal cell lies in an obstacle band, the wave may leave it only "downhill"
-  (into cells of equal or lower obstacle value), so the robot climbs into the band only at the
-  end, straight towards the goal. With the goal on a free cell this is exactly the thesis's
-  wave through the 0 cells.
+  (into cells of lower obstacle value, then free cells) and never through a near cell, so the
+  robot
+  comes through free space and climbs into the band only at the end, straight towards the
+  goal. With the goal on a free cell this is exactly the thesis's wave through the 0 cells.
 - Escape: when the wave did not reach the robot (it starts inside a band, or a band wall shuts
   it in), further waves run from every reached cell through cells of obstacle value <= 45,
-  then <= 50, 55, 60 (never through the 100 wall), stopping as soon as the robot's cell is
-  reached. Each such wave starts above every value set before, so going down the potential
-  always leads out of the band by the nearest way, and into an obstacle's centre only when
-  no other way exists.
+  then <= 50, 55, 60 (never through the 100 wall) that are not near; only then the same
+  thresholds again with the near cells. Each stops as soon as the robot's cell is reached and
+  starts above every value set before, so going down the potential always leads out of the
+  band by the nearest way, and closer than 0.05 m to an obstacle (or into its centre) only
+  when no other way exists.
 """
 from __future__ import annotations
 
@@ -128,28 +132,32 @@ def continue_wave(width: int, allow: int, frontier: int, layers: list[int],
 
 
 def spread(board: BitBoard, levels: np.ndarray, goal: int, robot: int,
-           escape_thresholds: Sequence[int], wall: int) -> WaveResult:
+           escape_thresholds: Sequence[int], wall: int, near: int = 0) -> WaveResult:
     """Runs the wave on `levels` (rows x W obstacle values, the robot's cell already 0).
 
     goal, robot: bit indices (j * W + i). escape_thresholds: ascending obstacle values the
-    escape waves may pass, each below `wall`.
+    escape waves may pass, each below `wall`. near: bit-board of the cells closer than the
+    clearance to an obstacle, avoided while any other way exists.
     """
     w = board.width
     gbit, rbit = 1 << goal, 1 << robot
+    near &= ~(gbit | rbit)
     layers = [gbit]  # the goal cell gets 1
     add = layers.append
     reached = frontier = gbit
     goal_level = int(levels.flat[goal])
     stage = 'wave'
     if goal_level == 0:
-        free = board.pack(levels == 0)
+        free = board.pack(levels == 0) & ~near
         reached = (free & ~free_wave(w, free, goal, layers)[0]) | gbit
     else:
-        # Approach: from a cell of obstacle value L the wave enters cells of value <= L only.
+        # Approach: from a band cell of obstacle value L the wave enters cells of value < L
+        # only, and free cells from anywhere: it runs down out of the band into free space
+        # (followed backwards, the robot climbs straight in at the end), never along a band.
         stage = 'approach'
         classes = sorted(int(v) for v in np.unique(levels) if v <= goal_level and v < wall)
-        eq = [(board.pack(levels >= c), board.pack(levels == c)) for c in classes]
-        unreached = board.pack((levels <= goal_level) & (levels < wall)) & ~gbit
+        eq = [(board.pack(levels > c) if c else -1, board.pack(levels == c)) for c in classes]
+        unreached = board.pack((levels <= goal_level) & (levels < wall)) & ~gbit & ~near
         grow = board.grow
         while True:
             new = 0
@@ -165,9 +173,13 @@ def spread(board: BitBoard, levels: np.ndarray, goal: int, robot: int,
             add(new)
             frontier = new
     if not reached & rbit:
-        for t in escape_thresholds:
-            stage = f'escape<={t}'
-            allow = board.pack(levels <= t) & ~reached
+        # First every threshold keeping clear of the near cells, then every one with them.
+        stages = [(t, ~near, f'escape<={t}') for t in escape_thresholds]
+        if near:
+            stages += [(t, -1, f'close<={t}') for t in escape_thresholds]
+        for t, keep, name in stages:
+            stage = name
+            allow = board.pack(levels <= t) & ~reached & keep
             frontier = reached
             while True:
                 h = frontier | (frontier << 1) | (frontier >> 1)
