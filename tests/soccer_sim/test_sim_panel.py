@@ -143,7 +143,7 @@ def test_a_pusher_behind_the_ball_drives_it_toward_our_goal(name):
     v = (left + right) / 2.0
     assert v > 0.3 and abs(right - left) < 0.05     # straight ahead (-x), near full speed
     x, y, _ = run(p, own, (0.15, 0.0), 0.1)[1]   # (until it would touch the still ball)
-    assert x < 0.25 - 0.04 and abs(y) < 0.01
+    assert x < 0.25 - 0.03 and abs(y) < 0.01
 
 
 @pytest.mark.parametrize('name', ('keeper_pushers', 'all_chase'))
@@ -193,7 +193,15 @@ def test_chasers_defender_clears_a_ball_near_its_goal():
     own = [(KEEPER_X, 0.0, math.pi / 2), (-0.5, 0.0, 0.0), (0.62, 0.05, math.pi)]
     ball = (0.5, 0.05)
     x, _, _ = run(p, own, ball, 0.1)[2]
-    assert x < 0.62 - 0.04                           # it drives at the ball, toward -x
+    assert x < 0.62 - 0.03                           # it drives at the ball, toward -x
+
+
+def test_only_chasers_fast_ignores_the_opponent_speed():
+    for name in ('chasers_defender', 'keeper_pushers', 'all_chase'):
+        p = load_policy(name)(ctx(max_speed=0.2))
+        own = [(KEEPER_X, 0.3, math.pi / 2), (0.6, 0.3, math.pi), (0.6, -0.3, math.pi)]
+        ws = p.wheels(view(own, (-0.3, -0.1)))
+        assert max(abs(w) for lr in ws for w in lr) <= 0.2 + 1e-9, name
 
 
 def test_chasers_fast_is_chasers_at_our_top_speed():

@@ -1,12 +1,13 @@
 """The opponent panel (issue 16): simple, sensible scripted teams to measure the strategy on.
 
-Every panel team drives at the blue team's top speed (`ctx.top_speed`, the same robots): the
-60 % of `chasers` (`opponent_speed`) was most of what made it easy. All randomness comes from
-`ctx.rng` (the world's seeded generator), so seeded matches repeat.
+`chasers_fast` drives at the blue team's top speed (`ctx.top_speed`: the same robots); the
+others, as `chasers`, at `ctx.max_speed` (the simulator's `opponent_speed`, 60 % by default),
+as in issue 16's measurements. All randomness comes from `ctx.rng` (the world's seeded
+generator), so seeded matches repeat.
 
 - `chasers_fast`: `chasers` at our top speed.
-- `chasers_defender`: `chasers` at our top speed with one attacker; robot 2 stands on the line
-  from the ball to its own goal and clears a ball that comes near that goal.
+- `chasers_defender`: `chasers` with one attacker; robot 2 stands on the line from the ball to
+  its own goal and clears a ball that comes near that goal.
 - `keeper_pushers`: a beginner's team: a keeper on its line between the posts at the ball's
   y, two robots that get behind the ball and push it toward the other goal.
 - `all_chase`: all three get behind the ball and push it toward the other goal.
@@ -44,7 +45,7 @@ class ChasersFast(Chasers):
 
 
 @register('chasers_defender')
-class ChasersDefender(ChasersFast):
+class ChasersDefender(Chasers):
     """Keeper (0) and attacker (1) as `chasers`; robot 2 covers its goal and clears."""
 
     def wheels(self, view: TeamView) -> list[tuple[float, float]]:
@@ -98,7 +99,7 @@ class _Pushers(OpponentPolicy):
         x = view.own_goal_x - s * (self.ctx.robot_radius + KEEPER_OFF_LINE)
         lim = f.goal_width / 2.0 - POST_MARGIN
         y = max(-lim, min(lim, view.ball[1]))
-        v = self.ctx.top_speed
+        v = self.ctx.max_speed
         return clip_wheels(self.drive_to(r, x, y, view, speed=v, face=math.pi / 2), v)
 
     def pusher(self, view: TeamView, k: int) -> tuple[float, float]:
@@ -125,7 +126,7 @@ class _Pushers(OpponentPolicy):
         f = view.field
         ty = max(-f.half_width + c.robot_radius, min(f.half_width - c.robot_radius, ty))
         tx = max(-f.half_length - f.goal_depth, min(f.half_length + f.goal_depth, tx))
-        return clip_wheels(self.drive_to(r, tx, ty, view, speed=c.top_speed), c.top_speed)
+        return clip_wheels(self.drive_to(r, tx, ty, view, speed=c.max_speed), c.max_speed)
 
 
 @register('keeper_pushers')
