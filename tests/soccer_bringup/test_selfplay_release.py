@@ -55,3 +55,42 @@ def test_the_mirrored_snapshot_puts_yellow_attacking_plus_x():
 def test_a_checkout_without_a_venv_is_refused(tmp_path):
     with pytest.raises(ValueError, match='.venv'):
         ReleaseWorker(tmp_path)
+
+
+def test_stuck_meter_counts_episodes_of_two_seconds_within_five_centimetres():
+    from soccer_bringup.selfplay import StuckMeter
+    m = StuckMeter()
+    for k in range(100):                   # 4 s jiggling within 3 cm: stuck
+        m.add(0.04 * k, 0.3 + 0.015 * (k % 2), 0.1)
+    for k in range(100, 130):              # rolling away
+        m.add(0.04 * k, 0.3 + 0.02 * (k - 99), 0.1)
+    for k in range(130, 170):              # 1.6 s still: too short
+        m.add(0.04 * k, -0.2, 0.0)
+    assert abs(m.finish() - 0.04 * 100) < 0.05 and m.episodes == 1
+
+
+def test_opponent_lists_expand_the_panel_and_refuse_unknown_names():
+    from soccer_bringup.selfplay import PANEL, opponent_list
+    assert opponent_list('panel') == list(PANEL)
+    assert opponent_list('idle, keeper_pushers') == ['idle', 'keeper_pushers']
+    with pytest.raises(ValueError):
+        opponent_list('nobody')
+    with pytest.raises(ValueError, match='.venv'):
+        opponent_list('release:/nonexistent/checkout')
+
+
+def test_a_commanded_yellow_team_is_driven_through_its_own_link():
+    from soccer_bringup.release import COMMANDED
+    from soccer_bringup.selfplay import RfLink
+    from soccer_sim.world import SimConfig, SimWorld
+    w = SimWorld(SimConfig(seed=1, opponent=COMMANDED, kickoff_jitter=0.0))
+    team = w.opponent_policy
+    link = RfLink(w, lambda r, way, p: team.receive_frame(r, way, p, w.time_ns))
+    x0 = [p.x for p in w.opponent_poses()]
+    for _ in range(12):                    # 0.5 s of 8/10 for yellow robot 1 only
+        link.command(1, 8, 10, team=1)
+        link.advance(0.04)
+    x1 = [p.x for p in w.opponent_poses()]
+    assert x1[1] < x0[1] - 0.2             # it faces -x: forward is toward our goal
+    assert abs(x1[0] - x0[0]) < 1e-6 and abs(x1[2] - x0[2]) < 1e-6
+    assert all(abs(p.x - q) < 1e-6 for p, q in zip(w.home_poses(), (-0.78, -0.30, -0.30)))

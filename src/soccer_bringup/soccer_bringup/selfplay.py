@@ -14,15 +14,23 @@ the radio (`--link`):
 Vision errors are left out: this tunes the strategy, the full-stack table comes from
 `soccer-tournament` / `soccer-match`.
 
-    .venv/bin/soccer-selfplay --opponent both --matches 10 --duration 120
+Opponents (`--opponent`, comma-separated): any simulator policy name (`idle`, `chasers`, the
+panel of soccer_sim.panel, `module:Class`), `panel` for the whole panel, `both` for idle and
+chasers, and `release:DIR`: the strategy of another checkout (e.g. the last release) as the
+yellow team, through its own radio model (soccer_bringup.release).
+
+    .venv/bin/soccer-selfplay --opponent panel --matches 20 --duration 120 --jobs 2
 """
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 from collections import Counter, deque
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
 from enum import StrEnum
 from pathlib import Path
 
@@ -30,14 +38,24 @@ from soccer_msgs_py import rf_protocol as rf
 from soccer_msgs_py.camera import FRAME_PERIOD_S
 from soccer_planner.automaton import Planner
 from soccer_rf_bridge.scheduler import LinkScheduler
-from soccer_sim.world import OPPONENT_POLICIES, SimConfig, SimWorld
+from soccer_sim.policies import load_policy
+from soccer_sim.world import SimConfig, SimWorld
+from soccer_strategy import constants
 from soccer_strategy.strategy import Strategy
 
 from .config import BRIDGE_MAX_AGE_S, MatchConfig
+from .release import COMMANDED, PREFIX, ReleaseWorker, mirrored
 
 # The full stack's image-to-air latency is about 75 ms at the median (soccer-match's summary,
 # 320x240, one machine): commands reach the robots two images after the image they answer.
 LATENCY_FRAMES = 2
+PANEL = ('chasers', 'chasers_fast', 'chasers_defender', 'keeper_pushers', 'all_chase')
+ALIASES = {'both': ('idle', 'chasers'), 'panel': PANEL}
+# Issue 16's stuck ball: within 5 cm of one spot for 2 s or more.
+STUCK_RADIUS = 0.05
+STUCK_TIME = 2.0
+
+Deliver = Callable[[int, int, int], None]
 
 
 class Link(StrEnum):
@@ -48,57 +66,121 @@ class Link(StrEnum):
 
 class RfLink:
     """The radio as soccer-match has it: the bridge's scheduler on its 25 ms tick, frames landing
-    at the robots when their last byte is sent."""
+    at the robots when their last byte is sent. `yellow` (robot, way, power) gives the yellow
+    team a link of its own, with its own scheduler (as two teams on two radios)."""
 
-    def __init__(self, world: SimWorld) -> None:
+    def __init__(self, world: SimWorld, yellow: Deliver | None = None) -> None:
         self.w = world
+        self.yellow = yellow
         # The bridge node's settings: its tick is one frame, a frame may go half a tick early.
         self.sched = LinkScheduler(max_age=BRIDGE_MAX_AGE_S, lead=rf.FRAME_TIME_S / 2.0)
+        self.yellow_sched = (LinkScheduler(max_age=BRIDGE_MAX_AGE_S, lead=rf.FRAME_TIME_S / 2.0)
+                             if yellow is not None else None)
         self.frame_ns = int(round(rf.FRAME_TIME_S * 1e9))   # a frame on the wire, and a tick
         self.next_tick = 0
-        self.landing: list[tuple[int, int, int, int]] = []   # (time_ns, robot, way, power)
+        self.landing: list[tuple[int, int, int, int, int]] = []   # (ns, team, robot, way, power)
 
-    def command(self, robot: int, way: int, power: int) -> None:
-        self.sched.command(robot, (way, power), self.w.time)
+    def command(self, robot: int, way: int, power: int, team: int = 0) -> None:
+        """A command for robot `robot` of ours (team 0) or of the yellow team (1)."""
+        sched = self.sched if team == 0 else self.yellow_sched
+        assert sched is not None, 'no yellow link'
+        sched.command(robot, (way, power), self.w.time)
 
     def advance(self, dt: float) -> None:
-        """Steps the world dt seconds, ticking the scheduler and landing frames on time."""
+        """Steps the world dt seconds, ticking the schedulers and landing frames on time."""
         end = self.w.time_ns + int(round(dt * 1e9))
         while True:
             t_next = min([self.next_tick, end] + [f[0] for f in self.landing])
             self.w.advance_to_ns(t_next)
             for f in sorted(f for f in self.landing if f[0] <= t_next):
                 self.landing.remove(f)
-                self.w.receive_frame(f[1], f[2], f[3])
+                deliver = self.w.receive_frame if f[1] == 0 else self.yellow
+                assert deliver is not None
+                deliver(f[2], f[3], f[4])
             if t_next == self.next_tick:
-                for sent in self.sched.poll(t_next / 1e9):
-                    start_ns = int(round(sent.start * 1e9))
-                    self.landing.append((start_ns + self.frame_ns, sent.robot, sent.way,
-                                         sent.power))
+                scheds = [self.sched] + ([self.yellow_sched] if self.yellow_sched else [])
+                for team, sched in enumerate(scheds):
+                    for sent in sched.poll(t_next / 1e9):
+                        start_ns = int(round(sent.start * 1e9))
+                        self.landing.append((start_ns + self.frame_ns, team, sent.robot,
+                                             sent.way, sent.power))
                 self.next_tick += self.frame_ns
             if t_next >= end:
                 break
+
+
+class StuckMeter:
+    """Time the ball spends stuck: episodes of STUCK_TIME or more within STUCK_RADIUS of one
+    spot (issue 16's measure, from the images)."""
+
+    def __init__(self) -> None:
+        self.stuck = 0.0
+        self.episodes = 0
+        self._anchor: tuple[float, float, float] | None = None
+        self._last_t = 0.0
+
+    def add(self, t: float, x: float, y: float) -> None:
+        a = self._anchor
+        if a is None or not math.isfinite(x) or math.hypot(x - a[1], y - a[2]) > STUCK_RADIUS:
+            self._close()
+            self._anchor = (t, x, y) if math.isfinite(x) else None
+        self._last_t = t
+
+    def _close(self) -> None:
+        if self._anchor is not None and self._last_t - self._anchor[0] >= STUCK_TIME - 1e-9:
+            self.stuck += self._last_t - self._anchor[0]
+            self.episodes += 1
+        self._anchor = None
+
+    def finish(self) -> float:
+        self._close()
+        return self.stuck
 
 
 def play(cfg: MatchConfig, keeper_id: int = 0, trace: Counter | None = None,
          latency_frames: int = LATENCY_FRAMES, link: Link = Link.RF,
          config: dict | None = None) -> dict:
     """One match of cfg's seed, opponent and duration (the rest of MatchConfig is the ROS
-    stack's); returns score, goals and the time of the first home goal. `config`: SimConfig
-    fields."""
-    seed, duration = cfg.seed, cfg.duration
-    w = SimWorld(SimConfig(seed=seed, opponent=cfg.opponent, **(config or {})))
+    stack's); returns score, goals, the time of the first home goal and the time the ball was
+    stuck. `config`: SimConfig fields. `release:DIR` as the opponent: that checkout's strategy
+    plays yellow (soccer_bringup.release)."""
+    seed, opponent, duration = cfg.seed, cfg.opponent, cfg.duration
+    release = opponent.startswith(PREFIX)
+    if release and Link(link) != Link.RF:
+        raise ValueError('a release opponent plays through the rf link')
+    w = SimWorld(SimConfig(seed=seed, opponent=COMMANDED if release else opponent,
+                           **(config or {})))
+    worker = ReleaseWorker(opponent[len(PREFIX):]) if release else None
+    try:
+        return _play(w, worker, seed, opponent, duration, keeper_id, trace, latency_frames, link)
+    finally:
+        if worker is not None:
+            worker.close()
+
+
+def _play(w: SimWorld, worker: ReleaseWorker | None, seed: int, opponent: str, duration: float,
+          keeper_id: int, trace: Counter | None, latency_frames: int, link: Link) -> dict:
     planner = Planner()
     strategy = Strategy(keeper_id=keeper_id)
     paths: dict[int, list[tuple[float, float]]] = {}
     in_flight: deque = deque()
-    radio = RfLink(w) if Link(link) == Link.RF else None
+    yellow = None
+    if worker is not None:
+        team = w.opponent_policy
+        yellow = lambda r, way, p: team.receive_frame(r, way, p, w.time_ns)  # noqa: E731
+    radio = RfLink(w, yellow) if Link(link) == Link.RF else None
+    stuck = StuckMeter()
     while w.time < duration - 1e-9:
         world = w.ground_truth()
+        stuck.add(w.time, world.ball.x, world.ball.y)
         out = strategy.update(world, paths, w.time)
         if radio is not None:
             for i, cmd in out.commands.items():
                 radio.command(i, cmd.way, cmd.power)
+            if worker is not None:
+                poses = [(p.x, p.y, p.theta) for p in w.opponent_poses()]
+                for i, (way, power) in worker.commands(mirrored(world, poses)).items():
+                    radio.command(i, way, power, team=1)
         else:
             in_flight.append(out.commands)
             if len(in_flight) > latency_frames:
@@ -116,14 +198,64 @@ def play(cfg: MatchConfig, keeper_id: int = 0, trace: Counter | None = None,
         else:
             w.step(FRAME_PERIOD_S)
     home_goals = [g['time'] for g in w.goals if g['team'] == 'home']
-    return {'seed': seed, 'opponent': cfg.opponent, 'score': list(w.score), 'goals': list(w.goals),
+    return {'seed': seed, 'opponent': opponent, 'score': list(w.score), 'goals': list(w.goals),
             'first_home_goal': home_goals[0] if home_goals else None,
-            'strategy_score': list(strategy.score), 'free_balls': len(w.free_balls)}
+            'strategy_score': list(strategy.score), 'free_balls': len(w.free_balls),
+            'stuck_s': round(stuck.finish(), 3), 'duration': duration}
+
+
+def opponent_list(spec: str) -> list[str]:
+    """Comma-separated names and aliases, each checked (a release needs its checkout)."""
+    out: list[str] = []
+    for name in (s.strip() for s in spec.split(',') if s.strip()):
+        for n in ALIASES.get(name, (name,)):
+            if n.startswith(PREFIX):
+                if not (Path(n[len(PREFIX):]).expanduser() / '.venv' / 'bin' / 'python').exists():
+                    raise ValueError(f'{n}: no .venv/bin/python in that checkout')
+            else:
+                load_policy(n)
+            out.append(n)
+    if not out:
+        raise ValueError('no opponent given')
+    return out
+
+
+def set_constants(pairs: list[str]) -> None:
+    """`NAME=VALUE` overrides of soccer_strategy.constants (for tuning sweeps)."""
+    for pair in pairs:
+        name, _, value = pair.partition('=')
+        if not hasattr(constants, name):
+            raise ValueError(f'soccer_strategy.constants has no {name}')
+        old = getattr(constants, name)
+        setattr(constants, name, type(old)(json.loads(value)))
+
+
+def _run(job: tuple) -> dict:
+    sets, seed, opp, duration, keeper_id, with_trace, latency_frames, link = job
+    set_constants(sets)
+    trace: Counter | None = Counter() if with_trace else None
+    t0 = time.perf_counter()
+    cfg = MatchConfig(seed=seed, opponent=opp, duration=duration)
+    r = play(cfg, keeper_id, trace, latency_frames, Link(link))
+    r['wall_s'] = time.perf_counter() - t0
+    r['trace'] = dict(trace) if trace is not None else None
+    return r
+
+
+def summary(results: list[dict]) -> dict:
+    """Goals for and against, wins, draws, losses and the stuck-ball share of play time."""
+    gf, ga = sum(r['score'][0] for r in results), sum(r['score'][1] for r in results)
+    wins = sum(r['score'][0] > r['score'][1] for r in results)
+    losses = sum(r['score'][0] < r['score'][1] for r in results)
+    play_time = sum(r['duration'] for r in results)
+    return {'for': gf, 'against': ga, 'w': wins, 'd': len(results) - wins - losses,
+            'l': losses, 'stuck_share': sum(r['stuck_s'] for r in results) / max(play_time, 1e-9)}
 
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
-    p.add_argument('--opponent', choices=(*OPPONENT_POLICIES, 'both'), default='both')
+    p.add_argument('--opponent', '--opponents', default='both',
+                   help='comma-separated: policy names, panel, both, release:DIR')
     p.add_argument('--matches', type=int, default=10)
     p.add_argument('--duration', type=float, default=120.0, help='simulated seconds per match')
     p.add_argument('--seed', type=int, default=1, help='first seed; match k uses seed + k')
@@ -134,37 +266,62 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument('--link', choices=[k.value for k in Link], default=Link.RF.value,
                    help='radio model: the RF bridge scheduler at 2400 baud (rf) or a fixed '
                         'delay (frames)')
+    p.add_argument('--jobs', type=int, default=1, help='matches played at once (processes)')
+    p.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
+                   help='override a soccer_strategy.constants value (tuning)')
     p.add_argument('--json', help='write every match result here')
     p.add_argument('--trace', action='store_true', help='print how often each role/behaviour ran')
     a = p.parse_args(argv)
-    opponents = OPPONENT_POLICIES if a.opponent == 'both' else (a.opponent,)
-    results = []
-    print(f'{"opponent":<8} {"seed":>4} {"for":>4} {"against":>7} {"first goal (s)":>14} '
-          f'{"wall (s)":>8}')
-    for opp in opponents:
-        trace: Counter | None = Counter() if a.trace else None
-        for k in range(a.matches):
-            t0 = time.perf_counter()
-            cfg = MatchConfig(seed=a.seed + k, opponent=opp, duration=a.duration)
-            r = play(cfg, a.keeper_id, trace, a.latency_frames, Link(a.link))
-            r['wall_s'] = time.perf_counter() - t0
+    try:
+        opponents = opponent_list(a.opponent)
+        set_constants(a.set)
+    except ValueError as e:
+        p.error(str(e))
+    jobs = [(a.set, a.seed + k, opp, a.duration, a.keeper_id, a.trace, a.latency_frames, a.link)
+            for opp in opponents for k in range(a.matches)]
+    width = max(8, *(len(o) for o in opponents))
+    print(f'{"opponent":<{width}} {"seed":>4} {"for":>4} {"against":>7} {"first goal (s)":>14} '
+          f'{"stuck %":>7} {"wall (s)":>8}')
+    results: list[dict] = []
+    with ProcessPoolExecutor(max_workers=a.jobs) if a.jobs > 1 else _Serial() as ex:
+        for r in ex.map(_run, jobs):
             results.append(r)
             fg = '-' if r['first_home_goal'] is None else f'{r["first_home_goal"]:.1f}'
-            print(f'{opp:<8} {r["seed"]:>4} {r["score"][0]:>4} {r["score"][1]:>7} {fg:>14} '
+            print(f'{r["opponent"]:<{width}} {r["seed"]:>4} {r["score"][0]:>4} '
+                  f'{r["score"][1]:>7} {fg:>14} {100 * r["stuck_s"] / r["duration"]:>7.1f} '
                   f'{r["wall_s"]:>8.1f}', flush=True)
+    print()
+    print(f'{"opponent":<{width}} {"for:against":>11} {"W-D-L":>8} {"stuck %":>7}')
+    for opp in opponents:
         mine = [r for r in results if r['opponent'] == opp]
-        gf, ga = sum(r['score'][0] for r in mine), sum(r['score'][1] for r in mine)
-        firsts = [r['first_home_goal'] for r in mine if r['first_home_goal'] is not None]
-        fg = (f'{max(firsts):.1f}' if len(firsts) == len(mine)
-              else f'{len(mine) - len(firsts)} without')
-        print(f'{opp:<8} {"all":>4} {gf:>4} {ga:>7}   latest first goal: {fg}')
-        if trace:
+        s = summary(mine)
+        print(f'{opp:<{width}} {s["for"]:>5}:{s["against"]:<5} '
+              f'{s["w"]:>2}-{s["d"]}-{s["l"]:<3} {100 * s["stuck_share"]:>7.1f}')
+        if a.trace:
+            trace: Counter = Counter()
+            for r in mine:
+                trace.update(r['trace'])
             total = sum(trace.values())
             for (role, beh), n in trace.most_common(15):
                 print(f'    {role:<11} {beh:<20} {100.0 * n / total:5.1f} %')
     if a.json:
+        for r in results:
+            r.pop('trace', None)
         Path(a.json).write_text(json.dumps(results, indent=1))
     return 0
+
+
+class _Serial:
+    """ProcessPoolExecutor's map, in this process (--jobs 1)."""
+
+    def __enter__(self) -> _Serial:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
+    def map(self, fn: Callable, items: list) -> map:
+        return map(fn, items)
 
 
 if __name__ == '__main__':

@@ -35,7 +35,10 @@ ENTRY_POINT_GROUP = 'soccer_sim.opponents'
 
 @dataclass(frozen=True)
 class RobotView:
-    """One robot as the simulator knows it (field frame, metres, radians, m/s, rad/s)."""
+    """One robot as the simulator knows it (field frame, metres, radians, m/s, rad/s). The
+    simulator gives `heading` as the body's angle, not wrapped to (-pi, pi] (wrap it with
+    normalize_angle where that matters): the built-in policies compute with it as they did
+    inside the simulator, so seeded matches repeat exactly."""
     x: float
     y: float
     heading: float
@@ -160,3 +163,8 @@ def _checked(obj: object, name: str) -> type[OpponentPolicy]:
     if not (isinstance(obj, type) and issubclass(obj, OpponentPolicy)):
         raise ValueError(f'{name!r} is not an OpponentPolicy subclass')
     return obj
+
+
+# The simulator's own policies and the panel register themselves on import (after everything
+# above, which they use).
+from . import builtin, panel  # noqa: E402, F401

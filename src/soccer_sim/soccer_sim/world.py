@@ -11,7 +11,8 @@ run. Time only moves in `step(dt)`, in fixed physics substeps.
 
 Frames follow INTERFACES.md (field frame, home team attacks +x). The home robots obey (way,
 power) through the shared table of soccer_msgs_py.rf_protocol; opponents are driven by a
-built-in policy (`idle` or `chasers`) that reads the simulator's own state.
+policy plug-in (soccer_sim.policies: `idle`, `chasers`, the panel of soccer_sim.panel, or any
+`module:Class`) that reads the simulator's own state.
 """
 from __future__ import annotations
 
@@ -35,7 +36,13 @@ from soccer_msgs_py.geometry import (
 )
 from soccer_msgs_py.types import Ball, RobotPose, WorldSnapshot
 
-OPPONENT_POLICIES = ('idle', 'chasers')
+from .policies import OpponentPolicy, PolicyContext, RobotView, TeamView, load_policy, policy_names
+
+# Reserved (issue 15): the yellow robots obey RF frames on a port of their own; no policy
+# drives them (SimWorld.opponent_policy is None).
+RADIO = 'radio'
+# The names known when this module was imported; SimConfig also takes `module:Class`.
+OPPONENT_POLICIES = (*policy_names(), RADIO)
 HOME, OPPONENT = 'home', 'opponent'
 
 
@@ -75,8 +82,8 @@ class SimConfig:
     free_ball_radius: float = 0.05
 
     def __post_init__(self) -> None:
-        if self.opponent not in OPPONENT_POLICIES:
-            raise ValueError(f'opponent must be one of {OPPONENT_POLICIES}, got {self.opponent!r}')
+        if self.opponent != RADIO:
+            load_policy(self.opponent)   # a ValueError that names the known ones
         for name in ('physics_dt', 'top_speed', 'track', 'motor_tau', 'robot_mass', 'ball_mass'):
             if not getattr(self, name) > 0:
                 raise ValueError(f'{name} must be positive, got {getattr(self, name)}')
@@ -140,13 +147,6 @@ class _Robot:
         return RobotPose(float(x), float(y), normalize_angle(float(self.body.angle)))
 
 
-@dataclass
-class _Chaser:
-    until: float = 0.0                        # when to draw a new target offset
-    offset: tuple[float, float] = (0.0, 0.0)
-    pushing: bool = False
-
-
 class SimWorld:
     def __init__(self, config: SimConfig = SimConfig()) -> None:
         self.config = c = config
@@ -188,7 +188,12 @@ class SimWorld:
         ball_shape = pymunk.Circle(self._ball, br)
         ball_shape.elasticity, ball_shape.friction = c.ball_elasticity, 0.1
         self._space.add(self._ball, ball_shape)
-        self._chaser = [_Chaser() for _ in range(NUM_OPPONENTS)]
+        # The opponents' policy draws from the world's generator, after the kickoff jitter.
+        self.opponent_policy: OpponentPolicy | None = None
+        if c.opponent != RADIO:
+            ctx = PolicyContext(top_speed=c.top_speed, max_speed=c.top_speed * c.opponent_speed,
+                                track=c.track, robot_radius=r, ball_radius=br, rng=self._rng)
+            self.opponent_policy = load_policy(c.opponent)(ctx)
         self.kickoff()
 
     # --- building -------------------------------------------------------------------------
@@ -211,6 +216,8 @@ class SimWorld:
             self.place_robot(OPPONENT, i, -mx + dx, -my + dy, math.pi)
         self.place_ball(0.0, 0.0)
         self._still_since = None
+        if self.opponent_policy is not None:
+            self.opponent_policy.reset()
 
     def _team(self, team: str) -> list[_Robot]:
         if team == HOME:
@@ -319,9 +326,12 @@ class SimWorld:
                 left, right = 0, 0
             k = self.config.top_speed / rf_protocol.MAX_POWER
             r.target = (left * k, right * k)
-        if self.config.opponent == 'chasers':
-            self._chasers(now)
+        policy = self.opponent_policy
+        if policy is not None:
+            for r, (left, right) in zip(self.opponents, policy.wheels(self._team_view(now))):
+                r.target = (float(left), float(right))
         else:
+            # radio (issue 15): their frames are not wired yet, so they stand still.
             for r in self.opponents:
                 r.target = (0.0, 0.0)
         alpha = 1.0 - math.exp(-dt / self.config.motor_tau)
@@ -409,91 +419,15 @@ class SimWorld:
         return spots[0]
 
     # --- opponents ------------------------------------------------------------------------
-    def _wheel_targets(self, r: _Robot, tx: float, ty: float, vmax: float,
-                       face: float | None = None, tol: float = 0.01) -> tuple[float, float]:
-        """Wheel speeds that take robot r to (tx, ty), forwards or backwards, then turn to face."""
-        b = r.body
-        x, y = b.position
-        th = b.angle
-        dx, dy = tx - x, ty - y
-        dist = math.hypot(dx, dy)
-        if dist > tol:
-            e = normalize_angle(math.atan2(dy, dx) - th)
-            sign = 1.0
-            if abs(e) > math.pi / 2:          # closer to drive backwards
-                e, sign = normalize_angle(e - math.pi), -1.0
-            v = sign * min(vmax, 3.0 * dist) * max(0.0, math.cos(e)) ** 2
-            w = 6.0 * e
-        else:
-            v = 0.0
-            w = 0.0 if face is None else 4.0 * normalize_angle(face - th)
-            if face is not None and math.pi / 2 < abs(normalize_angle(face - th)):
-                w = 4.0 * normalize_angle(face + math.pi - th)   # either end will do
-        half = self.config.track / 2.0
-        vl, vr = v - w * half, v + w * half
-        m = max(abs(vl), abs(vr))
-        if m > vmax:
-            vl, vr = vl * vmax / m, vr * vmax / m
-        return (vl, vr)
-
-    def _chasers(self, now: float) -> None:
-        """Opponent 0 keeps goal (tracks the ball on its goal line); 1 and 2 push the ball home."""
-        c, f = self.config, self.config.field
-        vmax = c.top_speed * c.opponent_speed
-        bx, by = self.ball_position
-        rr, br = self._robot_radius, c.ball.radius
-        keeper = self.opponents[0]
-        gy = max(-f.goal_width / 2.0 + 0.03, min(f.goal_width / 2.0 - 0.03, by))
-        keeper.target = self._wheel_targets(keeper, f.half_length - rr - 0.02, gy, vmax,
-                                            face=math.pi / 2)
-        # Push the ball toward the home goal (at -x); come from behind it, around it if needed.
-        # (Plain floats: this runs every physics step and small numpy arrays are slow.)
-        gx = -f.half_length - 0.05
-        dx, dy = gx - bx, -by
-        n = max(1e-9, math.hypot(dx, dy))
-        dx, dy = dx / n, dy / n
-        nx, ny = -dy, dx                        # the push direction's left normal
-        push_angle = math.atan2(dy, dx)
-        standoff = rr + br + 0.02
-        hx, hy = bx - dx * standoff, by - dy * standoff   # the spot behind the ball
-        # The one nearer the spot behind the ball attacks; the other follows up beside it (two
-        # robots aiming at one spot only block each other).
-        dist = [math.hypot(self.opponents[k].body.position[0] - hx,
-                           self.opponents[k].body.position[1] - hy) for k in (1, 2)]
-        attacker = 1 if dist[0] <= dist[1] else 2
-        for k in (1, 2):
-            r = self.opponents[k]
-            st = self._chaser[k]
-            if now >= st.until:  # a little seeded hesitation so seeds give different games
-                st.until = now + 0.5
-                st.offset = tuple(float(v) for v in self._rng.normal(0.0, 0.01, 2))
-            px, py = r.body.position
-            rx, ry = px - bx, py - by
-            along = rx * dx + ry * dy               # < 0: robot is behind the ball
-            lateral = rx * nx + ry * ny
-            side = 1.0 if lateral >= 0 else -1.0
-            aligned = abs(math.cos(r.body.angle - push_angle)) > 0.95  # either end on
-            face = None
-            # Push once lined up behind the ball; keep pushing while it stays in front.
-            if k == attacker and st.pushing:
-                st.pushing = along < -0.3 * rr and abs(lateral) < 0.05
-            elif k == attacker:
-                st.pushing = along < -0.5 * rr and abs(lateral) < 0.025 and aligned
-            else:
-                st.pushing = False
-            if k != attacker:
-                tx, ty = bx - dx * 0.25 + nx * side * 0.15, by - dy * 0.25 + ny * side * 0.15
-            elif st.pushing:
-                tx, ty = bx + dx * 0.15, by + dy * 0.15      # lined up: drive through the ball
-            elif along > -rr:                                 # ahead of it: round on our side
-                tx, ty = hx + nx * side * standoff, hy + ny * side * standoff
-            else:
-                tx, ty, face = hx, hy, push_angle             # get behind it, turn to push
-            if not st.pushing:
-                tx, ty = tx + st.offset[0], ty + st.offset[1]
-            lim = rr + 0.005
-            ty = max(-f.half_width + lim, min(f.half_width - lim, ty))
-            # Targets stay on the field, or in a goal when in line with its mouth.
-            xlim = f.half_length - lim + (f.goal_depth if abs(ty) < f.goal_width / 2 - lim else 0.0)
-            tx = max(-xlim, min(xlim, tx))
-            r.target = self._wheel_targets(r, tx, ty, vmax, face=face, tol=0.01)
+    def _team_view(self, now: float) -> TeamView:
+        """What the opponents' policy sees: the true state, the yellow team's robots as own
+        (headings unwrapped, as the built-in policies always had them)."""
+        def view(r: _Robot) -> RobotView:
+            b = r.body
+            x, y = b.position
+            vx, vy = b.velocity
+            return RobotView(float(x), float(y), float(b.angle), float(vx),
+                             float(vy), float(b.angular_velocity))
+        return TeamView(time=now, own=tuple(view(r) for r in self.opponents),
+                        others=tuple(view(r) for r in self.home), ball=self.ball_position,
+                        ball_velocity=self.ball_velocity, field=self.config.field)
