@@ -2,7 +2,9 @@
 from __future__ import annotations
 
 import json
+import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -139,23 +141,111 @@ def test_ctrl_c_stops_every_child_cleanly_and_completes_the_recording(tmp_path, 
     assert _read_bag(rec).get('/strategy/status', 0) >= 10
 
 
-def test_a_child_that_dies_stops_the_match_and_is_named(tmp_path, ros_domain, ros_context):
+def test_a_node_that_dies_is_restarted_robots_stop_meanwhile_then_the_limit_ends_it(
+        tmp_path, ros_domain, ros_context):
+    """--max-restarts 1: the strategy killed once is started again (one line; the robots stop
+    until it answers, then play on); killed again, the match ends, named, non-zero."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import PoseArray
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+
+    from soccer_msgs_py import topics
+    from soccer_msgs_py.qos import SENSOR_SUB
+    p = _match(tmp_path, ros_domain, '--duration', '600', '--opponent', 'idle',
+               '--max-restarts', '1')
+    node = Node('test_restart_watcher', context=ros_context)
+    # ('truth', stamp, [(x, y) of home 0..2]) and ('status', stamp), in arrival order. By
+    # stamp, not arrival: the reader's queue still holds statuses of the killed strategy.
+    events: list = []
+
+    def stamp(m) -> float:
+        return m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
+    node.create_subscription(
+        PoseArray, topics.SIM_GROUND_TRUTH,
+        lambda m: events.append(('truth', stamp(m),
+                                 [(q.position.x, q.position.y) for q in m.poses[1:4]])),
+        SENSOR_SUB)
+    node.create_subscription(DiagnosticArray, topics.STRATEGY_STATUS,
+                             lambda m: events.append(('status', stamp(m))), SENSOR_SUB)
+    ex = SingleThreadedExecutor(context=ros_context)
+    ex.add_node(node)
+
+    def statuses(after: float) -> list[float]:
+        return [e[1] for e in events if e[0] == 'status' and e[1] > after]
+
+    def moved(after: float) -> float:
+        """The largest distance a home robot went between truths stamped after `after`."""
+        truths = [e[2] for e in events if e[0] == 'truth' and e[1] > after]
+        if len(truths) < 2:
+            return 0.0
+        return max(math.dist(a, b) for a, b in zip(truths[0], truths[-1]))
+
+    def latest() -> float:
+        return max((e[1] for e in events), default=0.0)
+
+    try:
+        assert spin_until(ex, lambda: len(statuses(0.0)) >= 25 and moved(0.0) > 0.05, 120), \
+            'no play'
+        first = _children(p.pid)['soccer-strategy']
+        os.kill(first, signal.SIGKILL)
+        assert spin_until(ex, lambda: _children(p.pid).get('soccer-strategy', first) != first,
+                          60), 'the strategy was not restarted'
+        second = _children(p.pid)['soccer-strategy']
+        # Sim time a little past the kill: later statuses are the new strategy's (it takes
+        # seconds to start), the queued ones of the first are older.
+        killed = latest() + 0.3
+        assert spin_until(ex, lambda: statuses(killed), 120), 'the new strategy is silent'
+        back = min(statuses(killed))
+        # Between the kill and the image the new strategy answered first, every robot came to
+        # rest: five images in a row in which no home robot moved 1 mm.
+        truths = sorted((e[1], e[2]) for e in events
+                        if e[0] == 'truth' and killed - 0.3 <= e[1] <= back)
+        steps = [max(math.dist(a, b) for a, b in zip(t0[1], t1[1]))
+                 for t0, t1 in zip(truths, truths[1:])]
+        assert any(all(d < 0.001 for d in steps[k:k + 5]) for k in range(len(steps) - 4)), \
+            ('robots never stopped while the strategy was down', len(truths),
+             [round(d * 1000, 1) for d in steps])
+        assert spin_until(ex, lambda: moved(back) > 0.05, 120), 'robots did not play again'
+        os.kill(second, signal.SIGKILL)
+    except BaseException:
+        p.send_signal(signal.SIGINT)
+        _finish(p)
+        raise
+    finally:
+        ex.shutdown()
+        node.destroy_node()
+    rc, text = _finish(p)
+    assert rc == 1, text[-3000:]
+    assert len(re.findall(r'strategy died \(killed by SIGKILL\) at [0-9.]+ s; restarted '
+                          r'\(1 of 1\)', text)) == 1, text[-3000:]
+    assert ('ending the match: strategy died (killed by SIGKILL) after 1 restarts '
+            '(--max-restarts 1)') in text
+    s = json.loads((tmp_path / 'summary.json').read_text())
+    assert s['failed'] == 'strategy' and s['restarts'] == {'strategy': 1}
+    assert 'restarts   strategy 1' in text
+    others = {k: v for k, v in s['exit_codes'].items() if k != 'strategy'}
+    assert set(others.values()) == {0}, others
+
+
+def test_a_dead_simulator_is_not_restarted_and_ends_the_match(tmp_path, ros_domain,
+                                                              ros_context):
     p = _match(tmp_path, ros_domain, '--duration', '600')
     try:
         _wait_for_strategy(ros_context)
         kids = _children(p.pid)
-        assert 'soccer-planner' in kids, kids
-        os.kill(kids['soccer-planner'], signal.SIGKILL)
+        assert 'soccer-sim' in kids, kids
+        os.kill(kids['soccer-sim'], signal.SIGKILL)
     except BaseException:
         p.send_signal(signal.SIGINT)
         _finish(p)
         raise
     rc, text = _finish(p)
     assert rc == 1
-    assert 'planner died (killed by SIGKILL)' in text
+    assert 'sim died (killed by SIGKILL)' in text and 'restarted' not in text
     s = json.loads((tmp_path / 'summary.json').read_text())
-    assert s['failed'] == 'planner'
-    others = {k: v for k, v in s['exit_codes'].items() if k != 'planner'}
+    assert s['failed'] == 'sim' and s['restarts'] == {}
+    others = {k: v for k, v in s['exit_codes'].items() if k != 'sim'}
     assert set(others.values()) == {0}, others
 
 

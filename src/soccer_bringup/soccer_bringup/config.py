@@ -93,6 +93,7 @@ class MatchConfig:
     params_files: dict[str, str] = field(default_factory=dict)  # NodeName value -> YAML file
     log_dir: str | None = None
     progress: bool = True
+    max_restarts: int = 3           # soccer-match: restarts of each child before the match ends
     # The lockstep runner only.
     frame_timeout: float = 10.0     # wall seconds the stack may take to answer one frame
     executor: ExecutorKind = ExecutorKind.EVENTS   # seeded runs repeat exactly with either

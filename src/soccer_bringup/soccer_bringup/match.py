@@ -4,7 +4,10 @@ Starts the recorder, simulator, vision, planner, strategy and RF bridge as separ
 on simulated time, in one DDS domain, the bridge wired to the simulator's `socket://` receiver
 as it would be to a serial port. Shows time and score while it runs; at the end (or Ctrl-C)
 stops every child cleanly, the recorder last, and prints the summary (also written as JSON).
-A child that dies stops the match: it says which and why, and exits non-zero.
+A node that dies during the match is started again (one line says so; the robots stop
+meanwhile: the bridge stops stale commands, the robots their own 100 ms timeout), at most
+`--max-restarts` times each; then, or when the simulator or the recorder dies, or a node dies
+while starting, the match ends: it says which and why, and exits non-zero.
 """
 from __future__ import annotations
 
@@ -45,6 +48,9 @@ PROG = 'soccer-match'
 STALL_TIMEOUT_S = 60.0
 # Nodes starting on a loaded 2-core machine may take a while (imports, discovery).
 READY_TIMEOUT_S = 60.0
+# Children not restarted when they die: a new simulator would start its world, score and
+# clock over, and a new recorder cannot write into the recording the dead one left.
+NOT_RESTARTED = ('sim', 'recorder')
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -78,6 +84,9 @@ def build_parser() -> argparse.ArgumentParser:
                         + ', '.join(n.value for n in dict.fromkeys(SIM_NODES + HARDWARE_NODES)))
     p.add_argument('--log-dir', help="where the children's output goes (default: a temp dir)")
     p.add_argument('--no-progress', action='store_true', help='no progress line')
+    p.add_argument('--max-restarts', type=int, default=3, metavar='N',
+                   help='restart a node that dies at most N times, then end the match '
+                        '(default 3; the simulator and the recorder are never restarted)')
     return p
 
 
@@ -106,13 +115,15 @@ def config_from_args(a: argparse.Namespace) -> MatchConfig:
         raise ValueError('--duration must be positive')
     if a.real_time_factor <= 0:
         raise ValueError('--real-time-factor must be positive')
+    if a.max_restarts < 0:
+        raise ValueError('--max-restarts must be 0 or more')
     return MatchConfig(duration=a.duration, seed=a.seed, opponent=a.opponent, width=w, height=h,
                        real_time_factor=a.real_time_factor, record=a.record, summary=a.summary,
                        domain=a.domain, rf_port=a.rf_port,
                        disturbances=Disturbances(a.noise, a.gain, cast, a.blur, a.distortion),
                        hardware=a.hardware, camera_device=a.camera_device,
                        serial_port=a.serial_port, params_files=params, log_dir=a.log_dir,
-                       progress=not a.no_progress)
+                       progress=not a.no_progress, max_restarts=a.max_restarts)
 
 
 def recorded_messages(record: str | None) -> int | None:
@@ -144,6 +155,7 @@ class Match:
         self.cpu_start: dict[str, float | None] = {}
         self.startup_s: float | None = None
         self.clock_start: float | None = None   # wall time at which simulated time first moved
+        self.restarts: dict[str, int] = {}      # child name -> times restarted
 
     def say(self, text: str) -> None:
         print(f'{PROG}: {text}', file=self.out, flush=True)
@@ -239,6 +251,49 @@ class Match:
         self._report()
         return rc
 
+    def _restart(self, sup: Supervisor, dead) -> None:
+        t = self.played
+        new = sup.restart(dead)
+        self.restarts[dead.name] = new.restarts
+        # The new process's CPU counts from its own start (the dead one's is gone with it).
+        self.cpu_start[dead.name] = 0.0
+        self.say(f'{dead.name} died ({dead.why()}) at {t:.1f} s; restarted '
+                 f'({new.restarts} of {self.cfg.max_restarts})')
+
+    def _opponent_port(self, rf_port: int) -> int | None:
+        """The yellow team's radio port (None: no radio team; -1: cannot start). A radio team
+        expects 7425 (or --rf-port-opponent); a stack of ours takes a free one if need be."""
+        cfg = self.cfg
+        if cfg.rival.kind == OpponentKind.POLICY:
+            return None
+        port = cfg.rf_port_opponent or RF_PORT_OPPONENT
+        if port != rf_port and tcp_port_free(port):
+            return port
+        if cfg.rival.kind == OpponentKind.RADIO or cfg.rf_port_opponent:
+            self.say(f'cannot start: the yellow radio port {port} is taken')
+            return -1
+        return free_tcp_port()
+
+    def _two_team_summary(self, rf_port_opponent: int | None) -> dict[str, Any]:
+        """Who played which colour, the score by colour, and the yellow stack's figures."""
+        cfg, s = self.cfg, self.summary
+        colours = ColourScore.of_world(s['score'], cfg.home_team)
+        out: dict[str, Any] = {'score': colours.home_score, 'goals': colours.goals(s['goals']),
+                               'result': result_of(colours.home_score),
+                               **colours.summary_keys(), 'teams': summary_teams(cfg)}
+        if rf_port_opponent is not None:
+            out['rf_port_opponent'] = rf_port_opponent
+        if cfg.rival.kind == OpponentKind.RADIO:
+            out['teams'][Team.YELLOW.value].update(connected=self.radio_connected)
+        y = self.yellow_monitor
+        if y is not None:
+            compute = latency_figures(y.compute_lat.latencies)
+            out['yellow'] = {'frames': y.frames(), 'dropped': y.dropped(),
+                             'compute_latency': compute,
+                             'vision_latency': latency_figures(y.vision_lat.latencies),
+                             'air_latency': air_latency(y.rf_history, compute)}
+        return out
+
     def _report_dead(self, dead) -> int:
         self.failed_child = dead.name
         self.end_reason = f'{dead.name} died ({dead.why()})'
@@ -305,7 +360,15 @@ class Match:
             if dead is not None:
                 if cfg.progress and tty:
                     print(file=self.out)
-                return self._report_dead(dead)
+                if dead.name in NOT_RESTARTED or dead.restarts >= cfg.max_restarts:
+                    rc = self._report_dead(dead)
+                    if dead.name not in NOT_RESTARTED:
+                        self.end_reason += (f' after {dead.restarts} restarts '
+                                            f'(--max-restarts {cfg.max_restarts})')
+                        self.say(f'ending the match: {self.end_reason}')
+                    return rc
+                self._restart(sup, dead)
+                continue
             if self.stop_requested.is_set():
                 self.end_reason = 'interrupted'
                 return 0
@@ -379,6 +442,7 @@ class Match:
                 'startup_s': round(self.startup_s, 3) if self.startup_s is not None else None,
                 'clock_wait_s': round(clock_wait, 3) if clock_wait is not None else None,
                 'failed': self.failed_child,
+                'restarts': dict(self.restarts),
                 'exit_codes': codes,
                 'rf_port': rf_port,
                 'logs': str(log_dir),

@@ -119,5 +119,7 @@ def format_summary(s: dict) -> str:
         lines.append(f"cpu        {s['cpu_cores']:.2f} cores for the stack: "
                      + ', '.join(f'{k} {v:.1f}s' for k, v in s.get('cpu_seconds', {}).items()))
     lines.append(f"record     {s.get('record') or '(not recorded)'}")
+    if s.get('restarts'):
+        lines.append('restarts   ' + ', '.join(f'{k} {v}' for k, v in s['restarts'].items()))
     lines.append(f"end        {s.get('end', '')}")
     return '\n'.join(lines)

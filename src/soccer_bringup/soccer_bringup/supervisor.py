@@ -43,6 +43,7 @@ class Child:
     started: float = field(default_factory=time.monotonic)
     stopping: bool = False
     cpu_at_exit: float | None = None
+    restarts: int = 0              # how many times this child's spec was started again
 
     @property
     def name(self) -> str:
@@ -96,17 +97,29 @@ class Supervisor:
         self.env = env
         self.children: list[Child] = []
 
-    def start(self, spec: ChildSpec) -> Child:
+    def start(self, spec: ChildSpec, append: bool = False) -> Child:
         log_path = self.log_dir / f'{spec.name}.log'
         env = dict(self.env)
         env.update(spec.env or {})
-        with open(log_path, 'w') as log:   # the child keeps its own descriptor
+        # The child keeps its own descriptor.
+        with open(log_path, 'a' if append else 'w') as log:
             p = subprocess.Popen(spec.argv, env=env, stdin=subprocess.DEVNULL, stdout=log,
                                  stderr=subprocess.STDOUT, process_group=0,
                                  preexec_fn=_child_setup)
         child = Child(spec, p, log_path)
         self.children.append(child)
         return child
+
+    def restart(self, child: Child) -> Child:
+        """Starts a dead child's spec again in its place (same stop order), its output appended
+        to the same log after a line saying so."""
+        with open(child.log_path, 'a') as log:
+            log.write(f'--- {child.name} {child.why()}; restarted ---\n')
+        new = self.start(child.spec, append=True)
+        self.children.remove(new)
+        self.children[self.children.index(child)] = new
+        new.restarts = child.restarts + 1
+        return new
 
     def dead(self) -> Child | None:
         """The first child that ended without being asked to, if any."""
