@@ -260,40 +260,6 @@ class Match:
         self.say(f'{dead.name} died ({dead.why()}) at {t:.1f} s; restarted '
                  f'({new.restarts} of {self.cfg.max_restarts})')
 
-    def _opponent_port(self, rf_port: int) -> int | None:
-        """The yellow team's radio port (None: no radio team; -1: cannot start). A radio team
-        expects 7425 (or --rf-port-opponent); a stack of ours takes a free one if need be."""
-        cfg = self.cfg
-        if cfg.rival.kind == OpponentKind.POLICY:
-            return None
-        port = cfg.rf_port_opponent or RF_PORT_OPPONENT
-        if port != rf_port and tcp_port_free(port):
-            return port
-        if cfg.rival.kind == OpponentKind.RADIO or cfg.rf_port_opponent:
-            self.say(f'cannot start: the yellow radio port {port} is taken')
-            return -1
-        return free_tcp_port()
-
-    def _two_team_summary(self, rf_port_opponent: int | None) -> dict[str, Any]:
-        """Who played which colour, the score by colour, and the yellow stack's figures."""
-        cfg, s = self.cfg, self.summary
-        colours = ColourScore.of_world(s['score'], cfg.home_team)
-        out: dict[str, Any] = {'score': colours.home_score, 'goals': colours.goals(s['goals']),
-                               'result': result_of(colours.home_score),
-                               **colours.summary_keys(), 'teams': summary_teams(cfg)}
-        if rf_port_opponent is not None:
-            out['rf_port_opponent'] = rf_port_opponent
-        if cfg.rival.kind == OpponentKind.RADIO:
-            out['teams'][Team.YELLOW.value].update(connected=self.radio_connected)
-        y = self.yellow_monitor
-        if y is not None:
-            compute = latency_figures(y.compute_lat.latencies)
-            out['yellow'] = {'frames': y.frames(), 'dropped': y.dropped(),
-                             'compute_latency': compute,
-                             'vision_latency': latency_figures(y.vision_lat.latencies),
-                             'air_latency': air_latency(y.rf_history, compute)}
-        return out
-
     def _report_dead(self, dead) -> int:
         self.failed_child = dead.name
         self.end_reason = f'{dead.name} died ({dead.why()})'
