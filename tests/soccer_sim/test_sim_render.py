@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from soccer_msgs_py.camera import CameraModel
-from soccer_msgs_py.colors import ID_PATTERN, PAINT, TABLE_3_2, ColorId
+from soccer_msgs_py.colors import PAINT, REFERENCES, TEAM_COLOURS, ColorId
 from soccer_msgs_py.geometry import BALL, COVER
-from soccer_msgs_py.types import RobotPose
+from soccer_msgs_py.types import RobotPose, Team
 from soccer_sim.renderer import Renderer
 from soccer_sim.world import SimConfig, SimWorld
 
@@ -26,9 +26,17 @@ CAMERAS = {
 def classify(rgb: np.ndarray, color: ColorId, scale: float = 0.6) -> np.ndarray:
     """Pixels within Table 3.2's RGB distance of a reference colour, as the thesis's vision
     (by default tighter than the thesis, so that AA edges and neighbours stay out)."""
-    ref = next(r for r in TABLE_3_2 if r.color == color)
+    ref = next(r for r in REFERENCES if r.color == color)
     d = np.linalg.norm(rgb.astype(float) - np.array(ref.rgb, dtype=float), axis=2)
     return d < ref.radius * scale
+
+
+def half_covered(rgb: np.ndarray, color: ColorId) -> np.ndarray:
+    """Pixels that are more than half a patch of this colour on the black cover: nearer the
+    paint than half its distance to the cover (an unbiased threshold of the AA blend)."""
+    paint = np.array(PAINT[color.name.lower()], dtype=float)
+    d = np.linalg.norm(rgb.astype(float) - paint, axis=2)
+    return d < 0.5 * np.linalg.norm(paint - np.array(PAINT['cover'], dtype=float))
 
 
 def centroid_near(mask: np.ndarray, uv: np.ndarray, window: int) -> np.ndarray | None:
@@ -55,6 +63,9 @@ def spread_world() -> SimWorld:
     for i, (x, y, th) in enumerate(poses):
         w.place_robot('home', i, x, y, th)
     w.place_ball(-0.78, 0.55)
+    poses = [(-0.2, 0.45, -0.9), (0.45, -0.1, 3.0), (-0.5, 0.1, 0.2)]
+    for i, (x, y, th) in enumerate(poses):
+        w.place_robot('opponent', i, x, y, th)
     return w
 
 
@@ -66,18 +77,22 @@ def test_patches_land_where_the_camera_model_projects_them_with_the_id_pattern(n
     px_per_m = 1.0 / cam.metres_per_pixel(COVER.top_height)
     front_px = COVER.front_patch_diameter * px_per_m
     win = int(math.ceil(0.6 * front_px)) + 1
-    for rid, pose in enumerate(w.home_poses()):
+    # both teams: blue robots (home) and yellow ones, each with its team's id pattern
+    robots = [(Team.BLUE, rid, p) for rid, p in enumerate(w.home_poses())]
+    robots += [(Team.YELLOW, rid, p) for rid, p in enumerate(w.opponent_poses())]
+    for team, rid, pose in robots:
         centres = patch_centres(pose)
         uv = {k: cam.project(np.array([v]))[0] for k, v in centres.items()}
-        left, right = ID_PATTERN[rid]
-        for part, color in (('centre', ColorId.BLUE), ('left', left), ('right', right)):
+        tc = TEAM_COLOURS[team]
+        left, right = tc.pattern[rid]
+        for part, color in (('centre', tc.centre), ('left', left), ('right', right)):
             u, v = np.round(uv[part]).astype(int)
             # The pixel under the projected centre has the patch's colour and only that one.
-            hits = [c for c in (ColorId.RED, ColorId.BLUE, ColorId.YELLOW, ColorId.MAGENTA)
-                    if classify(img[v:v + 1, u:u + 1], c, 1.0)[0, 0]]
+            hits = [r.color for r in REFERENCES
+                    if classify(img[v:v + 1, u:u + 1], r.color, 1.0)[0, 0]]
             assert hits == [color], (rid, part, img[v, u])
             if front_px >= 6:   # patches big enough for a thresholded centroid to be exact
-                c = centroid_near(classify(img, color), uv[part], win)
+                c = centroid_near(half_covered(img, color), uv[part], win)
                 assert np.hypot(*(c - uv[part])) < 0.25, (rid, part, c, uv[part])
 
 
@@ -88,6 +103,20 @@ def projected_area(cam: CameraModel, x: float, y: float, z: float, radius: float
     uv = cam.project(ring)
     u, v = uv[:, 0], uv[:, 1]
     return 0.5 * abs(np.dot(u, np.roll(v, 1)) - np.dot(v, np.roll(u, 1)))
+
+
+def unmixed_coverage(img: np.ndarray, uv: np.ndarray, window: int, back: tuple,
+                     colours: list[tuple]) -> tuple[np.ndarray, float]:
+    """Centroid and area of the first of `colours` from each pixel's unmixed share of it
+    (pixel = back + sum of shares x (colour - back), linear in the AA blend): the other
+    patches in the window count nothing."""
+    u0, v0 = np.round(uv).astype(int)
+    sub = img[v0 - window:v0 + window + 1, u0 - window:u0 + window + 1].astype(float)
+    m = np.array(colours, dtype=float).T - np.array(back, dtype=float)[:, None]
+    shares = (sub - np.array(back, dtype=float)) @ np.linalg.inv(m).T
+    a = np.clip(shares[..., 0], 0.0, 1.0)
+    vs, us = np.mgrid[v0 - window:v0 + window + 1, u0 - window:u0 + window + 1]
+    return np.array([(a * us).sum() / a.sum(), (a * vs).sum() / a.sum()]), float(a.sum())
 
 
 def coverage_centroid(img: np.ndarray, uv: np.ndarray, window: int, channel: int,
@@ -102,7 +131,8 @@ def coverage_centroid(img: np.ndarray, uv: np.ndarray, window: int, channel: int
 
 @pytest.mark.parametrize('name', list(CAMERAS))
 def test_a_patch_centroid_and_area_at_any_resolution(name):
-    """An opponent's yellow patch on its black cover, measured by coverage (sub-pixel)."""
+    """An opponent's yellow patch on its black cover, measured by coverage (sub-pixel; its
+    front patches in the same window are unmixed away)."""
     cam = CAMERAS[name]
     w = SimWorld(SimConfig(seed=1, opponent='idle', kickoff_jitter=0.0))
     w.place_robot('opponent', 2, 0.55, 0.35, 0.3)
@@ -110,7 +140,8 @@ def test_a_patch_centroid_and_area_at_any_resolution(name):
     p = w.opponent_poses()[2]
     uv = cam.project(np.array([[p.x, p.y, COVER.top_height]]))[0]
     r_px = COVER.opponent_patch_diameter / 2 / cam.metres_per_pixel(COVER.top_height)
-    c, area = coverage_centroid(img, uv, int(r_px + 3), 1, PAINT['cover'][1], PAINT['yellow'][1])
+    c, area = unmixed_coverage(img, uv, int(r_px + 3), PAINT['cover'],
+                               [PAINT['yellow'], PAINT['cyan'], PAINT['magenta']])
     assert np.hypot(*(c - uv)) < 0.15
     assert area == pytest.approx(projected_area(cam, p.x, p.y, COVER.top_height,
                                                 COVER.opponent_patch_diameter / 2), rel=0.1)
@@ -144,7 +175,7 @@ def test_ball_is_drawn_at_its_centre_height(name):
     assert area == pytest.approx(want, rel=0.1)
 
 
-def test_opponents_have_one_yellow_patch_and_no_blue():
+def test_opponents_have_a_yellow_centre_patch_and_no_blue():
     cam = CAMERAS['default']
     w = SimWorld(SimConfig(seed=1, opponent='idle', kickoff_jitter=0.0))
     for i in range(3):
@@ -158,7 +189,7 @@ def test_opponents_have_one_yellow_patch_and_no_blue():
     assert np.hypot(*(c - uv)) < 0.25
     u, v = np.round(uv).astype(int)
     assert not blue[v - 8:v + 9, u - 8:u + 9].any()
-    # The patch's size follows its diameter (one yellow disc of 35 mm).
+    # The patch's size follows its diameter (a yellow disc of 35 mm; no yellow id patch).
     n = yellow[v - 8:v + 9, u - 8:u + 9].sum()
     r_px = COVER.opponent_patch_diameter / 2 / cam.metres_per_pixel(COVER.top_height)
     assert n == pytest.approx(math.pi * r_px ** 2, rel=0.25)

@@ -1,4 +1,5 @@
-"""The pipeline on images of the independent test renderer, under every disturbance."""
+"""The pipeline on images of the independent test renderer, under every disturbance, for
+either team (both teams' robots carry their patches)."""
 from __future__ import annotations
 
 import math
@@ -9,6 +10,7 @@ from vision_render import DISTURBANCES, Scene, VisionRenderer, make_camera
 from vision_score import evaluate
 
 from soccer_msgs_py.camera import CameraModel
+from soccer_msgs_py.types import Team
 from soccer_vision.config import VisionConfig
 from soccer_vision.pipeline import BALL_LOST, TOO_MANY_OPPONENTS, TWO_BALLS, VisionPipeline
 
@@ -17,15 +19,17 @@ TARGETS = {(320, 240): (1.5, 1.5), (640, 480): (1.0, 1.0)}
 FRAMES = {(320, 240): 25, (640, 480): 12}
 
 
+@pytest.mark.parametrize('team', list(Team))
 @pytest.mark.parametrize('disturbance', list(DISTURBANCES))
 @pytest.mark.parametrize('size', list(TARGETS))
-def test_accuracy_meets_the_targets(size, disturbance):
-    r = evaluate(*size, disturbance, FRAMES[size], seed=11)
+def test_accuracy_meets_the_targets(size, disturbance, team):
+    r = evaluate(*size, disturbance, FRAMES[size], seed=11, team=team)
     pos, head = TARGETS[size]
     assert r['false_positives'] == 0, r
     assert r['id_rate'] >= 0.995, r
     assert r['ball_rate'] >= 0.99, r
     assert r['opp_rate'] >= 0.99, r
+    assert r['opp_head_rate'] >= 0.99, r   # the other team's headings, within 5 degrees
     assert r['pos_median_mm'] <= pos, r
     assert r['head_median_deg'] <= head, r
 
@@ -148,6 +152,7 @@ def test_another_renderers_paint_without_calibration(palette):
             'blue': (0, 0, 255),
             'yellow': (255, 255, 0),
             'magenta': (255, 0, 255),
+            'cyan': (0, 255, 255),
             'floor': (0, 110, 0),
             'cover': (0, 0, 0),
         },
@@ -156,12 +161,16 @@ def test_another_renderers_paint_without_calibration(palette):
             'blue': (40, 70, 200),
             'yellow': (220, 200, 60),
             'magenta': (200, 60, 180),
+            'cyan': (60, 180, 200),
             'floor': (60, 80, 60),
             'cover': (30, 30, 30),
         },
     }[palette]
-    for disturbance in ('clean', 'dark', 'cast_warm'):
-        r = evaluate(320, 240, disturbance, 10, seed=3, paint=paint)
+    # cast_any: dull paint under a cast loses patch edges to the saturation gate (issue 17)
+    for disturbance, team in (('clean', Team.BLUE), ('dark', Team.BLUE),
+                              ('cast_warm', Team.BLUE), ('cast_any', Team.BLUE),
+                              ('cast_any', Team.YELLOW)):
+        r = evaluate(320, 240, disturbance, 20, seed=3, paint=paint, team=team)
         assert r['id_rate'] >= 0.995 and r['false_positives'] == 0 and r['ball_rate'] >= 0.99, r
         assert r['pos_median_mm'] <= 1.5 and r['head_median_deg'] <= 1.5, r
 

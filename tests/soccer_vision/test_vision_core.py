@@ -50,7 +50,9 @@ def test_lookup_table_agrees_with_the_exact_rule_away_from_cell_edges():
         exact = classify_values(px.astype(float), cfg)
         table = Classifier(cfg).classify(px.reshape(1, -1, 3))[0]
         agree = np.mean(exact == table)
-        assert agree > 0.99, agree
+        # they differ only in cells that straddle a sphere's surface (below); five spheres
+        # have more of those than Table 3.2's four
+        assert agree > 0.985, agree
     # in thesis mode, pixels farther than a cell's half diagonal from every sphere surface agree
     px = rng.integers(0, 256, (20000, 3)).astype(float)
     d = np.stack(
@@ -82,7 +84,7 @@ def test_the_image_classifier_is_the_table_of_every_cell_and_its_mask_keeps_only
         red_only = rng.random(got.shape) < 0.5
         masked = cl.classify(cells, cl.word_mask(red_only))
         assert np.array_equal(masked, np.where(red_only & (got != ColorId.RED), 0, got))
-        assert set(np.unique(got)) == set(range(5))
+        assert set(np.unique(got)) == set(range(len(ColorId)))
 
 
 def test_chroma_mode_ignores_a_global_light_change_and_thesis_mode_does_not():

@@ -90,10 +90,12 @@ def test_node_answers_every_image_with_all_outputs(ros_domain, ros_context):
             assert math.hypot(home[rid].x - x, home[rid].y - y) < 0.003
             assert abs(math.remainder(home[rid].theta - th, 2 * math.pi)) < math.radians(3)
         assert got['home'][s].header.frame_id == topics.FIELD_FRAME
-        opp = convert.msg_to_opponents(got['opp'][s])
+        opp = [convert.pose_to_robot(p) for p in got['opp'][s].poses]
         assert len(opp) == len(scene.opponents)
-        for tx, ty in scene.opponents:
-            assert min(math.hypot(ox - tx, oy - ty) for ox, oy in opp) < 0.003
+        for tx, ty, tth in scene.opponents:   # the yellow robots, each with its heading
+            o = min(opp, key=lambda o: math.hypot(o.x - tx, o.y - ty))
+            assert math.hypot(o.x - tx, o.y - ty) < 0.003
+            assert abs(math.remainder(o.theta - tth, 2 * math.pi)) < math.radians(3)
         ball = convert.msg_to_ball(got['ball'][s])
         bx, by = scene.balls[0]
         assert math.hypot(ball.x - bx, ball.y - by) < 0.003

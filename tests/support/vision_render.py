@@ -1,6 +1,7 @@
 """An independent test renderer for the vision (not the simulator's).
 
-Draws the field, robots with the exact cover geometry of INTERFACES.md and the ball through
+Draws the field, robots of both teams with the exact cover geometry of INTERFACES.md ("Two
+teams": the yellow robots' patches in their own colours) and the ball through
 a CameraModel (distortion included) with analytic anti-aliasing: each pixel near an object is
 supersampled and every sample is traced back to the object's own plane (or to the sphere).
 Then disturbances: gain, colour cast, Gaussian blur, noise, distractor specks.
@@ -14,8 +15,9 @@ import cv2
 import numpy as np
 
 from soccer_msgs_py.camera import CameraModel
-from soccer_msgs_py.colors import ID_PATTERN, PAINT, ColorId
+from soccer_msgs_py.colors import PAINT, TEAM_COLOURS
 from soccer_msgs_py.geometry import BALL, COVER, FIELD
+from soccer_msgs_py.types import Team
 
 OUTSIDE = (70, 70, 75)
 
@@ -23,7 +25,9 @@ OUTSIDE = (70, 70, 75)
 @dataclass
 class Scene:
     home: dict[int, tuple[float, float, float]] = field(default_factory=dict)  # id -> pose
-    opponents: list[tuple[float, float]] = field(default_factory=list)
+    # the yellow robots, id = index: (x, y, heading) with its id patches, or (x, y) with the
+    # centre disc only (the thesis's opponent)
+    opponents: list[tuple[float, ...]] = field(default_factory=list)
     balls: list[tuple[float, float]] = field(default_factory=list)
     specks: list[tuple[float, float, float, tuple[int, int, int]]] = field(default_factory=list)
 
@@ -48,11 +52,11 @@ def random_scene(rng: np.random.Generator, n_home: int = 3, n_opp: int = 3, n_ba
         x, y = place(COVER.body_size / 2)
         s.home[int(rid)] = (x, y, float(rng.uniform(-math.pi, math.pi)))
     for _ in range(n_opp):
-        s.opponents.append(place(COVER.body_size / 2))
+        s.opponents.append((*place(COVER.body_size / 2), float(rng.uniform(-math.pi, math.pi))))
     for _ in range(n_ball):
         s.balls.append(place(BALL.radius))
-    palette = [PAINT['red'], PAINT['blue'], PAINT['yellow'], PAINT['magenta'], (255, 255, 255),
-               (200, 120, 30)]
+    palette = [PAINT['red'], PAINT['blue'], PAINT['yellow'], PAINT['magenta'], PAINT['cyan'],
+               (255, 255, 255), (200, 120, 30)]
     for _ in range(n_specks):
         x = rng.uniform(-FIELD.half_length, FIELD.half_length)
         y = rng.uniform(-FIELD.half_width, FIELD.half_width)
@@ -159,26 +163,23 @@ class VisionRenderer:
             self.disc(img, x, y, 0.0, 2 * r, col)
         for x, y in scene.balls:
             self.sphere(img, x, y, self.paint['red'])
-        for rid, (x, y, th) in scene.home.items():
+        robots = [(Team.BLUE, rid, pose) for rid, pose in scene.home.items()]
+        robots += [(Team.YELLOW, rid, pose) for rid, pose in enumerate(scene.opponents)]
+        for team, rid, pose in robots:
+            tc = TEAM_COLOURS[team]
+            x, y = pose[:2]
             self.disc(img, x, y, 0.0, COVER.body_size, self.paint['cover'])
             self.disc(img, x, y, top, COVER.cover_diameter, self.paint['cover'])
-            self.disc(img, x, y, top, COVER.centre_patch_diameter, self.paint['blue'])
-            lc, rc = ID_PATTERN[rid]
-            for (px, py), c in ((COVER.left_front, lc), (COVER.right_front, rc)):
+            self.disc(img, x, y, top, COVER.centre_patch_diameter,
+                      self.paint[tc.centre.name.lower()])
+            if len(pose) < 3:
+                continue
+            th = pose[2]
+            for (px, py), c in zip((COVER.left_front, COVER.right_front), tc.pattern[rid % 3]):
                 gx = x + px * math.cos(th) - py * math.sin(th)
                 gy = y + px * math.sin(th) + py * math.cos(th)
-                self.disc(
-                    img,
-                    gx,
-                    gy,
-                    top,
-                    COVER.front_patch_diameter,
-                    self.paint['yellow' if c == ColorId.YELLOW else 'magenta'],
-                )
-        for x, y in scene.opponents:
-            self.disc(img, x, y, 0.0, COVER.body_size, self.paint['cover'])
-            self.disc(img, x, y, top, COVER.cover_diameter, self.paint['cover'])
-            self.disc(img, x, y, top, COVER.opponent_patch_diameter, self.paint['yellow'])
+                self.disc(img, gx, gy, top, COVER.front_patch_diameter,
+                          self.paint[c.name.lower()])
         img = img * gain * np.asarray(cast, dtype=float)
         if blur > 0:
             img = cv2.GaussianBlur(img, (0, 0), blur)
@@ -189,7 +190,9 @@ class VisionRenderer:
 
 
 # Disturbances the accuracy tests and the benchmark run (name -> render kwargs, camera
-# distortion, specks). Levels are what the issue asks for: +-30 % light, a mild cast.
+# distortion, specks, a range of per-channel gains drawn for each frame). Levels are what the
+# issues ask for: +-30 % light, a mild cast, and any cast of a camera whose white balance is
+# off (issue 17: each channel's gain 0.85 to 1.15).
 DISTORTION = (-0.22, 0.06, 0.0, 0.0, 0.0)
 DISTURBANCES: dict[str, dict] = {
     'clean': {},
@@ -198,6 +201,7 @@ DISTURBANCES: dict[str, dict] = {
     'bright': {'gain': 1.3, 'noise': 3.0},
     'cast_warm': {'cast': (1.12, 1.0, 0.85), 'noise': 3.0},
     'cast_cool': {'cast': (0.88, 1.0, 1.12), 'noise': 3.0},
+    'cast_any': {'cast_range': (0.85, 1.15), 'noise': 3.0},
     'blur': {'blur': 0.8, 'noise': 3.0},
     'distortion': {'distortion': DISTORTION, 'noise': 3.0},
     'specks': {'specks': 40, 'noise': 3.0},

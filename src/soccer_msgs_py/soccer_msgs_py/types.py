@@ -7,11 +7,28 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from enum import StrEnum
 
 from .geometry import NUM_HOME_ROBOTS
 from .rf_protocol import STOP_WAY
 
 NAN = float('nan')
+
+
+class Team(StrEnum):
+    """The two teams by their centre colour (INTERFACES.md, "Two teams"): blue attacks +x of
+    the field frame, yellow -x. A node's `team` parameter takes these values."""
+    BLUE = 'blue'
+    YELLOW = 'yellow'
+
+    @property
+    def other(self) -> Team:
+        return Team.YELLOW if self is Team.BLUE else Team.BLUE
+
+    @property
+    def attack_sign(self) -> float:
+        """+1 when the team attacks +x (blue), -1 (yellow)."""
+        return 1.0 if self is Team.BLUE else -1.0
 
 
 @dataclass(frozen=True)

@@ -2,7 +2,7 @@
 soccer_sim:
   ros__parameters:
     seed: 1                      # seed of the world (kickoff, opponents) and of the noise
-    opponent: chasers            # opponent policy (docs/sim.md): idle, chasers, ...
+    opponent: chasers            # opponent policy (docs/sim.md): idle, chasers, ..., radio
     width: 320                   # image width (px)
     height: 240                  # image height (px)
     camera_rate: 25.0            # images per sim second (thesis 1.3: 25)
@@ -16,6 +16,7 @@ soccer_sim:
     start_timeout: 30.0          # wall seconds to wait for those readers before starting anyway
     rf_host: 127.0.0.1           # address of the RF receiver socket
     rf_port: 7424                # TCP port of the RF receiver (0: any free one)
+    rf_port_opponent: 7425       # the yellow team's RF receiver, with opponent:=radio (0: any)
     top_speed: 0.6               # wheel speed at power 10 (m/s)
     motor_tau: 0.1               # motor time constant (s)
     opponent_speed: 0.6          # opponents' top speed as a fraction of top_speed

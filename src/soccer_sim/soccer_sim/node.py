@@ -3,7 +3,8 @@
 Publishes /clock (while someone listens), /camera/image_raw + /camera/camera_info (25 Hz of
 sim time, same stamp), /camera/pose (latched), /sim/ground_truth (with every image, its stamp)
 and /game/score, the per-frame ones serialized (soccer_msgs_py.wire.cdr); listens for the RF byte
-stream on a TCP port (`rf_port`, for pyserial `socket://` URLs).
+stream on a TCP port (`rf_port`, for pyserial `socket://` URLs), and with `opponent:=radio`
+for the yellow team's on its own port (`rf_port_opponent`).
 
 Time: the simulator is the clock. Without `lockstep` a steady (wall) timer advances the
 world at `real_time_factor`; with `lockstep:=true` nothing moves until `step_frame()` is called
@@ -40,7 +41,7 @@ from soccer_msgs_py.wire import cdr
 
 from .renderer import Renderer
 from .rf_receiver import RfServer
-from .world import OPPONENT_POLICIES, SimConfig, SimWorld
+from .world import HOME, OPPONENT, OPPONENT_POLICIES, RADIO, SimConfig, SimWorld
 
 # /clock comes in bursts (8 per camera frame in lockstep): keep them all for recorders; a
 # best-effort depth-1 subscriber (rclpy's TimeSource) still matches and takes the latest.
@@ -80,6 +81,9 @@ class SimNode(Node):
                                'address of the RF receiver socket'),
             'rf_port': declare(self, 'rf_port', topics.RF_PORT,
                                'TCP port of the RF receiver (0: any)'),
+            'rf_port_opponent': declare(self, 'rf_port_opponent', topics.RF_PORT_OPPONENT,
+                                        "TCP port of the yellow team's RF receiver, with "
+                                        'opponent:=radio (0: any)'),
             'top_speed': declare(self, 'top_speed', d.top_speed, 'wheel speed at power 10 (m/s)'),
             'motor_tau': declare(self, 'motor_tau', d.motor_tau, 'motor time constant (s)'),
             'opponent_speed': declare(self, 'opponent_speed', d.opponent_speed,
@@ -110,8 +114,9 @@ class SimNode(Node):
                   'camera_height'):
             if not p[k] > 0:
                 raise StartupError(f'{k} must be positive, got {p[k]}')
-        if not 0 <= p['rf_port'] <= 65535:
-            raise StartupError(f'rf_port must be 0..65535, got {p["rf_port"]}')
+        for k in ('rf_port', 'rf_port_opponent'):
+            if not 0 <= p[k] <= 65535:
+                raise StartupError(f'{k} must be 0..65535, got {p[k]}')
         try:
             cfg = SimConfig(seed=int(p['seed']), opponent=p['opponent'],
                             top_speed=float(p['top_speed']), motor_tau=float(p['motor_tau']),
@@ -135,6 +140,18 @@ class SimNode(Node):
             raise StartupError(f'cannot listen for RF on {p["rf_host"]}:{p["rf_port"]}: '
                                f'{e.strerror or e}') from e
         self.rf_port = self.rf.port
+        # The yellow team's radio (opponent:=radio): the same receiver on its own port, so a
+        # frame on one team's port never reaches the other team's robots.
+        self.rf_opponent: RfServer | None = None
+        self.rf_port_opponent: int | None = None
+        if p['opponent'] == RADIO:
+            try:
+                self.rf_opponent = RfServer(p['rf_host'], int(p['rf_port_opponent']))
+            except OSError as e:
+                self.rf.close()
+                raise StartupError(f'cannot listen for the yellow team\'s RF on {p["rf_host"]}:'
+                                   f'{p["rf_port_opponent"]}: {e.strerror or e}') from e
+            self.rf_port_opponent = self.rf_opponent.port
 
         self._frame_ns = int(round(1e9 / p['camera_rate']))
         self._clock_ns = max(1, int(round(p['clock_period'] * 1e9)))
@@ -173,6 +190,8 @@ class SimNode(Node):
         self.get_logger().info(
             f'simulating {p["width"]}x{p["height"]} at {p["camera_rate"]:g} Hz, opponent '
             f'{p["opponent"]}, seed {p["seed"]}, RF on {self.rf.host}:{self.rf_port}, '
+            + (f'yellow RF on {self.rf.host}:{self.rf_port_opponent}, '
+               if self.rf_opponent is not None else '')
             + ('lockstep' if self.lockstep else f'real_time_factor {self._rtf:g}'))
 
     # --- time ------------------------------------------------------------------------------
@@ -225,14 +244,20 @@ class SimNode(Node):
         return False
 
     def _advance_to(self, t_ns: int) -> None:
-        """Steps the world to t_ns in clock periods, applying RF frames at their arrival time."""
+        """Steps the world to t_ns in clock periods, applying RF frames at their arrival time
+        (both teams' in time order when the yellow team is on its radio)."""
         w = self.world
         while w.time_ns < t_ns:
             end = min(t_ns, (w.time_ns // self._clock_ns + 1) * self._clock_ns)
             self.rf.poll(w.time)
-            for t, f in self.rf.due(end / 1e9):
+            due = [(t, HOME, f) for t, f in self.rf.due(end / 1e9)]
+            if self.rf_opponent is not None:
+                self.rf_opponent.poll(w.time)
+                due += [(t, OPPONENT, f) for t, f in self.rf_opponent.due(end / 1e9)]
+                due.sort(key=lambda d: d[0])
+            for t, team, f in due:
                 w.advance_to_ns(min(end, int(math.ceil(t * 1e9))))
-                w.receive_frame(f.robot, f.way, f.power)
+                w.receive_frame(f.robot, f.way, f.power, team)
                 self.frames_applied += 1
             w.advance_to_ns(end)
             self._publish_clock()
@@ -264,9 +289,10 @@ class SimNode(Node):
         self._pub_score.publish(cdr.encode_uint8_multi_array(bytes([min(h, 255), min(o, 255)])))
 
     def destroy_node(self) -> None:
-        rf = getattr(self, 'rf', None)
-        if rf is not None:
-            rf.close()
+        for name in ('rf', 'rf_opponent'):
+            rf = getattr(self, name, None)
+            if rf is not None:
+                rf.close()
         super().destroy_node()
 
 

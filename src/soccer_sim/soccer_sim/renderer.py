@@ -25,9 +25,9 @@ import cv2
 import numpy as np
 
 from soccer_msgs_py.camera import CameraModel
-from soccer_msgs_py.colors import ID_PATTERN, PAINT, ColorId
+from soccer_msgs_py.colors import PAINT, TEAM_COLOURS
 from soccer_msgs_py.geometry import BALL, COVER, FIELD, BallGeometry, CoverGeometry, FieldGeometry
-from soccer_msgs_py.types import RobotPose
+from soccer_msgs_py.types import RobotPose, Team
 
 from .world import WALL_HALF_THICKNESS, wall_segments
 
@@ -41,7 +41,6 @@ SURROUND = (70, 70, 70)   # the room around the field (our choice)
 BODY = (45, 45, 45)       # the robot's sides below its cover (dark chassis)
 WALL_SIDE_SHADE = 0.8     # wall faces are a little darker than their tops
 NOISE_SLACK = 4096        # the noise field is this many values longer than an image
-_COLOR_PAINT = {ColorId.YELLOW: 'yellow', ColorId.MAGENTA: 'magenta'}
 
 
 def _disc_vertices(radius_px: float, tolerance_px: float = 0.05) -> int:
@@ -150,32 +149,30 @@ class Renderer:
         body_ring, cover_ring = ring(cov.body_size / 2, body_z), ring(cov.cover_diameter / 2, top)
         centre_ring = ring(cov.centre_patch_diameter / 2, top)
         front_ring = ring(cov.front_patch_diameter / 2, top)
-        opp_ring = ring(cov.opponent_patch_diameter / 2, top)
-        self._home_discs = []
-        for rid in range(len(ID_PATTERN)):
-            left, right = ID_PATTERN[rid]
-            self._home_discs.append([
-                ((0.0, 0.0), body_ring, body_z, 'body'),
-                ((0.0, 0.0), cover_ring, cov.top_height, 'cover'),
-                ((0.0, 0.0), centre_ring, cov.top_height, 'blue'),
-                (cov.left_front, front_ring, cov.top_height, _COLOR_PAINT[left]),
-                (cov.right_front, front_ring, cov.top_height, _COLOR_PAINT[right]),
-            ])
-        self._opp_discs = [
-            ((0.0, 0.0), body_ring, body_z, 'body'),
-            ((0.0, 0.0), cover_ring, cov.top_height, 'cover'),
-            ((0.0, 0.0), opp_ring, cov.top_height, 'yellow'),
-        ]
+        # Both teams' covers (INTERFACES.md, "Two teams"): the centre disc and the Table 3.4
+        # id pattern in the team's colours (soccer_msgs_py.colors.TEAM_COLOURS).
+        discs = {}
+        for team in Team:
+            tc = TEAM_COLOURS[team]
+            discs[team] = []
+            for left, right in tc.pattern.values():
+                discs[team].append([
+                    ((0.0, 0.0), body_ring, body_z, 'body'),
+                    ((0.0, 0.0), cover_ring, top, 'cover'),
+                    ((0.0, 0.0), centre_ring, top, tc.centre.name.lower()),
+                    (cov.left_front, front_ring, top, left.name.lower()),
+                    (cov.right_front, front_ring, top, right.name.lower()),
+                ])
         self._ball_ring = ring(ball.radius, ball.centre_height)
         self._pinhole = _Pinhole(cv)
         # Painter's order: lower things first. Patches of one colour never overlap each other.
-        self._layers = ('red', 'body', 'cover', 'blue', 'yellow', 'magenta')
+        self._layers = ('red', 'body', 'cover', 'blue', 'yellow', 'magenta', 'cyan')
         paint = dict(PAINT, body=BODY)
         self._paint = {k: self._color(paint[k]) for k in self._layers}
         # Each kind of object as one template: all its outline points in its own frame, their
         # heights, and which slice of them is which disc of which layer.
-        self._home_templates = [self._template(d) for d in self._home_discs]
-        self._opp_template = self._template(self._opp_discs)
+        self._home_templates = [self._template(d) for d in discs[Team.BLUE]]
+        self._opp_templates = [self._template(d) for d in discs[Team.YELLOW]]
         self._ball_template = self._template(
             [((0.0, 0.0), self._ball_ring, ball.centre_height, 'red')])
         self._scenes: dict[tuple[int, ...], tuple] = {}
@@ -278,9 +275,10 @@ class Renderer:
             if p.active:
                 template = self._home_templates[rid % len(self._home_templates)]
                 objs.append((p.x, p.y, p.theta, template))
-        for p in opponents:
+        for rid, p in enumerate(opponents):
             if p.active:
-                objs.append((p.x, p.y, p.theta, self._opp_template))
+                template = self._opp_templates[rid % len(self._opp_templates)]
+                objs.append((p.x, p.y, p.theta, template))
         img = self._background.copy()
         if objs:
             # Every outline point of every object, placed (complex: rotate and shift) and

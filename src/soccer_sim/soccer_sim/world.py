@@ -242,12 +242,16 @@ class SimWorld:
         self._space.reindex_shapes_for_body(self._ball)
 
     # --- inputs ---------------------------------------------------------------------------
-    def receive_frame(self, robot: int, way: int, power: int) -> None:
-        """A good RF frame for home robot `robot` completed now: it runs for 100 ms."""
-        if not 0 <= robot < len(self.home):
-            raise ValueError(f'robot must be 0..{len(self.home) - 1}, got {robot}')
+    def receive_frame(self, robot: int, way: int, power: int, team: str = HOME) -> None:
+        """A good RF frame for robot `robot` of `team` completed now: it runs for 100 ms.
+        The opponents obey frames only with `opponent='radio'` (their own radio)."""
+        robots = self._team(team)
+        if team == OPPONENT and self.config.opponent != RADIO:
+            raise ValueError(f'the opponents obey frames only with opponent={RADIO!r}')
+        if not 0 <= robot < len(robots):
+            raise ValueError(f'robot must be 0..{len(robots) - 1}, got {robot}')
         rf_protocol.wheels(way, power)  # raises for anything a robot would reject
-        r = self.home[robot]
+        r = robots[robot]
         r.command = (way, power)
         # Thesis 2.2 / INTERFACES.md: a good frame runs for 100 ms, then the robot stops.
         r.expiry_ns = self._time_ns + int(round(rf_protocol.TIMEOUT_S * 1e9))
@@ -292,9 +296,9 @@ class SimWorld:
         vx, vy = b.velocity
         return (vx * c + vy * s, -vx * s + vy * c, float(b.angular_velocity))
 
-    def command_active(self, robot: int) -> bool:
-        """Whether home robot `robot` is still running its last good frame."""
-        return self._steps * self._pdt_ns < self.home[robot].expiry_ns
+    def command_active(self, robot: int, team: str = HOME) -> bool:
+        """Whether robot `robot` of `team` is still running its last good frame."""
+        return self._steps * self._pdt_ns < self._team(team)[robot].expiry_ns
 
     def ground_truth(self) -> WorldSnapshot:
         x, y = self.ball_position
@@ -319,21 +323,19 @@ class SimWorld:
         dt = self._pdt_ns / 1e9
         start_ns = self._steps * self._pdt_ns  # start of this substep
         now = start_ns / 1e9
-        for r in self.home:
+        policy = self.opponent_policy
+        # the robots on a radio (the yellow ones too with `radio`: no policy) run their last
+        # good frame for 100 ms, through the same table and motor model
+        k = self.config.top_speed / rf_protocol.MAX_POWER
+        for r in self.home if policy is not None else self.home + self.opponents:
             if start_ns < r.expiry_ns:
                 left, right = rf_protocol.wheels(*r.command)
             else:
                 left, right = 0, 0
-            k = self.config.top_speed / rf_protocol.MAX_POWER
             r.target = (left * k, right * k)
-        policy = self.opponent_policy
         if policy is not None:
             for r, (left, right) in zip(self.opponents, policy.wheels(self._team_view(now))):
                 r.target = (float(left), float(right))
-        else:
-            # radio (issue 15): their frames are not wired yet, so they stand still.
-            for r in self.opponents:
-                r.target = (0.0, 0.0)
         alpha = 1.0 - math.exp(-dt / self.config.motor_tau)
         for r in self.home + self.opponents:
             self._drive(r, alpha)

@@ -3,9 +3,11 @@
 # or write your own with soccer-vision-calibrate.
 soccer_vision:
   ros__parameters:
+    team: 'blue'               # whose robots are home: 'blue' or 'yellow' (INTERFACES.md, Two teams)
     mode: 'chroma'             # 'chroma': Table 3.2 on the max-normalised pixel; 'thesis': raw RGB
     min_value: 45              # chroma: a pixel is classified only from this max channel up
-    min_saturation: 0.6        # chroma: ... and from this saturation (max - min) / max up
+    min_saturation: 0.45       # chroma: ... and from this saturation (max - min) / max up
+    floor_check_below: 0.6     # chroma: ... below this only when nearer its colour than the floor's
     area_lo: 0.35              # a blob is like an object from this times its expected area ...
     area_hi: 2.8               # ... up to this times it
     min_blob_area: 2           # pixels: smaller blobs are noise
@@ -31,4 +33,8 @@ soccer_vision:
     magenta_rgb: [255, 0, 255]  # front patch reference colour (Table 3.2)
     magenta_radius: 160.0      # its radius (Table 3.2)
     magenta_paint: [225, 30, 210]  # its colour as the camera sees it
+    cyan_rgb: [0, 255, 255]    # yellow team's bit-0 front patch reference colour (ours)
+    cyan_radius: 120.0         # its radius (ours: keeps the floor out under a cast)
+    cyan_paint: [20, 205, 225]  # its colour as the camera sees it
     cover_rgb: [15, 15, 15]    # the robots' black cover, what patch edges blend with
+    floor_rgb: [40, 70, 45]    # the floor as the camera sees it (chroma: dull pixels near it are floor)

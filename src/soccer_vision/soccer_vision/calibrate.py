@@ -170,7 +170,8 @@ def calibrate(rgb: np.ndarray, camera: CameraModel, base: VisionConfig | None = 
     if cov:
         cover = tuple(int(round(x)) for x in np.median(np.concatenate(cov), axis=0))
     cfg = replace(base, mode=mode, references=refs, radii=radii, patch_rgb=paint,
-                  cover_rgb=cover, min_saturation=min_sat)
+                  cover_rgb=cover, min_saturation=min_sat,
+                  floor_rgb=tuple(int(round(x)) for x in floor))
     check = VisionPipeline(camera, cfg).process(rgb)
     report.update(floor=tuple(int(x) for x in floor), floor_saturation=round(floor_sat, 2),
                   min_saturation=round(min_sat, 2), cover=cover,

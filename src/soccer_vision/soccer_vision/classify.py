@@ -49,6 +49,10 @@ def classify_values(rgb: np.ndarray, config: VisionConfig) -> np.ndarray:
             sat = np.where(vmax > 0, (vmax - vmin) / np.maximum(vmax, 1e-9), 0.0)
             p = p * (255.0 / np.maximum(vmax, 1e-9))[:, None]
         valid = (vmax >= config.min_value) & (sat >= config.min_saturation)
+        floor = np.asarray(config.floor_rgb, dtype=np.float64)
+        floor = floor * (255.0 / max(float(floor.max()), 1e-9))
+        d_floor = np.where(sat < config.floor_check_below,
+                           np.sqrt(np.sum((p - floor) ** 2, axis=1)), np.inf)
     best = np.full(p.shape[0], np.inf)
     out = np.zeros(p.shape[0], dtype=np.uint8)
     for i, name in enumerate(COLOR_NAMES):
@@ -56,6 +60,8 @@ def classify_values(rgb: np.ndarray, config: VisionConfig) -> np.ndarray:
         take = valid & (d <= config.radii[name]) & (d < best)
         out[take] = i + 1
         best = np.where(take, d, best)
+    if config.mode == MODE_CHROMA:
+        out[d_floor < best] = 0   # dull and nearer the floor than its colour: floor
     return out.reshape(shape)
 
 

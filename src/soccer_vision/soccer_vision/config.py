@@ -8,10 +8,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from soccer_msgs_py.colors import PAINT, TABLE_3_2
+from soccer_msgs_py.colors import PAINT, REFERENCES
 
-# Names of the classified colours, in ColorId order (1..4).
-COLOR_NAMES: tuple[str, ...] = ('red', 'blue', 'yellow', 'magenta')
+# Names of the classified colours, in ColorId order (1..5).
+COLOR_NAMES: tuple[str, ...] = ('red', 'blue', 'yellow', 'magenta', 'cyan')
 
 # Classification modes.
 MODE_THESIS = 'thesis'   # Table 3.2 exactly: RGB distance of the raw pixel
@@ -20,11 +20,11 @@ MODES = (MODE_THESIS, MODE_CHROMA)
 
 
 def _table_refs() -> dict[str, tuple[int, int, int]]:
-    return {COLOR_NAMES[r.color - 1]: r.rgb for r in TABLE_3_2}
+    return {COLOR_NAMES[r.color - 1]: r.rgb for r in REFERENCES}
 
 
 def _table_radii() -> dict[str, float]:
-    return {COLOR_NAMES[r.color - 1]: r.radius for r in TABLE_3_2}
+    return {COLOR_NAMES[r.color - 1]: r.radius for r in REFERENCES}
 
 
 @dataclass(frozen=True)
@@ -42,7 +42,13 @@ class VisionConfig:
     # a colour (max channel) and saturated enough ((max - min) / max) not to be floor, wall or
     # cover. Floor (40, 70, 45) has saturation 0.43, the painted patches about 0.9.
     min_value: int = 45
-    min_saturation: float = 0.6
+    min_saturation: float = 0.45
+    # ... and below floor_check_below only when it is nearer its reference than the floor's
+    # colour (floor_rgb, max-normalised as the pixel). A cast (gains 0.85..1.15) takes this
+    # floor's saturation up to 0.58 and dull paint's down to it (magenta under a green cast):
+    # saturation alone cannot tell them apart there, their colours can.
+    floor_check_below: float = 0.6
+    floor_rgb: tuple[int, int, int] = PAINT['floor']
     # Colour of the robot cover (what the patches blend with at their edges) and of the
     # patches as seen by the camera: used for the sub-pixel weights (unmixing).
     cover_rgb: tuple[int, int, int] = PAINT['cover']
@@ -86,6 +92,8 @@ class VisionConfig:
     def __post_init__(self) -> None:
         if self.mode not in MODES:
             raise ValueError(f'mode must be one of {MODES}, got {self.mode!r}')
+        if not 0.0 <= self.floor_check_below <= 1.0:
+            raise ValueError(f'floor_check_below must be 0..1, got {self.floor_check_below}')
         if self.connectivity not in (4, 8):
             raise ValueError(f'connectivity must be 4 or 8, got {self.connectivity}')
         for n in COLOR_NAMES:

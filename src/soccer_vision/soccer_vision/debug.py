@@ -29,8 +29,15 @@ def draw_debug(rgb: np.ndarray, result: VisionResult, camera: CameraModel) -> np
                         tipLength=0.3)
         cv2.putText(img, f'R{rid}', (c[0] + r, c[1] - r), cv2.FONT_HERSHEY_SIMPLEX, 0.35 * scale,
                     (255, 255, 255), scale)
-    for u, v in result.opponents_px:
-        cv2.circle(img, (int(round(u)), int(round(v))), r, (255, 230, 0), scale)
+    for (u, v), (x, y), th in zip(result.opponents_px, result.opponents,
+                                  result.opponent_headings):
+        c = (int(round(u)), int(round(v)))
+        cv2.circle(img, c, r, (255, 230, 0), scale)
+        if th is not None:   # its heading, where its front patches were seen
+            tip = camera.project(np.array([[x + 0.07 * math.cos(th), y + 0.07 * math.sin(th),
+                                            COVER.top_height]]))[0]
+            cv2.arrowedLine(img, c, (int(round(tip[0])), int(round(tip[1]))), (255, 230, 0),
+                            scale, tipLength=0.3)
     if result.ball_px is not None:
         cv2.circle(img, (int(round(result.ball_px[0])), int(round(result.ball_px[1]))),
                    max(3, r // 2), (255, 40, 40), scale)

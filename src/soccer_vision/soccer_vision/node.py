@@ -1,5 +1,8 @@
 """soccer-vision: /camera/* in, the four vision topics (+ debug image) out (INTERFACES.md).
 
+`team` (blue or yellow) says whose robots are home (/vision/home_robots, by id); the other
+team's are /vision/opponents, with their headings where their front patches are seen.
+
 Each image is processed with the CameraInfo of the same stamp: drivers publish the info right
 after the image, so an image waits for its info, or for the next image (then the latest info,
 or the default camera of its size, is used). Every image gets all four outputs.
@@ -24,7 +27,7 @@ from soccer_msgs_py import convert, qos, topics
 from soccer_msgs_py.camera import CameraModel
 from soccer_msgs_py.geometry import BALL
 from soccer_msgs_py.node_runner import StartupError, declare, run_node
-from soccer_msgs_py.types import Ball, RobotPose
+from soccer_msgs_py.types import Ball, RobotPose, Team
 from soccer_msgs_py.wire import cdr
 
 from .config import VisionConfig
@@ -35,7 +38,13 @@ from .pipeline import VisionPipeline, VisionResult
 class VisionNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__(topics.NodeName.VISION.value, **kwargs)
+        team = declare(self, 'team', Team.BLUE.value,
+                       'whose robots are home: blue or yellow (INTERFACES.md, Two teams)')
         values = {k: declare(self, k, v) for k, v in config_to_params(VisionConfig()).items()}
+        try:
+            self.team = Team(team)
+        except ValueError:
+            raise StartupError(f'team must be one of {", ".join(Team)}, got {team!r}') from None
         try:
             self.config = params_to_config(values)
         except (ValueError, TypeError) as e:
@@ -61,12 +70,12 @@ class VisionNode(Node):
                                  raw=True)
         self.create_subscription(PoseStamped, topics.CAMERA_POSE, self._on_pose, qos.LATCHED)
         self._pipeline_for(CameraModel.default())  # builds the colour table now, not on frame 1
-        self.get_logger().info(f'vision ready (mode {self.config.mode})')
+        self.get_logger().info(f'vision ready (team {self.team}, mode {self.config.mode})')
 
     # --- camera -----------------------------------------------------------------------------
     def _pipeline_for(self, cam: CameraModel) -> VisionPipeline:
         if self.pipeline is None:
-            self.pipeline = VisionPipeline(cam, self.config)
+            self.pipeline = VisionPipeline(cam, self.config, self.team)
         elif cam != self.pipeline.camera:
             self.pipeline.set_camera(cam)
         return self.pipeline
@@ -131,7 +140,10 @@ class VisionNode(Node):
         res = pipe.process(rgb)
         self.frames += 1
         self.pub_home.publish(convert.home_to_cdr(res.home, ns))
-        self.pub_opp.publish(convert.opponents_to_cdr(res.opponents, ns))
+        # an opponent's heading where its front patches were seen, else the identity
+        self.pub_opp.publish(convert.poses_to_cdr(
+            [(x, y, 0.0 if h is None else h)
+             for (x, y), h in zip(res.opponents, res.opponent_headings)], ns))
         self.pub_ball.publish(convert.ball_to_cdr(res.ball, ns, BALL.centre_height))
         self._publish_status(ns, res, notes)
         if self.pub_debug.get_subscription_count() > 0:

@@ -8,9 +8,9 @@ from soccer_msgs_py.topics import NodeName
 from .config import COLOR_NAMES, VisionConfig
 
 # Scalar parameters of VisionConfig exposed as ROS parameters (name -> field).
-SCALARS = ('mode', 'min_value', 'min_saturation', 'area_lo', 'area_hi', 'min_blob_area',
-           'window_m', 'lonely_m', 'opp_area_lo', 'companion_m', 'layout_tol_m', 'ring_ratio',
-           'connectivity', 'subpixel', 'mask_outside_field', 'refine_margin_px')
+SCALARS = ('mode', 'min_value', 'min_saturation', 'floor_check_below', 'area_lo', 'area_hi',
+           'min_blob_area', 'window_m', 'lonely_m', 'opp_area_lo', 'companion_m', 'layout_tol_m',
+           'ring_ratio', 'connectivity', 'subpixel', 'mask_outside_field', 'refine_margin_px')
 
 
 def config_to_params(cfg: VisionConfig) -> dict[str, Any]:
@@ -21,8 +21,10 @@ def config_to_params(cfg: VisionConfig) -> dict[str, Any]:
         p[f'{n}_radius'] = float(cfg.radii[n])
         p[f'{n}_paint'] = [int(v) for v in cfg.patch_rgb[n]]
     p['cover_rgb'] = [int(v) for v in cfg.cover_rgb]
-    for k in ('min_saturation', 'area_lo', 'area_hi', 'window_m', 'lonely_m', 'opp_area_lo',
-              'companion_m', 'layout_tol_m', 'ring_ratio', 'refine_margin_px'):
+    p['floor_rgb'] = [int(v) for v in cfg.floor_rgb]
+    for k in ('min_saturation', 'floor_check_below', 'area_lo', 'area_hi', 'window_m',
+              'lonely_m', 'opp_area_lo', 'companion_m', 'layout_tol_m', 'ring_ratio',
+              'refine_margin_px'):
         p[k] = float(p[k])
     for k in ('min_value', 'min_blob_area', 'connectivity'):
         p[k] = int(p[k])
@@ -42,8 +44,9 @@ def params_to_config(p: dict[str, Any]) -> VisionConfig:
             radii[n] = float(p[f'{n}_radius'])
         if f'{n}_paint' in p:
             paint[n] = tuple(int(v) for v in p[f'{n}_paint'])
-    if 'cover_rgb' in p:
-        kw['cover_rgb'] = tuple(int(v) for v in p['cover_rgb'])
+    for k in ('cover_rgb', 'floor_rgb'):
+        if k in p:
+            kw[k] = tuple(int(v) for v in p[k])
     for n, v in list(refs.items()) + list(paint.items()):
         if len(v) != 3:
             raise ValueError(f'{n}: a colour needs 3 values')

@@ -3,8 +3,11 @@
     VisionPipeline(camera, config).process(rgb) -> VisionResult
 
 classify (3.2.1) -> run-length encode and join runs into blobs (3.2.2, 3.2.3) -> select the
-ball, home robots (Tables 3.4, 3.5) and opponents (3.3) -> sub-pixel centres -> undistort and
-project each object onto the plane at its own height (patch tops, ball centre).
+ball and the robots of both teams (Tables 3.4, 3.5: a centre patch and two front patches of
+its team's colours, INTERFACES.md "Two teams") -> sub-pixel centres -> undistort and project
+each object onto the plane at its own height (patch tops, ball centre). The robots of `team`
+are the home robots (by id), the other team's are the opponents (with their heading where
+their front patches are seen).
 Expected blob areas and search windows come from the camera model and the cover geometry,
 so any resolution and camera works.
 """
@@ -17,14 +20,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from soccer_msgs_py.camera import CameraModel
-from soccer_msgs_py.colors import ColorId
+from soccer_msgs_py.colors import TEAM_COLOURS, ColorId, TeamColours
 from soccer_msgs_py.geometry import BALL, COVER, FIELD, NUM_HOME_ROBOTS, NUM_OPPONENTS
-from soccer_msgs_py.types import Ball, RobotPose
+from soccer_msgs_py.types import Ball, RobotPose, Team
 
 from .blobs import Blobs, Runs, find_blobs, split_pair
 from .classify import WORD_MASK, Classifier
 from .config import VisionConfig
-from .identify import fit_pose, order_left_right, robot_id
+from .identify import fit_pose, order_left_right
 from .refine import (
     blend_weights,
     estimate_colours,
@@ -42,16 +45,17 @@ TWO_BALLS = 'more than one ball'
 TOO_MANY_OPPONENTS = 'more than three opponents'
 ROBOT_LOST = 'robot {} lost'
 DUPLICATE_ID = 'robot {} seen twice'
-UNKNOWN_PATTERN = 'blue patch without a valid id pattern'
+UNKNOWN_PATTERN = '{} patch without a valid id pattern'   # the home centre colour
 
 # Patch weights of the pose fit: by patch area (the blue centre is the best measured).
 _FIT_WEIGHTS = (COVER.centre_patch_diameter ** 2, COVER.front_patch_diameter ** 2,
                 COVER.front_patch_diameter ** 2)
-_PATCH_COLOURS = (ColorId.BLUE, ColorId.YELLOW, ColorId.MAGENTA)
+_PATCH_COLOURS = (ColorId.BLUE, ColorId.YELLOW, ColorId.MAGENTA, ColorId.CYAN)
 _PATCH_IDS = np.array([int(c) for c in _PATCH_COLOURS])
 # plain ints of the classes for the per-frame comparisons (an IntEnum member lookup costs more)
-_RED, _BLUE, _YELLOW, _MAGENTA = (int(c) for c in (ColorId.RED, ColorId.BLUE, ColorId.YELLOW,
-                                                   ColorId.MAGENTA))
+_RED, _BLUE, _YELLOW, _MAGENTA, _CYAN = (int(c) for c in (
+    ColorId.RED, ColorId.BLUE, ColorId.YELLOW, ColorId.MAGENTA, ColorId.CYAN))
+_TEAMS = (Team.BLUE, Team.YELLOW)   # index 0 and 1 of the per-blob team arrays
 _RED_OWN = max(int(c) for c in ColorId) + 1  # estimate key: red pixels of the ball's windows
 # Object areas seen from above (m^2): the patches, and the ball's silhouette.
 _A_BALL = math.pi * BALL.radius ** 2
@@ -85,6 +89,8 @@ class VisionResult:
     errors: list[str]
     counts: dict[str, int]
     seconds: float
+    # each opponent's heading where its front patches were seen, else None (same order)
+    opponent_headings: list[float | None] = field(default_factory=list)
     # image positions (pixels) of what was found, for the debug image
     home_px: list[tuple[float, float] | None] = field(default_factory=list)
     opponents_px: list[tuple[float, float]] = field(default_factory=list)
@@ -92,18 +98,30 @@ class VisionResult:
     ball_like_px: list[tuple[float, float]] = field(default_factory=list)
 
 
+@dataclass
+class _Robot:
+    """One robot found in a frame: its pose and fit, and the blobs it is made of."""
+    rms: float
+    pose: RobotPose
+    centre: int
+    pair: tuple[int, int]
+    rid: int | None     # None: a layout fits but the colours are no id of Table 3.4
+
+
 class VisionPipeline:
-    def __init__(self, camera: CameraModel, config: VisionConfig | None = None) -> None:
+    def __init__(self, camera: CameraModel, config: VisionConfig | None = None,
+                 team: Team | str = Team.BLUE) -> None:
         if config is None:
             config = VisionConfig()
         self.config = config
+        self.team = Team(team)
         self.classifier = Classifier(config)
         self.camera = camera
         self._set_masks(camera)
         self._set_rays(camera)
         self._patch_fallback = np.array(
-            [config.patch_rgb[n] for n in ('blue', 'yellow', 'magenta')], dtype=np.float64
-        ).T  # columns: blue, yellow, magenta
+            [config.patch_rgb[c.name.lower()] for c in _PATCH_COLOURS], dtype=np.float64
+        ).T  # columns: blue, yellow, magenta, cyan
         self._red_fallback = np.asarray(config.patch_rgb['red'], dtype=np.float64)
         self._patch_fallback_norm = float(np.linalg.norm(self._patch_fallback, axis=0).sum())
         self._cover_rgb = np.asarray(config.cover_rgb, dtype=np.float64)
@@ -229,9 +247,10 @@ class VisionPipeline:
 
     # --- sub-pixel centres ----------------------------------------------------------------
     def _refine(self, rgb: np.ndarray, labels: np.ndarray, uv: np.ndarray, colour: np.ndarray,
-                radius_px: np.ndarray) -> np.ndarray:
+                radius_px: np.ndarray, team: np.ndarray) -> np.ndarray:
         """Sub-pixel centres of blobs: patches by unmixing against the cover, the ball by
-        its blend with the local background. One window stack for all."""
+        its blend with the local background. One window stack for all. `team` (0 blue,
+        1 yellow, per blob) says whose three patch colours a patch's window is unmixed by."""
         if uv.shape[0] == 0 or not self.config.subpixel:
             return uv
         margin = self.config.refine_margin_px
@@ -252,17 +271,23 @@ class VisionPipeline:
             keys = np.where((labs == _RED) & red[:, None, None], _RED_OWN, labs)
         est = estimate_colours(planes, keys, _RED_OWN + 1, self._colour_fallback)
         planes = planes.reshape(3, n, *flat.shape[1:])
-        # patches: unmix against the cover, computed for every window (red ones overwritten)
+        # patches: unmix against the cover, computed for every window (red ones overwritten);
+        # a window holds its own robot's three colours, so it is unmixed by its team's three
         # (3x3 sizes: plain Python floats, not numpy calls)
-        blue, yellow, magenta = est[_PATCH_IDS].tolist()
-        gain = ((math.hypot(*blue) + math.hypot(*yellow) + math.hypot(*magenta))
-                / self._patch_fallback_norm)
+        colours = dict(zip(_PATCH_IDS.tolist(), est[_PATCH_IDS].tolist()))
+        gain = sum(math.hypot(*c) for c in colours.values()) / self._patch_fallback_norm
         dark = [c * gain for c in self._cover_rgb.tolist()]
-        inv = _inverse3([[p[i] - dark[i] for p in (blue, yellow, magenta)] for i in range(3)])
-        if inv is None:  # the three colours are not independent: keep the binary centroids
-            return uv
-        wt = unmix_weights(planes, np.array(inv)[_PATCH_IDS.searchsorted(colour)],
-                           np.array(dark))
+        rows = np.zeros((n, 3))
+        for k, t in enumerate(_TEAMS):
+            tc = TEAM_COLOURS[t]
+            order = [int(tc.centre), int(tc.zero), int(tc.one)]
+            inv = _inverse3([[colours[c][i] - dark[i] for c in order] for i in range(3)])
+            if inv is None:  # the three colours are not independent: binary centroids
+                return uv
+            mine = team == k
+            for j, c in enumerate(order):
+                rows[mine & (colour == c)] = inv[j]
+        wt = unmix_weights(planes, rows, np.array(dark))
         if red.any():
             rv = planes[:, red]
             bg = ring_median(rv)
@@ -272,12 +297,14 @@ class VisionPipeline:
         c, tot = weighted_centres(wt, xs, ys, uv, radius_px + margin)
         return np.where((tot > 0)[:, None], c, uv)
 
-    def _merged_twins(self, rgb, labels, runs, blobs, kept, bi, cx, cy, xy, is_yel, r_front):
-        """Robot 0's two yellow front patches joined into one blob (blur, low resolution):
-        split it by its second moments and fit the halves as the pair."""
+    def _merged_twins(self, rgb, labels, runs, blobs, kept, bi, cx, cy, xy, is_zero, r_front,
+                      k_team: int) -> _Robot | None:
+        """Robot 0's two front patches (its team's bit-0 colour) joined into one blob (blur,
+        low resolution): split it by its second moments and fit the halves as the pair."""
         cfg = self.config
+        zero = TEAM_COLOURS[_TEAMS[k_team]].zero
         near = (
-            is_yel
+            is_zero
             & (r_front >= 1.3)
             & (r_front <= 2 * cfg.area_hi)
             & (np.hypot(xy[:, 0] - cx, xy[:, 1] - cy) <= cfg.window_m)
@@ -286,16 +313,57 @@ class VisionPipeline:
         for yi in near.tolist():
             p, q = split_pair(runs, int(kept[yi]), blobs.run_blob)
             r_px = COVER.front_patch_diameter / 2 / self.camera.metres_per_pixel(COVER.top_height)
-            halves = self._refine(rgb, labels, np.stack([p, q]), np.full(2, ColorId.YELLOW),
-                                  np.full(2, r_px))
+            halves = self._refine(rgb, labels, np.stack([p, q]), np.full(2, int(zero)),
+                                  np.full(2, r_px), np.full(2, k_team))
             pa, pb = self._to_plane(halves, COVER.top_height)
             li, _ = order_left_right(math.degrees(math.atan2(pa[1] - cy, pa[0] - cx)),
                                      math.degrees(math.atan2(pb[1] - cy, pb[0] - cx)))
             left, right = (pa, pb) if li == 0 else (pb, pa)
             _, _, th, rms = fit_pose((cx, cy), tuple(left), tuple(right), _FIT_WEIGHTS)
-            if rms <= cfg.layout_tol_m and (best is None or rms < best[0]):
-                best = (rms, RobotPose(cx, cy, th), yi, yi)
+            if rms <= cfg.layout_tol_m and (best is None or rms < best.rms):
+                best = _Robot(rms, RobotPose(cx, cy, th), bi, (yi, yi), 0)
         return best
+
+    def _robots(self, rgb, labels, runs, blobs, kept, k_team: int, centres: np.ndarray,
+                fronts: np.ndarray, rl: list, rxy: np.ndarray, xy: np.ndarray, col: np.ndarray,
+                r_front: np.ndarray, twins: bool = True) -> list[tuple[int, _Robot | None]]:
+        """Each centre patch of a team with the two of its front patches (of its team's
+        colours, within window_m) whose layout fits the cover best; None where none fits."""
+        cfg = self.config
+        tc: TeamColours = TEAM_COLOURS[_TEAMS[k_team]]
+        ids = tc.ids
+        fxy = rxy[fronts]
+        bxy = rxy[centres]
+        in_window = (np.hypot(fxy[None, :, 0] - bxy[:, 0, None],
+                              fxy[None, :, 1] - bxy[:, 1, None]) <= cfg.window_m).tolist()
+        front_list = fronts.tolist()
+        is_zero = col == int(tc.zero)
+        out: list[tuple[int, _Robot | None]] = []
+        for bi, inside in zip(centres.tolist(), in_window):
+            cx, cy = rl[bi]
+            near = [f for f, ok in zip(front_list, inside) if ok]
+            best = None
+            for ka in range(len(near)):
+                for kb in range(ka + 1, len(near)):
+                    fa, fb = near[ka], near[kb]
+                    ax, ay = rl[fa][0] - cx, rl[fa][1] - cy
+                    bx, by = rl[fb][0] - cx, rl[fb][1] - cy
+                    li, _ = order_left_right(math.degrees(math.atan2(ay, ax)),
+                                             math.degrees(math.atan2(by, bx)))
+                    left, right = (fa, fb) if li == 0 else (fb, fa)
+                    _, _, th, rms = fit_pose((cx, cy), tuple(rl[left]), tuple(rl[right]),
+                                             _FIT_WEIGHTS)
+                    if rms <= cfg.layout_tol_m and (best is None or rms < best.rms):
+                        # position: the centre disc's centre (INTERFACES.md), the best measured
+                        # patch; heading: the rigid fit of all three patches
+                        best = _Robot(rms, RobotPose(cx, cy, th), bi, (left, right),
+                                      ids.get((ColorId(int(col[left])),
+                                               ColorId(int(col[right])))))
+            if best is None and twins:
+                best = self._merged_twins(rgb, labels, runs, blobs, kept, int(bi), cx, cy, xy,
+                                          is_zero, r_front, k_team)
+            out.append((int(bi), best))
+        return out
 
     # --- the pipeline -------------------------------------------------------------------------
     def process(self, rgb: np.ndarray) -> VisionResult:
@@ -334,16 +402,19 @@ class VisionPipeline:
         is_blue = col == _BLUE
         is_yel = col == _YELLOW
         is_mag = col == _MAGENTA
+        is_cyan = col == _CYAN
         ball_like = is_red & (r_ball >= lo) & (r_ball <= hi)
+        front_like = (is_yel | is_mag | is_cyan) & (r_front >= lo) & (r_front <= hi)
+        # centre patches: blue ones, and yellow ones of the centre patch's size (yellow is also
+        # the blue team's bit-0 colour: a front patch has 0.4 of that area)
         blue_like = is_blue & (r_centre >= lo) & (r_centre <= hi)
-        front_like = (is_yel | is_mag) & (r_front >= lo) & (r_front <= hi)
-        opp_like = is_yel & (r_opp >= cfg.opp_area_lo) & (r_opp <= hi)
-        # centre and opponent patches must sit on a dark cover
-        cov_idx = (blue_like | opp_like).nonzero()[0]
+        yel_any = is_yel & (r_opp >= lo) & (r_opp <= hi)
+        # centre patches must sit on a dark cover
+        cov_idx = (blue_like | yel_any).nonzero()[0]
         on_cover = np.zeros(len(b), dtype=bool)
         on_cover[cov_idx] = self._on_cover(rgb, uv[cov_idx], _RING_M * px_per_m[cov_idx])
         blue_like &= on_cover
-        # a yellow blob near a blue patch is a front patch, else (lonely) an opponent's
+        # a yellow blob near a blue patch is that robot's front patch
         bxy = xy[blue_like]
         lonely = np.ones(len(b), dtype=bool)
         yel_idx = is_yel.nonzero()[0]
@@ -352,25 +423,49 @@ class VisionPipeline:
                 xy[yel_idx, 0, None] - bxy[None, :, 0], xy[yel_idx, 1, None] - bxy[None, :, 1]
             )
             lonely[yel_idx] = d.min(axis=1) > cfg.lonely_m
-        opp_like &= on_cover & lonely
-        opp_i = opp_like.nonzero()[0]
-        comp = front_like.nonzero()[0]
-        if opp_i.size and comp.size:
+        yel_any &= on_cover & lonely
+        yel_like = yel_any & (r_opp >= cfg.opp_area_lo)
+        # ... and so is one with another yellow front-like blob this close (a blue robot
+        # whose blue patch was missed; a yellow robot has no yellow front patch)
+        yel_i = yel_like.nonzero()[0]
+        comp = (front_like & is_yel).nonzero()[0]
+        if yel_i.size and comp.size:
             d = np.hypot(
-                xy[opp_i, 0, None] - xy[None, comp, 0], xy[opp_i, 1, None] - xy[None, comp, 1]
+                xy[yel_i, 0, None] - xy[None, comp, 0], xy[yel_i, 1, None] - xy[None, comp, 1]
             )
-            d[opp_i[:, None] == comp[None, :]] = np.inf
-            opp_like[opp_i[d.min(axis=1) <= cfg.companion_m]] = False
-        front_like &= ~opp_like
-        as_opp = opp_like
+            d[yel_i[:, None] == comp[None, :]] = np.inf
+            yel_like[yel_i[d.min(axis=1) <= cfg.companion_m]] = False
+        # A smaller yellow blob is a centre patch too when a yellow robot's front patches lie
+        # around it as on its cover: dull paint under a cast loses its edge pixels to the
+        # saturation gate, and a blue robot's yellow front patch has no such pair.
+        weak = (yel_any & ~yel_like).nonzero()[0]
+        if weak.size:
+            tc = TEAM_COLOURS[Team.YELLOW]
+            fronts = (front_like & ((col == int(tc.zero)) | (col == int(tc.one)))).nonzero()[0]
+            for bi, robot in self._robots(rgb, labels, runs, blobs, kept, 1, weak, fronts,
+                                          xy.tolist(), xy, xy, col, r_front, twins=False):
+                yel_like[bi] = robot is not None
+        front_like &= ~yel_like
+        centre_like = blue_like | yel_like
+
+        # whose colours each patch is unmixed by: a front patch belongs to the nearest centre
+        # patch's robot (magenta is both teams'; yellow fronts are blue's, cyan yellow's)
+        team_of = np.where(is_blue | (is_yel & ~yel_like), 0, 1)
+        mag_i = (front_like & is_mag).nonzero()[0]
+        cen_i = centre_like.nonzero()[0]
+        if mag_i.size and cen_i.size:
+            d = np.hypot(xy[mag_i, 0, None] - xy[None, cen_i, 0],
+                         xy[mag_i, 1, None] - xy[None, cen_i, 1])
+            team_of[mag_i] = np.where(is_blue[cen_i[d.argmin(axis=1)]], 0, 1)
 
         # sub-pixel centres of everything that may be used, then onto each one's plane
-        sel = (ball_like | blue_like | front_like | opp_like).nonzero()[0]
+        sel = (ball_like | centre_like | front_like).nonzero()[0]
         radius_m = np.where(is_red[sel], BALL.radius,
-                            np.where(is_blue[sel] | as_opp[sel], COVER.centre_patch_diameter / 2,
+                            np.where(centre_like[sel], COVER.centre_patch_diameter / 2,
                                      COVER.front_patch_diameter / 2))
         ruv = uv.copy()
-        ruv[sel] = self._refine(rgb, labels, uv[sel], col[sel], radius_m * px_per_m[sel])
+        ruv[sel] = self._refine(rgb, labels, uv[sel], col[sel], radius_m * px_per_m[sel],
+                                team_of[sel])
         rxy = xy.copy()
         if sel.size:
             rxy[sel] = self._to_plane(ruv[sel], z[sel])
@@ -388,75 +483,55 @@ class VisionPipeline:
             ball = Ball(float(rxy[i, 0]), float(rxy[i, 1]))
             ball_px = (float(ruv[i, 0]), float(ruv[i, 1]))
 
-        # --- home robots (3.3.2): each blue patch, then two front patches in its window
-        blue_idx = blue_like.nonzero()[0]
-        front_idx = front_like.nonzero()[0]
-        fxy = rxy[front_idx]
+        # --- robots (3.3.2): each centre patch, then two front patches of its team's colours
+        # in its window
         rl = rxy.tolist()  # Python floats for the scalar work below: same values, no numpy scalars
-        candidates: dict[int, list] = {}
-        # the front patches in each blue patch's window, for all blue patches at once
-        bxy_r = rxy[blue_idx]
-        in_window = (np.hypot(fxy[None, :, 0] - bxy_r[:, 0, None],
-                              fxy[None, :, 1] - bxy_r[:, 1, None]) <= cfg.window_m).tolist()
-        front_list = front_idx.tolist()
-        for bi, inside in zip(blue_idx.tolist(), in_window):
-            cx, cy = rl[bi]
-            near = [f for f, ok in zip(front_list, inside) if ok]
-            best = None
-            for ka in range(len(near)):
-                for kb in range(ka + 1, len(near)):
-                    fa, fb = near[ka], near[kb]
-                    ax, ay = rl[fa][0] - cx, rl[fa][1] - cy
-                    bx, by = rl[fb][0] - cx, rl[fb][1] - cy
-                    li, _ = order_left_right(math.degrees(math.atan2(ay, ax)),
-                                             math.degrees(math.atan2(by, bx)))
-                    left, right = (fa, fb) if li == 0 else (fb, fa)
-                    _, _, th, rms = fit_pose((cx, cy), tuple(rl[left]), tuple(rl[right]),
-                                             _FIT_WEIGHTS)
-                    if rms <= cfg.layout_tol_m and (best is None or rms < best[0]):
-                        # position: the blue disc's centre (INTERFACES.md), the best measured
-                        # patch; heading: the rigid fit of all three patches
-                        best = (rms, RobotPose(cx, cy, th), left, right)
-            if best is None:
-                best = self._merged_twins(rgb, labels, runs, blobs, kept, int(bi), cx, cy, xy,
-                                          is_yel, r_front)
-            if best is None:
-                errors.append(UNKNOWN_PATTERN)
-                continue
-            rms, pose, left, right = best
-            rid = robot_id(ColorId(int(col[left])), ColorId(int(col[right])))
-            if rid is None:
-                errors.append(UNKNOWN_PATTERN)
-                continue
-            candidates.setdefault(rid, []).append((rms, pose, int(bi), (left, right)))
+        found = []
+        for k, (cen, t) in enumerate(((blue_like, Team.BLUE), (yel_like, Team.YELLOW))):
+            tc = TEAM_COLOURS[t]
+            fronts = (front_like & ((col == int(tc.zero)) | (col == int(tc.one)))).nonzero()[0]
+            found.append(self._robots(rgb, labels, runs, blobs, kept, k, cen.nonzero()[0],
+                                      fronts, rl, rxy, xy, col, r_front))
+        k_home = _TEAMS.index(self.team)
 
+        # --- home robots: the robots of `team`, index = id
+        candidates: dict[int, list[_Robot]] = {}
+        unknown = UNKNOWN_PATTERN.format(TEAM_COLOURS[self.team].centre.name.lower())
+        for _, robot in found[k_home]:
+            if robot is None or robot.rid is None:
+                errors.append(unknown)
+                continue
+            candidates.setdefault(robot.rid, []).append(robot)
         home = [RobotPose.lost() for _ in range(NUM_HOME_ROBOTS)]
         home_px: list[tuple[float, float] | None] = [None] * NUM_HOME_ROBOTS
         used_front: set[int] = set()
         for rid, cands in candidates.items():
-            cands.sort(key=lambda t: t[0])
+            cands.sort(key=lambda r: r.rms)
             if len(cands) > 1:
                 errors.append(DUPLICATE_ID.format(rid))
-            rms, pose, bi, pair = cands[0]
-            home[rid] = pose
-            home_px[rid] = (float(ruv[bi, 0]), float(ruv[bi, 1]))
-            used_front.update(pair)
+            best = cands[0]
+            home[rid] = best.pose
+            home_px[rid] = (float(ruv[best.centre, 0]), float(ruv[best.centre, 1]))
+            used_front.update(best.pair)
         for rid in range(NUM_HOME_ROBOTS):
             if not home[rid].active:
                 errors.append(ROBOT_LOST.format(rid))
 
-        # --- opponents: lonely yellow blobs (3.3.2, 3.3.3); more than three is an error
-        opp_idx = [i for i in opp_like.nonzero()[0].tolist() if i not in used_front]
-        if len(opp_idx) > NUM_OPPONENTS:
+        # --- opponents: the other team's centre patches (3.3.2, 3.3.3), with the heading of
+        # their front patches where a layout fits; more than three is an error
+        opps = [(i, r) for i, r in found[1 - k_home] if i not in used_front]
+        if len(opps) > NUM_OPPONENTS:
             errors.append(TOO_MANY_OPPONENTS)
-            opp_idx.sort(key=lambda i: abs(math.log(r_opp[i])))
-            opp_idx = sorted(opp_idx[:NUM_OPPONENTS])
-        opponents = [tuple(rl[i]) for i in opp_idx]
+            opps.sort(key=lambda ir: abs(math.log(r_centre[ir[0]])))
+            opps = sorted(opps[:NUM_OPPONENTS], key=lambda ir: ir[0])
+        opponents = [tuple(rl[i]) for i, _ in opps]
+        headings = [None if r is None else r.pose.theta for _, r in opps]
+        front_idx = front_like.nonzero()[0]
 
         counts = {'blobs': int(len(blobs)), 'ball_like': int(ball_idx.size),
-                  'blue': int(blue_idx.size), 'front': int(front_idx.size),
+                  'centre': len(found[k_home]), 'front': int(front_idx.size),
                   'home': sum(1 for r in home if r.active), 'opponents': len(opponents)}
         return VisionResult(tuple(home), opponents, ball, errors, counts,
-                            time.perf_counter() - t0, home_px,
-                            [(float(ruv[i, 0]), float(ruv[i, 1])) for i in opp_idx], ball_px,
+                            time.perf_counter() - t0, headings, home_px,
+                            [(float(ruv[i, 0]), float(ruv[i, 1])) for i, _ in opps], ball_px,
                             [(float(uv[i, 0]), float(uv[i, 1])) for i in ball_idx])
