@@ -165,7 +165,8 @@ def sink() -> None:
     subs = {}
     while not stop:
         for topic, types in node.get_topic_names_and_types():
-            if topic in subs or topic in ('/rosout', '/parameter_events', topics.RECORD_STATUS):
+            if topic in subs or topic in ('/rosout', '/parameter_events',
+                                          topics.absolute(topics.RECORD_STATUS)):
                 continue
             pubs = node.get_publishers_info_by_topic(topic)
             if pubs:
@@ -207,6 +208,8 @@ def run(quick: bool = False, seconds: float | None = None, compression: str = 'z
     wall = time.monotonic() - w0
     cpu1 = {p.pid: _cpu_seconds(p.pid) for p in (rec, ref)}
     published = json.loads(out.strip().splitlines()[-1])
+    # As recorded and as the sink sees them: fully qualified names.
+    published['counts'] = {topics.absolute(t): c for t, c in published['counts'].items()}
     rec.send_signal(signal.SIGINT)
     _, rec_err = rec.communicate(timeout=60)
     ref.send_signal(signal.SIGTERM)
@@ -227,7 +230,8 @@ def run(quick: bool = False, seconds: float | None = None, compression: str = 'z
     bag.rmdir()
     tmp.rmdir()
     name = f'record {seconds:.0f} s, {compression}'
-    LAST_DETAILS.update(published=n_pub, images=published['counts'][topics.CAMERA_IMAGE],
+    images = published['counts'][topics.absolute(topics.CAMERA_IMAGE)]
+    LAST_DETAILS.update(published=n_pub, images=images,
                         seconds=published['seconds'],
                         dropped={t: c - recorded.get(t, 0) for t, c in published['counts'].items()
                                  if c != recorded.get(t, 0)})

@@ -56,8 +56,11 @@ def _write_bag(path, images, cam):
     ts = get_typestore(Stores.ROS2_JAZZY)
     T = ts.types
     with Writer(path, version=8) as w:
-        ci = w.add_connection(topics.CAMERA_INFO, 'sensor_msgs/msg/CameraInfo', typestore=ts)
-        c = w.add_connection(topics.CAMERA_IMAGE, 'sensor_msgs/msg/Image', typestore=ts)
+        # A recording has the fully qualified names.
+        ci = w.add_connection(topics.absolute(topics.CAMERA_INFO), 'sensor_msgs/msg/CameraInfo',
+                              typestore=ts)
+        c = w.add_connection(topics.absolute(topics.CAMERA_IMAGE), 'sensor_msgs/msg/Image',
+                             typestore=ts)
         for i, img in enumerate(images):
             h = T['std_msgs/msg/Header'](stamp=T['builtin_interfaces/msg/Time'](sec=i, nanosec=0),
                                          frame_id='camera_optical')

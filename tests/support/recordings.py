@@ -50,22 +50,23 @@ def match_messages(seconds: float = 2.0,
     for k in range(int(seconds * rate) + 1):
         t = k / rate
         ns = t0 + int(round(t * 1e9))
-        out.append((topics.SIM_GROUND_TRUTH, ns, truth_msg(t)))
+        out.append((topics.absolute(topics.SIM_GROUND_TRUTH), ns, truth_msg(t)))
         if k % 5 == 0:
             path = PathMsg()
             path.header.frame_id = 'field'
             path.poses = [PoseStamped(pose=pose_from_xy_yaw(-0.5 + 0.05 * j, -0.3 + 0.03 * j))
                           for j in range(8)]
-            out.append((topics.robot_path(0), ns + 1000, path))
+            out.append((topics.absolute(topics.robot_path(0)), ns + 1000, path))
             status = DiagnosticArray()
             st = DiagnosticStatus(name='strategy/robot_0', hardware_id='robot_0')
             st.values = [KeyValue(key='label', value='N1'), KeyValue(key='role', value='attack')]
             status.status = [st]
-            out.append((topics.STRATEGY_STATUS, ns + 2000, status))
+            out.append((topics.absolute(topics.STRATEGY_STATUS), ns + 2000, status))
             command = UInt8MultiArray(data=bytes([8, k % 11]))
-            out.append((topics.robot_command(0), ns + 3000, command))
+            out.append((topics.absolute(topics.robot_command(0)), ns + 3000, command))
         if k == int(rate):
-            out.append((topics.GAME_SCORE, ns + 4000, UInt8MultiArray(data=bytes([1, 0]))))
+            out.append((topics.absolute(topics.GAME_SCORE), ns + 4000,
+                        UInt8MultiArray(data=bytes([1, 0]))))
     return out
 
 

@@ -2,6 +2,13 @@
 
 Per-robot topics are built by the functions below. Nothing else in the project writes these
 strings or numbers.
+
+Topic names are relative (INTERFACES.md, Two teams): a node in the root namespace has them as
+INTERFACES.md spells them ('vision/ball' is /vision/ball), and a second stack started with
+`--ros-args -r __ns:=/yellow` has its own (/yellow/vision/ball), remapping only what the teams
+share to the root names (soccer_bringup.teams.SHARED_TOPICS). /clock stays absolute: rclpy's
+TimeSource reads /clock in any namespace. `absolute()` gives a name as recordings and ROS tools
+show it.
 """
 from __future__ import annotations
 
@@ -29,38 +36,45 @@ RF_HOST = '127.0.0.1'      # where the simulator's radio receivers listen
 RF_PORT = 7424             # the blue (home) team's radio (INTERFACES.md, RF link)
 RF_PORT_OPPONENT = 7425    # the yellow team's radio (INTERFACES.md, Two teams)
 
-CAMERA_IMAGE = '/camera/image_raw'
-CAMERA_INFO = '/camera/camera_info'
-CAMERA_POSE = '/camera/pose'
+CAMERA_IMAGE = 'camera/image_raw'
+CAMERA_INFO = 'camera/camera_info'
+CAMERA_POSE = 'camera/pose'
 
-VISION_HOME = '/vision/home_robots'
-VISION_OPPONENTS = '/vision/opponents'
-VISION_BALL = '/vision/ball'
-VISION_STATUS = '/vision/status'
-VISION_DEBUG_IMAGE = '/vision/debug_image'
+VISION_HOME = 'vision/home_robots'
+VISION_OPPONENTS = 'vision/opponents'
+VISION_BALL = 'vision/ball'
+VISION_STATUS = 'vision/status'
+VISION_DEBUG_IMAGE = 'vision/debug_image'
 
-PLANNER_POTENTIAL = '/planner/potential'
-PLANNER_STATUS = '/planner/status'
-STRATEGY_STATUS = '/strategy/status'
-RF_STATUS = '/rf/status'
-RECORD_STATUS = '/record/status'
-STOP = '/soccer/stop'
+PLANNER_POTENTIAL = 'planner/potential'
+PLANNER_STATUS = 'planner/status'
+STRATEGY_STATUS = 'strategy/status'
+RF_STATUS = 'rf/status'
+RECORD_STATUS = 'record/status'
+STOP = 'soccer/stop'
 
-CLOCK = '/clock'
-SIM_GROUND_TRUTH = '/sim/ground_truth'
-GAME_SCORE = '/game/score'
+CLOCK = '/clock'   # absolute (see above)
+SIM_GROUND_TRUTH = 'sim/ground_truth'
+GAME_SCORE = 'game/score'
 
 FIELD_FRAME = 'field'
 CAMERA_FRAME = 'camera_optical'
 
 
 def robot_goal(n: int) -> str:
-    return f'/robot_{n}/goal'
+    return f'robot_{n}/goal'
 
 
 def robot_path(n: int) -> str:
-    return f'/robot_{n}/path'
+    return f'robot_{n}/path'
 
 
 def robot_command(n: int) -> str:
-    return f'/robot_{n}/command'
+    return f'robot_{n}/command'
+
+
+def absolute(name: str, namespace: str = '/') -> str:
+    """A topic's fully qualified name in a namespace (an absolute name stays as it is)."""
+    if name.startswith('/'):
+        return name
+    return f"{namespace.rstrip('/')}/{name}"

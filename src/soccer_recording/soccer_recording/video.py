@@ -29,11 +29,15 @@ from soccer_msgs_py.camera import DEFAULT_RATE_HZ
 from .bagfile import BagReader, RecordingError
 from .topdown import MatchState, TopDown
 
-TRUTH = names.SIM_GROUND_TRUTH
-VISION = (names.VISION_HOME, names.VISION_OPPONENTS, names.VISION_BALL)
+# Recorded topics have their fully qualified names.
+TRUTH = names.absolute(names.SIM_GROUND_TRUTH)
+VISION = tuple(names.absolute(t) for t in (names.VISION_HOME, names.VISION_OPPONENTS,
+                                           names.VISION_BALL))
+STATUS = names.absolute(names.STRATEGY_STATUS)
+SCORE = names.absolute(names.GAME_SCORE)
 PATH_RE = re.compile(r'^/robot_(\d+)/path$')
 ROBOT_RE = re.compile(r'robot_(\d+)')
-STATE_TOPICS = (TRUTH, *VISION, names.STRATEGY_STATUS, names.GAME_SCORE, names.CLOCK)
+STATE_TOPICS = (TRUTH, *VISION, STATUS, SCORE, names.CLOCK)
 
 
 def _xy(p) -> tuple[float, float] | None:
@@ -88,11 +92,11 @@ class Timeline:
             s.ball = _xy(msg.point)
         elif topic == names.CLOCK and not self.truth:
             s.time = msg.clock.sec + msg.clock.nanosec * 1e-9
-        elif topic == names.GAME_SCORE:
+        elif topic == SCORE:
             d = list(msg.data)
             if len(d) >= 2:
                 s.score = (int(d[0]), int(d[1]))
-        elif topic == names.STRATEGY_STATUS:
+        elif topic == STATUS:
             for st in msg.status:
                 m = ROBOT_RE.search(st.hardware_id) or ROBOT_RE.search(st.name)
                 if m:

@@ -30,7 +30,7 @@ class CalibrationError(Exception):
     pass
 
 
-def load_frame(path: str, index: int = 0, topic: str = topics.CAMERA_IMAGE
+def load_frame(path: str, index: int = 0, topic: str = topics.absolute(topics.CAMERA_IMAGE)
                ) -> tuple[np.ndarray, CameraModel]:
     import os
     if os.path.isdir(path) or path.endswith(('.mcap', '.db3')):
@@ -188,7 +188,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument('source', help='an image file (png, jpg) or a ROS 2 bag')
     ap.add_argument('-o', '--output', default='vision_params.yaml')
     ap.add_argument('--index', type=int, default=0, help='which image of the bag (0 = first)')
-    ap.add_argument('--topic', default=topics.CAMERA_IMAGE)
+    ap.add_argument('--topic', default=topics.absolute(topics.CAMERA_IMAGE))
     ap.add_argument('--mode', choices=MODES, default=MODE_CHROMA)
     ap.add_argument('--params-in', help='a parameter file to start from')
     args = ap.parse_args(argv)
