@@ -180,3 +180,20 @@ def test_node_ground_truth_carries_the_yellow_headings(radio_sim, ros_context):
     finally:
         ex.remove_node(probe)
         probe.destroy_node()
+
+
+def test_node_one_port_for_both_teams_is_refused_in_one_line(ros_context):
+    import socket
+
+    from soccer_msgs_py.node_runner import StartupError
+    from soccer_sim.node import SimNode
+    with socket.socket() as s:
+        s.bind(('127.0.0.1', 0))
+        port = s.getsockname()[1]
+    with pytest.raises(StartupError, match="yellow team's RF"):
+        SimNode(context=ros_context, parameter_overrides=[
+            Parameter('lockstep', value=True), Parameter('rf_port', value=port),
+            Parameter('rf_port_opponent', value=port), Parameter('opponent', value=RADIO)])
+    # the blue port was closed again: it can be taken at once
+    with socket.socket() as s:
+        s.bind(('127.0.0.1', port))
