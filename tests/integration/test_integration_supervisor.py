@@ -79,6 +79,30 @@ def test_a_child_that_dies_is_found_with_its_reason_and_output(tmp_path):
     assert ok.popen.returncode == 0
 
 
+def test_a_dead_child_restarted_keeps_its_place_its_log_and_counts(tmp_path):
+    sup = Supervisor(tmp_path / 'logs', {})
+    first = sup.start(_spec('first', tmp_path, 'clean'))
+    bad = sup.start(ChildSpec('planner', [PY, '-c', 'print("run"); raise SystemExit(4)']))
+    last = sup.start(_spec('last', tmp_path, 'clean'))
+    end = time.monotonic() + 30
+    while sup.dead() is None and time.monotonic() < end:
+        time.sleep(0.02)
+    assert sup.dead() is bad and bad.why() == 'exit status 4'
+    again = sup.restart(bad)
+    assert again is not bad and again.restarts == 1 and again.spec is bad.spec
+    assert [c.name for c in sup.children] == ['first', 'planner', 'last']  # same stop order
+    end = time.monotonic() + 30
+    while again.alive() and time.monotonic() < end:
+        time.sleep(0.02)
+    assert sup.dead() is again and sup.restart(again).restarts == 2
+    _wait_up(tmp_path, ['first', 'last'])
+    sup.stop_all()
+    # Both runs' output in the one log, with the restart marked between them.
+    log = (tmp_path / 'logs' / 'planner.log').read_text().splitlines()
+    assert log[:3] == ['run', '--- planner exit status 4; restarted ---', 'run']
+    assert first.popen.returncode == 0 and last.popen.returncode == 0
+
+
 def test_stop_escalates_sigint_sigterm_sigkill_and_the_recorder_goes_last(tmp_path):
     sup = Supervisor(tmp_path / 'logs', {})
     names = {'clean': 'clean', 'term': 'term', 'stubborn': 'none', 'recorder': 'clean'}

@@ -153,7 +153,10 @@ def two_hosts(request, tmp_path):
     hosts: dict = {'mode': request.param}
     try:
         for h in ('a', 'b') if request.param == 'one_link' else ('a', 'b', 'r'):
-            hosts[h] = Host(f'soccer-{h}-{tag}', tmp_path)
+            try:
+                hosts[h] = Host(f'soccer-{h}-{tag}', tmp_path)
+            except subprocess.CalledProcessError as e:  # root without CAP_SYS_ADMIN, say
+                pytest.skip(f'cannot make a network namespace here: {e.stderr.strip()}')
         a, b = hosts['a'], hosts['b']
         if request.param == 'one_link':
             hosts['addr'] = {'a': f'{NET}.1', 'b': f'{NET}.2'}
