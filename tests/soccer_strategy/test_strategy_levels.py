@@ -212,7 +212,8 @@ def test_keeper_role_three_conditions():
     kx = FIELD.home_goal_x + C.KEEPER_LINE
     out = model(home=[(-0.5, 0.3, 0.0), (0, -0.3, 0), (0, 0.3, 0)], ball=(0.0, 0.0))
     assert Ro.role_keeper(out.robots[0], out, {}).kind == Behaviour.GO_TO
-    skew = model(home=[(kx, 0.0, 0.3), (0, -0.3, 0), (0, 0.3, 0)], ball=(0.0, 0.0))
+    # More than KEEPER_TURN_ANGLE off parallel: turn; less, Keeper Path steers on the way.
+    skew = model(home=[(kx, 0.0, 0.2), (0, -0.3, 0), (0, 0.3, 0)], ball=(0.0, 0.0))
     req = Ro.role_keeper(skew.robots[0], skew, {})
     assert req.kind == Behaviour.DO_ANGLE and req.face == math.pi / 2
     there = model(home=[(kx, 0.0, math.pi / 2), (0, -0.3, 0), (0, 0.3, 0)], ball=(0.0, 0.0))
@@ -224,8 +225,11 @@ def test_keeper_role_three_conditions():
     expect_y = 0.3 * (kx - FIELD.home_goal_x) / (ball[0] - FIELD.home_goal_x)
     assert req.kind == Behaviour.KEEPER_PATH and req.target == pytest.approx((kx, expect_y))
     # A target beyond the goal mouth is held at the post.
-    m = model(home=[(kx, 0.0, math.pi / 2), (0, -0.3, 0), (0, 0.3, 0)], ball=(-0.8, -0.6))
+    m = model(home=[(kx, 0.0, math.pi / 2), (0, -0.3, 0), (0, 0.3, 0)], ball=(-0.70, -0.6))
     assert Ro.role_keeper(m.robots[0], m, {}).target[1] == pytest.approx(-FIELD.goal_width / 2)
+    # A ball wide of the mouth near our end wall: the near post, closing the gap to it.
+    m = model(home=[(kx, 0.0, math.pi / 2), (0, -0.3, 0), (0, 0.3, 0)], ball=(-0.8, -0.6))
+    assert Ro.role_keeper(m.robots[0], m, {}).target == pytest.approx((kx, -C.KEEPER_POST_Y))
 
 
 def test_keeper_clears_a_ball_lying_behind_its_line_from_inside_the_goal():
@@ -355,20 +359,20 @@ def test_wait_ball_point_ahead_in_our_half_behind_in_theirs_and_stable():
     m2 = model(home=[(-0.83, 0, 0), (-0.2, -0.3, 0), (0.0, 0.35, 0.0)], ball=(bx + 0.05, -0.05))
     Ro.role_wait_ball(m2.robots[2], m2, mem)
     assert mem['target'] == first                  # ball still in the safe area
-    m3 = model(home=[(-0.83, 0, 0), (-0.2, -0.3, 0), (0.0, 0.35, 0.0)], ball=(0.3, -0.05))
+    m3 = model(home=[(-0.83, 0, 0), (-0.2, -0.3, 0), (0.0, 0.35, 0.0)], ball=(bx - 0.17, -0.05))
     Ro.role_wait_ball(m3.robots[2], m3, mem)
     assert mem['target'] != first                  # out of it: a new point
     assert r1.kind == Behaviour.GO_TO
     # At the point: face their goal, then stop.
     tgt = mem['target']
-    m4 = model(home=[(-0.83, 0, 0), (-0.2, -0.3, 0), (tgt[0], tgt[1], 2.0)], ball=(0.3, -0.05))
+    m4 = model(home=[(-0.83, 0, 0), (-0.2, -0.3, 0), (tgt[0], tgt[1], 2.0)], ball=(bx - 0.17, -0.05))
     assert Ro.role_wait_ball(m4.robots[2], m4, mem).kind == Behaviour.DO_ANGLE
     h = math.atan2(-tgt[1], FIELD.opponent_goal_x - tgt[0])
-    m5 = model(home=[(-0.83, 0, 0), (-0.2, -0.3, 0), (tgt[0], tgt[1], h)], ball=(0.3, -0.05))
+    m5 = model(home=[(-0.83, 0, 0), (-0.2, -0.3, 0), (tgt[0], tgt[1], h)], ball=(bx - 0.17, -0.05))
     assert Ro.role_wait_ball(m5.robots[2], m5, mem).kind == Behaviour.STOP
 
 
-def _running_ball(wt, robot, start, v, t0=0.0, n=6):
+def _running_ball(wt, robot, start, v, t0=0.0, n=15):
     m = None
     for k in range(n):
         t = t0 + k * DT

@@ -6,7 +6,7 @@ import random
 
 import pytest
 
-from soccer_msgs_py.geometry import FIELD, GRID
+from soccer_msgs_py.geometry import FIELD, GRID, normalize_angle
 from soccer_msgs_py.types import Ball, Command, RobotPose, WorldSnapshot
 from soccer_strategy import constants as C
 from soccer_strategy import regions as R
@@ -197,22 +197,37 @@ def test_steer_point_follows_path_only_when_it_ends_at_goal():
     assert steer_point(r, [], (0.3, 0.0)) == (0.3, 0.0)
 
 
-def test_poses_lead_by_the_latency_from_the_last_two_images():
+def test_poses_lead_by_the_latency_from_the_tracking_filter():
+    """Our robots are predicted `lead` ahead by their alpha-beta filters (in place of the
+    two-image extrapolation): on a constant-velocity track, exactly where they will be."""
     wt = WorldTracker(lead=0.08)
-    wt.update(snap(t=0.0, home=[(-0.8, 0, 0), (0.0, 0.0, 0.1), (-0.2, 0.3, 0)]))
-    m = wt.update(snap(t=0.04, home=[(-0.8, 0, 0), (0.02, -0.01, 0.18), (-0.2, 0.3, 0)]))
+    m = None
+    for k in range(20):
+        t = 0.04 * k
+        m = wt.update(snap(t=t, home=[(-0.8, 0, 0), (0.5 * t, -0.25 * t, 0.1 + 2.0 * t),
+                                      (-0.2, 0.3, 0)]))
     r = m.robots[1]
+    t = 0.04 * 19 + 0.08
     # 0.5 m/s along x, -0.25 m/s along y, 2 rad/s: 80 ms further on.
-    assert r.centre == pytest.approx((0.02 + 0.5 * 0.08, -0.01 - 0.25 * 0.08))
-    assert r.heading == pytest.approx(0.18 + 2.0 * 0.08)
+    assert r.centre == pytest.approx((0.5 * t, -0.25 * t), abs=1e-3)
+    assert r.heading == pytest.approx(normalize_angle(0.1 + 2.0 * t), abs=1e-3)
     assert m.robots[0].centre == pytest.approx((-0.8, 0.0))   # standing still stays put
     # No lead: the poses as seen.
     wt = WorldTracker(lead=0.0)
     wt.update(snap(t=0.0, home=[(-0.8, 0, 0), (0.0, 0.0, 0.1), (-0.2, 0.3, 0)]))
     m = wt.update(snap(t=0.04, home=[(-0.8, 0, 0), (0.02, -0.01, 0.18), (-0.2, 0.3, 0)]))
-    assert m.robots[1].centre == pytest.approx((0.02, -0.01)) and m.robots[
-        1
-    ].heading == pytest.approx(0.18)
+    assert m.robots[1].centre == pytest.approx((0.02, -0.01))
+    assert m.robots[1].heading == pytest.approx(0.18)
+
+
+def test_the_ball_velocity_comes_from_its_tracking_filter():
+    bt = BallTracker()
+    s = None
+    for k in range(15):
+        t = 0.04 * k
+        s = bt.update(t, (0.4 - 0.3 * t, 0.1 + 0.2 * t))
+    assert s.velocity == pytest.approx((-0.3, 0.2), abs=2e-3)
+    assert s.line is not None and s.line.distance((0.4, 0.1)) < 1e-3
 
 
 def test_lead_is_dropped_after_a_robot_was_lost():

@@ -17,7 +17,7 @@ from soccer_msgs_py.geometry import normalize_angle
 from soccer_msgs_py.types import STOP_COMMAND, Command
 
 from . import constants as C
-from .movement import go_to, turn_on_spot
+from .movement import fast_power, flipped, go_to, power_for_angle, turn_on_spot
 from .world_model import ENEMY_GOAL, Point, RobotModel, WorldModel, angle_to, dist
 
 
@@ -84,12 +84,29 @@ FORWARD_OPPONENT_TURN_WAY = {'A1': 7, 'A2': 9, 'B1': 9, 'B2': 7}
 
 
 def keeper_path_command(robot: RobotModel, target: Point) -> Command:
-    """5.2.1.10: 8 when the target is ahead along the robot's heading, else 2; power 3 near."""
-    dx, dy = target[0] - robot.centre[0], target[1] - robot.centre[1]
+    """5.2.1.10: 8 when the target is ahead along the robot's heading, else 2; power 3 near.
+    Ours: a keeper knocked off its line steers back onto it on the way (7/9 forwards, 3/1
+    backwards) toward a point on the line KEEPER_STEER_AHEAD beyond it, and turns on the spot
+    only when more than KEEPER_TURN_ANGLE off."""
+    x, y = robot.centre
+    dx, dy = target[0] - x, target[1] - y
     ahead = dx * math.cos(robot.heading) + dy * math.sin(robot.heading)
     h = abs(ahead)
     power = C.KEEPER_SLOW_POWER if h < C.KEEPER_NEAR else C.KEEPER_FAST_POWER
-    return Command(8 if ahead > 0 else 2, power)
+    if not C.KEEPER_STEER:
+        return Command(8 if ahead > 0 else 2, power)
+    back = ahead < 0
+    drive = normalize_angle(robot.heading + (math.pi if back else 0.0))
+    s = math.copysign(1.0, math.sin(drive))
+    aim = (target[0], y + s * max(abs(dy), C.KEEPER_STEER_AHEAD))
+    c = normalize_angle(math.atan2(aim[1] - y, aim[0] - x) - drive)
+    if abs(c) < C.FORWARD_ANGLE:
+        cmd = Command(8, power)
+    elif abs(c) < C.KEEPER_TURN_ANGLE:
+        cmd = Command(7 if c > 0 else 9, fast_power(c))
+    else:
+        cmd = Command(4 if c > 0 else 6, power_for_angle(c))
+    return flipped(cmd) if back else cmd
 
 
 @dataclass

@@ -39,6 +39,18 @@ KEEPER_NEAR = px(16)                # 5.2.1.10: h under 16 px -> power 3, else 6
 KEEPER_SLOW_POWER = 3               # 5.2.1.10
 KEEPER_FAST_POWER = 6               # 5.2.1.10
 KEEPER_DEADBAND = 0.012             # ours: closer than this the keeper Stops (5.2.2.4)
+# Ours: Keeper Path steers back onto the keeper's line on the way (see keeper_path_command).
+KEEPER_STEER = True
+KEEPER_STEER_AHEAD = 0.08           # m along the line to the point it steers at
+KEEPER_TURN_ANGLE = math.radians(55)  # beyond this off the line it turns on the spot
+KEEPER_HOLD_X = 0.12                # m off its line (either way) it still slides along it
+# Ours: the near post. A ball within NEAR_POST_X of the keeper's line (or behind it) and more
+# than KEEPER_POST_Y off the goal's axis: the keeper stands at (goal line + KEEPER_POST_DEPTH,
+# +-KEEPER_POST_Y), its body closing the gap to the post corner (less than a ball is wide).
+KEEPER_NEAR_POST = True
+NEAR_POST_X = 0.12
+KEEPER_POST_Y = 0.175
+KEEPER_POST_DEPTH = 0.07           # on the keeper's line (KEEPER_LINE): no depth to correct
 DO_ANGLE_TOLERANCE = math.radians(12)   # ours: Do Angle is done when within this
 
 # The behaviour manager ends a behaviour that makes no progress (5.2.1.1): a moving command
@@ -64,6 +76,9 @@ RUN_FAST_CLEAR_WALL = 0.14
 # 7/9 turn only while the path cell is within this of the heading; beyond it the robot turns
 # on the spot even when running fast (ours: a 7/9 curve cannot reach a cell behind it).
 RUN_FAST_MAX_ANGLE = math.radians(75)
+# Go to Destination drives backwards to a steering point more than this off the heading (ours;
+# 4.3.2 only reverses from 165 deg, with 2).
+REVERSE_ANGLE = math.radians(110)
 # How far along the path the steering point is taken (ours: the next cell is ~5 cm away,
 # shorter than the robot, so aiming at it makes the heading jitter).
 PATH_LOOKAHEAD = 0.09
@@ -78,11 +93,24 @@ BALL_STUCK_TIME = 2.0         # 5.2.2.5, 5.4.1: stuck when it has not moved for 
 BALL_STUCK_DISTANCE = 0.02    # ours: "not moved" means less than this in the 2 s
 BALL_VELOCITY_WINDOW = 0.20   # ours: the old centre is the one this long ago
 BALL_MOVING_SPEED = 0.05      # ours: slower than this, the ball has no direction line
+# Ours: alpha-beta filters (tracking.py) give the velocities of the ball and of our robots and
+# predict our robots to when their commands run (`lead`), in place of the two-image
+# extrapolation (False: the old way, for comparison).
+TRACKING_FILTER = True
+TRACK_ALPHA = 0.85
+TRACK_BETA = 0.6
+TRACK_JUMP = 0.03             # m: a residual beyond this restarts the velocity (a bounce)
 
 # --- roles (thesis 5.2.2) -------------------------------------------------------------------
 FORWARD_ROLE_TIME = 0.500     # 5.2.2.2: "This Role takes 500ms"
 WAIT_ROLE_TIME = 0.200        # 5.2.2.10: all stop 200 ms after a goal
 ROLE_TIME = 0.300             # ours: the other roles give no time; a short hold
+# Figure 5.10: the role manager does not choose a role while the robot's behaviour is locked.
+SKIP_ROLES_WHEN_LOCKED = True
+# Ours: the field players use either end as their front, the one nearer to facing the ball;
+# it changes between behaviours once the ball is this far past the side.
+EITHER_END = True
+FRONT_HYSTERESIS = math.radians(25)
 BEHIND_BALL = 0.085           # ours: the Take Score point is this far behind the ball
 BEHIND_TOLERANCE = 0.045      # ours: "at" the point behind the ball
 SHOOT_ALIGN = math.radians(20)    # ours: the ball is "in front" for a shot within this
@@ -103,6 +131,7 @@ KEEPER_CLEAR_DEPTH_MIN = 0.04   # and at least this deep in the goal
 KEEPER_CLEAR_SIDE_MARGIN = 0.045  # keeper centre this far inside the goal's side walls
 KEEPER_CLEAR_PASS = 0.075       # passing the ball this far to its side (centres)
 KEEPER_CLEAR_LATERAL = 0.03     # "behind the ball" within this sideways
+KEEPER_CLEAR_OPPONENT = 0.15    # no clearance with an opponent this near the ball (centres)
 BALL_RADIUS = BALL.diameter / 2.0   # the shared geometry (43 mm ball)
 TURN_REACH = 0.12             # ours: a spinning robot hits a ball this near (centres)
 CORNER_WALL_MARGIN = 0.05     # ours: targets stay this far inside the walls (5.2.2.5)
@@ -113,6 +142,17 @@ LABEL_HYSTERESIS = 0.05      # ours: labels by side keep within this of y = 0 (5
 # Ours: an opponent this near the ball (centres) takes it (5.3), when it is also nearer than
 # our robots and the ball is stuck (5.4.1): a ball rolling past an opponent is not taken.
 OPPONENT_NEAR = 0.08
+# Ours: N2 follows up in their half as a second attacker (roles.follow_up).
+FOLLOW_UP = True
+FOLLOW_UP_X = 0.0             # ball beyond this x
+FOLLOW_BEHIND = 0.22          # m behind the ball (from the aim)
+FOLLOW_SIDE = 0.14            # m to its side
+FOLLOW_TAKE = 0.14            # a ball this near (centres), with the robot behind it, it plays
+# Ours: a stuck ball this near (centres) is driven through (roles.push_through), not circled.
+PUSH_THROUGH = True
+PUSH_REACH = 0.14
+PIN_DISTANCE = 0.04           # "pinned": within this of one spot ...
+PIN_TIME = 1.0                # ... for this long (s)
 WAIT_H1 = 0.30                # ours: Wait Ball target h1 ahead of the ball (5.2.2.8)
 WAIT_H2 = 0.15                # ours: Wait Ball target h2 behind the ball (5.2.2.8)
 WAIT_COVER_X = -0.20          # ours: with the ball at x below this, N2 covers our goal

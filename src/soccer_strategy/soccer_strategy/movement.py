@@ -31,6 +31,17 @@ def fast_power(c: float) -> int:
     return max(1, C.FULL_POWER - power_for_angle(c))
 
 
+# The same motion with the robot's ends swapped (ours: the robots are round and push with
+# either end). Forward and backward swap; a turn on the spot is the same turn; forward left
+# (7: left wheel at power, right full) becomes backward with the right wheel at power (3).
+FLIPPED_WAY = {1: 9, 2: 8, 3: 7, 4: 4, 5: 5, 6: 6, 7: 3, 8: 2, 9: 1}
+
+
+def flipped(cmd: Command) -> Command:
+    """The command that moves a robot whose front and back are swapped as `cmd` moves it."""
+    return Command(FLIPPED_WAY[cmd.way], cmd.power)
+
+
 def wall_distance(p: Point) -> float:
     return min(FIELD.half_length - abs(p[0]), FIELD.half_width - abs(p[1]))
 
@@ -84,9 +95,15 @@ def steer_point(robot: RobotModel, path: Sequence[Point] | None, goal: Point) ->
 
 
 def go_to(robot: RobotModel, world: WorldModel, path: Sequence[Point] | None, goal: Point,
-          arrive: float = C.ARRIVE_DISTANCE) -> Command:
-    """Go to Destination's command for this image."""
+          arrive: float = C.ARRIVE_DISTANCE, reverse: bool = True) -> Command:
+    """Go to Destination's command for this image. With `reverse` a target more than
+    REVERSE_ANGLE off the heading is driven to backwards (ours: turning round first cost the
+    robots a third of their commands)."""
     if dist(robot.centre, goal) < arrive:
         return STOP_COMMAND
     p = steer_point(robot, path, goal)
-    return way_for(robot.heading, angle_to(robot.centre, p), run_fast(robot, world))
+    bearing = angle_to(robot.centre, p)
+    fast = run_fast(robot, world)
+    if reverse and abs(normalize_angle(bearing - robot.heading)) > C.REVERSE_ANGLE:
+        return flipped(way_for(normalize_angle(robot.heading + math.pi), bearing, fast))
+    return way_for(robot.heading, bearing, fast)

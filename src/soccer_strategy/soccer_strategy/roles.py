@@ -200,6 +200,10 @@ def keeper_place(world: WorldModel) -> Point:
     y = 0.0
     if ball.active:
         bx, by = ball.centre
+        if C.KEEPER_NEAR_POST and bx < kx + C.NEAR_POST_X and abs(by) > C.KEEPER_POST_Y:
+            # Ours: a ball wide of the mouth near our end wall is pushed in along the goal
+            # line: the keeper stands in the mouth at the near post, closing the gap.
+            return (FIELD.home_goal_x + C.KEEPER_POST_DEPTH, math.copysign(C.KEEPER_POST_Y, by))
         keeper_line = Line.through((kx, -1.0), (kx, 1.0))
         p = None
         if ball.line is not None and ball.velocity[0] < 0 and bx > kx:
@@ -220,6 +224,10 @@ def role_forward(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request
     ball = world.ball.centre
     aim = take_score_aim(world)
     d = dist(robot.centre, ball)
+    if C.PUSH_THROUGH and world.ball.pinned and d < C.PUSH_REACH:
+        shove = push_through(robot, ball, _unit((aim[0] - ball[0], aim[1] - ball[1])))
+        if shove is not None:
+            return shove
     # Panic shoot: the ball is between the robot and the goal, just in front of it.
     if (
         d < C.PANIC_RANGE
@@ -243,6 +251,10 @@ def role_defend(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request:
     """5.2.2.3, Figure 5.13: behind the ball, face it, then drag it toward the enemy goal."""
     ball = world.ball.centre
     aim = take_score_aim(world)
+    if C.PUSH_THROUGH and world.ball.pinned and dist(robot.centre, ball) < C.PUSH_REACH:
+        shove = push_through(robot, ball, _unit((aim[0] - ball[0], aim[1] - ball[1])))
+        if shove is not None:
+            return shove
     behind = behind_ball(ball, aim)
     if is_behind(robot, ball, aim) or dist(robot.centre, behind) < C.BEHIND_TOLERANCE:
         if faces(robot, ball, C.SHOOT_ALIGN * 1.5):
@@ -267,6 +279,11 @@ def keeper_clearance(robot: RobotModel, world: WorldModel, kx: float) -> B.Reque
     half = FIELD.goal_width / 2.0
     if bx > kx - C.KEEPER_CLEAR_BEHIND_LINE or abs(by) > half + C.BALL_RADIUS:
         return None
+    if C.KEEPER_NEAR_POST and abs(by) > C.KEEPER_POST_Y:
+        return None     # at the post: the keeper holds it (keeper_place) rather than go round
+    _, d_opp = world.nearest_opponent_to_ball()
+    if d_opp < C.KEEPER_CLEAR_OPPONENT:
+        return None     # an opponent pushing it in: going round would open the goal
     x, y = robot.centre
     deep = min(bx - C.KEEPER_CLEAR_BEHIND, FIELD.home_goal_x - C.KEEPER_CLEAR_DEPTH_MIN)
     lim = half - C.KEEPER_CLEAR_SIDE_MARGIN
@@ -292,7 +309,10 @@ def role_keeper(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request:
     clear = keeper_clearance(robot, world, kx)
     if clear is not None:
         return clear
-    in_area = abs(x - kx) < 0.05 and abs(y) < FIELD.goal_width / 2.0 + 0.06
+    # Ours: a keeper knocked off its line by up to KEEPER_HOLD_X slides back onto it along the
+    # way (Keeper Path steers) instead of leaving it to turn up the field.
+    hold = C.KEEPER_HOLD_X if C.KEEPER_STEER else 0.05
+    in_area = abs(x - kx) < hold and abs(y) < FIELD.goal_width / 2.0 + 0.06
     if not in_area:
         return B.Request(
             Behaviour.GO_TO, target=(kx, min(max(y, -FIELD.goal_width / 2), FIELD.goal_width / 2))
@@ -302,9 +322,10 @@ def role_keeper(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request:
         if abs(normalize_angle(robot.heading - math.pi / 2)) <= math.pi / 2
         else -math.pi / 2
     )
-    if abs(normalize_angle(robot.heading - up)) > C.KEEPER_PARALLEL:
+    parallel = C.KEEPER_TURN_ANGLE if C.KEEPER_STEER else C.KEEPER_PARALLEL
+    if abs(normalize_angle(robot.heading - up)) > parallel:
         return B.Request(Behaviour.DO_ANGLE, face=up, tolerance=C.KEEPER_PARALLEL / 2)
-    if abs(target[1] - y) < C.KEEPER_DEADBAND:
+    if abs(target[1] - y) < C.KEEPER_DEADBAND and (not C.KEEPER_STEER or abs(x - kx) < 0.04):
         return B.Request(Behaviour.STOP)
     return B.Request(Behaviour.KEEPER_PATH, target=target)
 
@@ -342,17 +363,33 @@ def corner_push(world: WorldModel) -> Point:
     return (1.0, 0.0)
 
 
+def push_through(robot: RobotModel, ball: Point, push: Point) -> B.Request | None:
+    """Ours: a pinned ball (at a wall, a post, an opponent) is driven through: straight on from
+    where the robot is, bent halfway toward `push`, when the robot is not on the wrong side of
+    it; a stall backs the robot off and the role comes again from a new angle."""
+    v = _unit((ball[0] - robot.centre[0], ball[1] - robot.centre[1]))
+    if v[0] * push[0] + v[1] * push[1] < -0.2:
+        return None
+    u = _unit((v[0] + push[0], v[1] + push[1]))
+    t = (ball[0] + C.DRAG_AHEAD * u[0], ball[1] + C.DRAG_AHEAD * u[1])
+    return B.Request(Behaviour.GO_TO, target=clamp_inside(t, C.BALL_RADIUS), direct=True)
+
+
 def role_take_corner(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request:
     """5.2.2.5, Figures 5.16, 5.17: to the Ball in Corner point behind the ball, face it and
     drive it along the wall (Go to Destination through the ball); Turn when close to the ball
     but not placed; ball stuck for 2 s: Do Angle to face it, then Forward Turn."""
     ball = world.ball.centre
     d = dist(robot.centre, ball)
+    push = corner_push(world)
+    if C.PUSH_THROUGH and world.ball.pinned and d < C.PUSH_REACH:
+        shove = push_through(robot, ball, push)
+        if shove is not None:
+            return shove
     if world.ball.stuck and (mem.get('turned') or d < C.TURN_REACH):
         mem['turned'] = True
         return _stuck_sequence(robot, world, mem, Behaviour.FORWARD_TURN)
     mem.pop('faced', None)
-    push = corner_push(world)
     toward = (ball[0] + push[0], ball[1] + push[1])
     behind = clamp_inside(
         (ball[0] - C.CORNER_BEHIND * push[0], ball[1] - C.CORNER_BEHIND * push[1]),
@@ -384,6 +421,10 @@ def role_take_enemy(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Requ
     opponent, clear of it), Opponent Turn; stuck: Do Angle then Forward Opponent Turn."""
     ball = world.ball.centre
     opp, _ = world.nearest_opponent_to_ball()
+    if C.PUSH_THROUGH and world.ball.pinned and dist(robot.centre, ball) < C.PUSH_REACH:
+        shove = push_through(robot, ball, _unit((ENEMY_GOAL[0] - ball[0], -ball[1])))
+        if shove is not None:
+            return shove
     if world.ball.stuck and (mem.get('turned') or dist(robot.centre, ball) < C.TURN_REACH):
         return _stuck_sequence(robot, world, mem, Behaviour.FORWARD_OPPONENT_TURN)
     mem.pop('faced', None)
@@ -399,10 +440,36 @@ def role_take_enemy(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Requ
     return B.Request(Behaviour.GO_TO, target=target)
 
 
+def follow_up(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request:
+    """Ours: N2 in their half as a second attacker. It follows FOLLOW_BEHIND behind the ball
+    and FOLLOW_SIDE to the side it is on (toward the aim), facing the ball; a ball that comes
+    to it, or one held still, it plays as the Forward does."""
+    ball = world.ball.centre
+    aim = take_score_aim(world)
+    if world.ball.stuck or (dist(robot.centre, ball) < C.FOLLOW_TAKE and
+                            robot.centre[0] < ball[0]):
+        return role_forward(robot, world, mem)
+    u = _unit((aim[0] - ball[0], aim[1] - ball[1]))
+    n = (-u[1], u[0])
+    rel = (robot.centre[0] - ball[0], robot.centre[1] - ball[1])
+    side = 1.0 if rel[0] * n[0] + rel[1] * n[1] >= 0 else -1.0
+    t = (ball[0] - C.FOLLOW_BEHIND * u[0] + side * C.FOLLOW_SIDE * n[0],
+         ball[1] - C.FOLLOW_BEHIND * u[1] + side * C.FOLLOW_SIDE * n[1])
+    t = clamp_inside(t, 0.07)
+    if dist(robot.centre, t) > C.ARRIVE_DISTANCE * 1.5:
+        return B.Request(Behaviour.GO_TO, target=t)
+    if not faces(robot, ball, C.DO_ANGLE_TOLERANCE * 2):
+        return B.Request(Behaviour.DO_ANGLE, face=Face.BALL)
+    return B.Request(Behaviour.STOP)
+
+
 def role_wait_ball(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request:
     """5.2.2.8, Figures 5.21, 5.22: to the waiting point, face the enemy goal, stop. The point
-    is kept while the ball stays in its safe area."""
+    is kept while the ball stays in its safe area. Ours: in their half (ball beyond
+    FOLLOW_UP_X) it follows up instead (follow_up)."""
     ball = world.ball.centre
+    if C.FOLLOW_UP and ball[0] > C.FOLLOW_UP_X:
+        return follow_up(robot, world, mem)
     t, at = mem.get('target'), mem.get('ball_at')
     if t is None or at is None or dist(ball, at) > C.WAIT_SAFE_AREA:
         t = wait_ball_target(robot, ball)

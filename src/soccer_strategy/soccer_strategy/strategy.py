@@ -23,8 +23,9 @@ from . import regions as R
 from . import roles as Ro
 from .behaviours import Behaviour
 from .director import Label, Team, decide
+from .movement import flipped
 from .roles import Role
-from .world_model import Point, WorldModel, WorldTracker, dist
+from .world_model import Point, RobotModel, WorldModel, WorldTracker, dist
 
 
 class State(StrEnum):
@@ -76,6 +77,7 @@ class Strategy:
         self.roles = [Ro.RoleManager() for _ in range(robots)]
         self.score = [0, 0]            # match score subroutine (5.3): [home, opponent]
         self._in_goal = False
+        self._flipped = [False] * robots   # robot i drives with its back as its front
         self._last_ball: Point | None = None
         self._labels: dict[int, Label] = {}
         self._role_fns = {
@@ -84,6 +86,24 @@ class Strategy:
             Role.TAKE_ENEMY: Ro.role_take_enemy, Role.WAIT_BALL: Ro.role_wait_ball,
             Role.WAIT_SHOOT: Ro.role_wait_shoot, Role.WAIT: Ro.role_wait,
         }
+
+    def _front(self, i: int, robot: RobotModel, model: WorldModel, now: float) -> bool:
+        """Whether robot i drives with its back as its front (ours: round robots push with
+        either end). The end nearer to facing the ball is the front; it changes only between
+        behaviours and past FRONT_HYSTERESIS, and never for the keeper (Keeper Path and its
+        Do Angle take either end already)."""
+        flip = self._flipped[i]
+        if not C.EITHER_END or i == self.keeper_id:
+            return False
+        bm = self.behaviours[i]
+        if bm.current is not None and bm.current.locked(now):
+            return flip
+        eff = robot.flipped() if flip else robot
+        if abs(eff.relative(model.ball.centre)) > math.pi / 2 + C.FRONT_HYSTERESIS:
+            flip = not flip
+            bm.current = None      # its behaviour was for the other end
+        self._flipped[i] = flip
+        return flip
 
     def on_stop(self, flag: bool) -> None:
         self.stopped = bool(flag)
@@ -116,15 +136,26 @@ class Strategy:
                 continue
             rs.active, rs.region = True, robot.region
             rs.label = decision.labels.get(i, '')
-            wanted = decision.roles.get(i, Role.WAIT)
-            role = self.roles[i].assign(wanted, now, force=wanted == Role.FORMATION and
-                                        self.roles[i].role != Role.WAIT)
-            if self.behaviours[i].stalled:
-                self.roles[i].release()  # no progress: let the director choose afresh
-            req = self._role_fns[role](robot, model, self.roles[i].memory)
             bm = self.behaviours[i]
-            run = bm.select(req, robot, model, now)
-            commands[i] = bm.command(robot, model, paths.get(i), now)
+            flip = self._front(i, robot, model, now)
+            if flip:
+                robot = robot.flipped()
+            wanted = decision.roles.get(i, Role.WAIT)
+            locked = C.SKIP_ROLES_WHEN_LOCKED and bm.current is not None and \
+                bm.current.locked(now) and wanted != Role.WAIT
+            if locked and self.roles[i].role is not None:
+                # Figure 5.10: while the behaviour is locked the role is not chosen again.
+                role = self.roles[i].role
+                run = bm.current
+            else:
+                role = self.roles[i].assign(wanted, now, force=wanted == Role.FORMATION and
+                                            self.roles[i].role != Role.WAIT)
+                if bm.stalled:
+                    self.roles[i].release()  # no progress: let the director choose afresh
+                req = self._role_fns[role](robot, model, self.roles[i].memory)
+                run = bm.select(req, robot, model, now)
+            cmd = bm.command(robot, model, paths.get(i), now)
+            commands[i] = flipped(cmd) if flip else cmd
             run = bm.current or run
             rs.role, rs.behaviour, rs.stalls = role, run.kind, bm.stalls
             if run.kind == Behaviour.GO_TO and run.request.target is not None:

@@ -8,13 +8,21 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from soccer_msgs_py.geometry import FIELD, GRID, normalize_angle
 from soccer_msgs_py.types import WorldSnapshot
 
 from . import constants as C
 from .regions import region_of
+from .tracking import Gains, PlanarTrack
+
+# Ours: the filters' gains (tracking.py); high, since vision's errors are well under a
+# millimetre, with a velocity restart on a bounce or a knock.
+BALL_GAINS = Gains(alpha=C.TRACK_ALPHA, beta=C.TRACK_BETA, jump=C.TRACK_JUMP, max_gap=0.2)
+ROBOT_GAINS = Gains(alpha=C.TRACK_ALPHA, beta=C.TRACK_BETA, jump=C.TRACK_JUMP, max_gap=0.2)
+HEADING_GAINS = Gains(alpha=C.TRACK_ALPHA, beta=C.TRACK_BETA, jump=math.radians(25),
+                      max_gap=0.2)
 
 Point = tuple[float, float]
 
@@ -88,6 +96,14 @@ class RobotModel:
         """Angle of p seen from the robot, relative to its heading (left positive)."""
         return normalize_angle(angle_to(self.centre, p) - self.heading)
 
+    def flipped(self) -> RobotModel:
+        """The same robot with its front and back swapped (ours: the robots are round and
+        push with either end; movement.flipped maps its commands back)."""
+        def f(a: float) -> float:
+            return normalize_angle(a + math.pi)
+        return replace(self, heading=f(self.heading), ball_angle=f(self.ball_angle),
+                       new_ball_angle=f(self.new_ball_angle), goal_angle=f(self.goal_angle))
+
 
 @dataclass(frozen=True)
 class BallState:
@@ -103,6 +119,7 @@ class BallState:
     line: Line | None      # through old centre and centre; None when not moving
     predicted: Point       # 1 s ahead, kept inside the field
     stuck: bool
+    pinned: bool = False   # ours: held within PIN_DISTANCE for PIN_TIME (a shorter "stuck")
 
 
 @dataclass(frozen=True)
@@ -148,11 +165,15 @@ class BallTracker:
         self._history: deque[tuple[float, Point]] = deque()
         self._still_since: float | None = None
         self._still_at: Point | None = None
+        self._pin: tuple[float, Point] | None = None
+        self._track = PlanarTrack(BALL_GAINS)
 
     def reset(self) -> None:
         self._history.clear()
         self._still_since = None
         self._still_at = None
+        self._pin = None
+        self._track.reset()
 
     def update(self, t: float, centre: Point | None) -> BallState:
         nan = (math.nan, math.nan)
@@ -167,7 +188,11 @@ class BallTracker:
             self._history.popleft()
         t0, old = self._history[0]
         dt = t - t0
-        if dt > 1e-6:
+        self._track.update(t, *centre)
+        if C.TRACKING_FILTER:
+            vel = self._track.velocity
+            old = (centre[0] - vel[0] * dt, centre[1] - vel[1] * dt)
+        elif dt > 1e-6:
             vel = ((centre[0] - old[0]) / dt, (centre[1] - old[1]) / dt)
         else:
             vel = (0.0, 0.0)
@@ -181,8 +206,11 @@ class BallTracker:
         if self._still_at is None or dist(self._still_at, centre) > C.BALL_STUCK_DISTANCE:
             self._still_at, self._still_since = centre, t
         stuck = self._still_since is not None and t - self._still_since >= C.BALL_STUCK_TIME
+        if self._pin is None or dist(self._pin[1], centre) > C.PIN_DISTANCE:
+            self._pin = (t, centre)
+        pinned = t - self._pin[0] >= C.PIN_TIME
         return BallState(True, centre, GRID.cell_of(*centre), region_of(*centre), old, vel, speed,
-                         angle, line, predicted, stuck)
+                         angle, line, predicted, stuck, pinned)
 
 
 def robot_model(i: int, x: float, y: float, theta: float, active: bool,
@@ -212,6 +240,17 @@ class WorldTracker:
         self.ball_tracker = BallTracker()
         self.lead = lead
         self._last: dict[int, tuple[float, float, float, float]] = {}
+        self._tracks: dict[int, PlanarTrack] = {}
+
+    def _filtered_pose(self, i: int, t: float, x: float, y: float,
+                       th: float) -> tuple[float, float, float]:
+        """The pose predicted `lead` seconds ahead by the robot's tracking filter."""
+        tr = self._tracks.setdefault(i, PlanarTrack(ROBOT_GAINS, HEADING_GAINS))
+        tr.update(t, x, y, th)
+        if self.lead <= 0:
+            return x, y, th
+        px, py = tr.position_at(t + self.lead)
+        return px, py, tr.heading_at(t + self.lead)
 
     def _lead_pose(self, i: int, t: float, x: float, y: float,
                    th: float) -> tuple[float, float, float]:
@@ -233,10 +272,12 @@ class WorldTracker:
         robots = []
         for i, r in enumerate(world.home):
             if r.active:
-                x, y, th = self._lead_pose(i, world.stamp, r.x, r.y, r.theta)
+                pose = self._filtered_pose if C.TRACKING_FILTER else self._lead_pose
+                x, y, th = pose(i, world.stamp, r.x, r.y, r.theta)
                 x, y = _clamp_robot((x, y))
             else:
                 self._last.pop(i, None)
+                self._tracks.pop(i, None)
                 x, y, th = r.x, r.y, r.theta
             robots.append(robot_model(i, x, y, th, r.active, ball))
         robots = tuple(robots)
