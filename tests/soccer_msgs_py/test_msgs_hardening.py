@@ -56,6 +56,12 @@ def test_implausible_opponents_ball_and_goal_are_not_seen():
     assert convert.cdr_to_point(convert.point_to_cdr((0.5, 0.5), S))[1] == (0.5, 0.5)
 
 
+def test_a_path_through_nowhere_is_no_path():
+    assert convert.cdr_to_path(convert.path_to_cdr([(0.0, 0.0), (0.05, 0.0)], S))[1] == [
+        (0.0, 0.0), (0.05, 0.0)]
+    assert convert.cdr_to_path(convert.path_to_cdr([(0.0, 0.0), (1e308, 0.0)], S))[1] == []
+
+
 @pytest.mark.parametrize('frame', ['camera_optical', 'map', ''])
 def test_a_message_in_another_frame_is_refused(frame):
     with pytest.raises(RefusedInput, match='frame_id'):

@@ -167,7 +167,9 @@ def path_to_msg(points: Sequence[tuple[float, float]], stamp: Time) -> Path:
 
 
 def msg_to_path(msg: Path) -> list[tuple[float, float]]:
-    return [(p.pose.position.x, p.pose.position.y) for p in msg.poses]
+    """A path with any point no robot could reach is no path (empty)."""
+    xy = [(p.pose.position.x, p.pose.position.y) for p in msg.poses]
+    return xy if all(plausible_xy(x, y) for x, y in xy) else []
 
 
 # --- camera ----------------------------------------------------------------------------
@@ -342,7 +344,10 @@ def path_to_cdr(points: Sequence[tuple[float, float]], stamp_ns: int) -> bytes:
 
 
 def cdr_to_path(data: bytes) -> tuple[int, list[tuple[float, float]]]:
+    """A path with any point no robot could reach is no path (empty)."""
     stamp, xy = cdr.path_xy(data)
+    if not all(plausible_xy(x, y) for x, y in xy):
+        xy = []
     return cdr.stamp_to_ns(stamp), xy
 
 
