@@ -365,10 +365,11 @@ def test_wait_ball_point_ahead_in_our_half_behind_in_theirs_and_stable():
     assert r1.kind == Behaviour.GO_TO
     # At the point: face their goal, then stop.
     tgt = mem['target']
-    m4 = model(home=[(-0.83, 0, 0), (-0.2, -0.3, 0), (tgt[0], tgt[1], 2.0)], ball=(bx - 0.17, -0.05))
+    far = (bx - 0.17, -0.05)
+    m4 = model(home=[(-0.83, 0, 0), (-0.2, -0.3, 0), (tgt[0], tgt[1], 2.0)], ball=far)
     assert Ro.role_wait_ball(m4.robots[2], m4, mem).kind == Behaviour.DO_ANGLE
     h = math.atan2(-tgt[1], FIELD.opponent_goal_x - tgt[0])
-    m5 = model(home=[(-0.83, 0, 0), (-0.2, -0.3, 0), (tgt[0], tgt[1], h)], ball=(bx - 0.17, -0.05))
+    m5 = model(home=[(-0.83, 0, 0), (-0.2, -0.3, 0), (tgt[0], tgt[1], h)], ball=far)
     assert Ro.role_wait_ball(m5.robots[2], m5, mem).kind == Behaviour.STOP
 
 

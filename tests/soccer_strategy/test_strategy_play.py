@@ -1,0 +1,153 @@
+"""Issue 16's play changes: either end as the front, reversing, the keeper's line and near post,
+pinned balls driven through, N2's follow-up, and no role choice while a behaviour is locked."""
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from soccer_msgs_py import rf_protocol as rf
+from soccer_msgs_py.geometry import FIELD
+from soccer_msgs_py.types import Ball, Command, RobotPose, WorldSnapshot
+from soccer_strategy import constants as C
+from soccer_strategy import roles as Ro
+from soccer_strategy.behaviours import Behaviour, keeper_path_command
+from soccer_strategy.movement import flipped, go_to
+from soccer_strategy.strategy import Strategy
+from soccer_strategy.world_model import WorldTracker
+
+KX = FIELD.home_goal_x + C.KEEPER_LINE
+
+
+def snap(t=0.0, home=None, opponents=(), ball=(0.3, 0.2)):
+    home = home or [(-0.8, 0.0, math.pi / 2), (-0.2, -0.3, 0.0), (-0.2, 0.3, 0.0)]
+    return WorldSnapshot(stamp=t, home=tuple(RobotPose(*h) for h in home),
+                         opponents=tuple(opponents), ball=Ball(*ball))
+
+
+def model(**kw):
+    return WorldTracker().update(snap(**kw))
+
+
+def pinned(ball, home, opponents=(), seconds=1.2):
+    """A model after the ball has lain still for `seconds`."""
+    wt, m = WorldTracker(), None
+    for k in range(int(seconds / 0.04) + 1):
+        m = wt.update(snap(t=0.04 * k, home=home, opponents=opponents, ball=ball))
+    return m
+
+
+@pytest.mark.parametrize('way', range(1, 10))
+@pytest.mark.parametrize('power', (0, 1, 4, 10))
+def test_a_flipped_command_moves_the_swapped_robot_as_the_command_moves_the_robot(way, power):
+    """With front and back swapped the left wheel is the right one, and forward is backward."""
+    left, right = rf.wheels(way, power)
+    f = flipped(Command(way, power))
+    fl, fr = rf.wheels(f.way, f.power)
+    assert (fl, fr) == (-right, -left)
+    assert flipped(flipped(Command(way, power))) == Command(way, power)
+
+
+def test_go_to_a_target_behind_drives_backwards_instead_of_turning_round():
+    m = model(home=[(-0.8, 0, math.pi / 2), (0.0, 0.0, 0.0), (-0.2, 0.4, 0.0)], ball=(0.5, 0.5))
+    r = m.robots[1]
+    assert go_to(r, m, None, (-0.4, 0.0)).way == 2                 # straight behind
+    assert go_to(r, m, None, (-0.4, -0.25)).way in (1, 3, 4, 6)    # behind, aside
+    assert go_to(r, m, None, (-0.3, -0.35)).way in (1, 2, 3)        # 130 deg off: reverse
+    assert go_to(r, m, None, (-0.3, -0.35), reverse=False).way in (4, 6)   # 4.3.2: turn
+    assert go_to(r, m, None, (0.4, 0.0)).way == 8
+
+
+def test_keeper_path_steers_a_knocked_keeper_back_onto_its_line_without_stopping():
+    m = model(home=[(KX - 0.05, 0.0, math.pi / 2), (0, -0.3, 0), (0, 0.3, 0)])
+    r = m.robots[0]
+    # Target up the line: forwards, bending toward +x (right of a robot facing +y): 9.
+    assert keeper_path_command(r, (KX, 0.15)).way == 9
+    # Target down the line: backwards, bending toward +x as well: the back swings right.
+    cmd = keeper_path_command(r, (KX, -0.15))
+    assert cmd.way in (1, 3)
+    left, right = rf.wheels(cmd.way, cmd.power)
+    assert left < 0 and right < 0                                  # reversing along the line
+    on_line = model(home=[(KX, 0.0, math.pi / 2), (0, -0.3, 0), (0, 0.3, 0)]).robots[0]
+    assert keeper_path_command(on_line, (KX, 0.15)).way == 8
+
+
+@pytest.mark.parametrize('by', (-0.6, -0.3, 0.0, 0.25, 0.6))
+@pytest.mark.parametrize('bx', (-0.85, -0.75, -0.5, 0.0, 0.6))
+def test_keeper_place_stays_between_the_posts_on_its_line(bx, by):
+    t = Ro.keeper_place(model(ball=(bx, by)))
+    assert abs(t[1]) <= FIELD.goal_width / 2 + 1e-9
+    assert t[0] == pytest.approx(KX)
+
+
+def test_keeper_closes_the_near_post_to_a_ball_coming_along_our_end_wall():
+    for sy in (1.0, -1.0):
+        t = Ro.keeper_place(model(ball=(-0.86, sy * 0.35)))
+        assert t == pytest.approx((FIELD.home_goal_x + C.KEEPER_POST_DEPTH, sy * C.KEEPER_POST_Y))
+        # The gap between the keeper's body and the post is narrower than the ball.
+        post = (FIELD.home_goal_x, sy * FIELD.goal_width / 2)
+        gap = math.dist(t, post) - 0.05        # the robot is 10 cm across
+        assert 0.0 < gap < 2 * C.BALL_RADIUS
+
+
+def test_keeper_leaves_a_ball_an_opponent_pushes_in_at_the_post_to_its_body():
+    home = [(KX, 0.15, math.pi / 2), (0, -0.3, 0), (0, 0.3, 0)]
+    m = model(home=home, ball=(FIELD.home_goal_x + 0.01, 0.19), opponents=[(-0.8, 0.3)])
+    assert Ro.keeper_clearance(m.robots[0], m, KX) is None
+    # No opponent near, well inside the mouth: the clearance as before.
+    m = model(home=[(KX, 0.0, math.pi / 2), (0, -0.3, 0), (0, 0.3, 0)],
+              ball=(FIELD.home_goal_x + 0.01, 0.08), opponents=[(0.5, 0.3)])
+    assert Ro.keeper_clearance(m.robots[0], m, KX) is not None
+
+
+def test_a_pinned_ball_is_driven_through_not_circled():
+    # Ball pinned at their side wall, our robot behind it toward midfield.
+    ball = (0.6, FIELD.half_width - 0.03)
+    home = [(-0.8, 0, math.pi / 2), (0.52, 0.62, 0.3), (-0.2, -0.3, 0)]
+    m = pinned(ball, home, opponents=[(0.68, 0.64)])
+    assert m.ball.pinned
+    req = Ro.role_take_corner(m.robots[1], m, {})
+    assert req.kind == Behaviour.GO_TO and req.direct
+    assert req.target[0] > ball[0]                       # on through the ball
+    # From the wrong side (ahead of it along the push) it does not shove.
+    wrong = Ro.push_through(m.robots[1], (0.40, 0.62), (1.0, 0.0))
+    assert wrong is None
+
+
+def test_n2_follows_up_behind_and_beside_the_ball_in_their_half():
+    home = [(-0.8, 0, math.pi / 2), (0.0, -0.3, 0.0), (0.0, 0.3, 0.0)]
+    m = model(home=home, ball=(0.4, 0.0))
+    req = Ro.role_wait_ball(m.robots[2], m, {})
+    assert req.kind == Behaviour.GO_TO
+    tx, ty = req.target
+    assert tx == pytest.approx(0.4 - C.FOLLOW_BEHIND, abs=0.02)
+    assert ty == pytest.approx(C.FOLLOW_SIDE, abs=0.02)       # its own side (+y)
+    # A ball that comes to it, the robot behind it: it plays it as the Forward does.
+    m = model(home=[(-0.8, 0, math.pi / 2), (0.0, -0.3, 0.0), (0.3, 0.05, 0.0)], ball=(0.4, 0.05))
+    assert Ro.role_wait_ball(m.robots[2], m, {}).kind in (Behaviour.SHOOT, Behaviour.DO_ANGLE)
+
+
+def test_a_player_with_the_ball_behind_it_shoots_with_its_back():
+    s = Strategy()
+    # Robot 2 (N1 in the upper half) just in front of the ball, facing away from it and from
+    # their goal: its back is lined up; it drives backwards into the ball (way 2).
+    home = [(-0.8, 0, math.pi / 2), (-0.2, -0.3, 0.0), (0.30, 0.10, math.pi)]
+    out = s.update(snap(home=home, ball=(0.40, 0.10)), {}, 0.0)
+    assert out.status.robots[2].role == Ro.Role.FORWARD
+    assert out.commands[2].way == 2
+
+
+def test_no_role_is_chosen_while_the_behaviour_is_locked():
+    s = Strategy()
+    calls = []
+    forward = s._role_fns[Ro.Role.FORWARD]
+
+    def counting(robot, world, mem):
+        calls.append(world.stamp)
+        return forward(robot, world, mem)
+    s._role_fns[Ro.Role.FORWARD] = counting
+    home = [(-0.8, 0, math.pi / 2), (-0.2, -0.3, 0.0), (0.30, 0.10, 0.0)]
+    for k in range(10):              # ball in front of robot 2: it shoots (locked 500 ms)
+        s.update(snap(t=0.04 * k, home=home, ball=(0.40, 0.10)), {}, 0.04 * k)
+    assert calls[0] == 0.0
+    assert all(t >= C.SHOOT_TIME - 1e-9 for t in calls[1:])
