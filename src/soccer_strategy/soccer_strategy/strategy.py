@@ -141,6 +141,8 @@ class Strategy:
             if flip:
                 robot = robot.flipped()
             wanted = decision.roles.get(i, Role.WAIT)
+            if bm.stalled:
+                self.roles[i].release()  # no progress: let the director choose afresh
             locked = C.SKIP_ROLES_WHEN_LOCKED and bm.current is not None and \
                 bm.current.locked(now) and wanted != Role.WAIT
             if locked and self.roles[i].role is not None:
@@ -150,8 +152,6 @@ class Strategy:
             else:
                 role = self.roles[i].assign(wanted, now, force=wanted == Role.FORMATION and
                                             self.roles[i].role != Role.WAIT)
-                if bm.stalled:
-                    self.roles[i].release()  # no progress: let the director choose afresh
                 req = self._role_fns[role](robot, model, self.roles[i].memory)
                 run = bm.select(req, robot, model, now)
             cmd = bm.command(robot, model, paths.get(i), now)
