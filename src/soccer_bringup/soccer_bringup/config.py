@@ -15,9 +15,19 @@ from pathlib import Path
 from typing import Any
 
 from soccer_msgs_py.dds import use_project_profile
-from soccer_msgs_py.topics import RF_HOST, RF_PORT, NodeName
+from soccer_msgs_py.topics import RF_HOST, RF_PORT, RF_PORT_OPPONENT, NodeName
+from soccer_msgs_py.types import Team
 
 from .supervisor import ChildSpec
+from .teams import (
+    STACK_NODES,
+    Opponent,
+    OpponentKind,
+    child_label,
+    git_commit,
+    stack_ros_args,
+    team_parameters,
+)
 
 BIN = Path(sys.executable).parent
 # The bridge's `max_age` in a match: 60 ms, not the node's 0.15 s default (a safe value for a
@@ -78,7 +88,12 @@ class MatchConfig:
     """One match, for either runner: `match.Match` (processes) or `lockstep.LockstepMatch`."""
     duration: float = 60.0          # simulated seconds (wall seconds with --hardware)
     seed: int = 1
-    opponent: str = 'chasers'       # a policy of soccer_sim.world.OPPONENT_POLICIES
+    # As on the command line (teams.Opponent): a simulator policy, `stack`, `stack:DIR`,
+    # `radio`.
+    opponent: str = 'chasers'
+    home_team: Team = Team.BLUE     # the colour this checkout's stack plays
+    rf_port_opponent: int | None = None   # the yellow team's radio (stack, radio)
+    radio_wait: float = 300.0       # --opponent radio: wall seconds to wait for that team
     width: int = 320                # thesis 1.3: 320x240 at 25 Hz
     height: int = 240
     real_time_factor: float = 1.0
@@ -106,7 +121,22 @@ class MatchConfig:
     log_level: str = 'info'         # the nodes' log level when the runner makes the context
 
     def __post_init__(self) -> None:
+        self.rival = Opponent.parse(self.opponent)    # ValueError with the reason
+        self.home_team = Team(self.home_team)
+        if self.home_team != Team.BLUE and not self.rival.is_stack:
+            raise ValueError("the home stack plays yellow only against a stack (the "
+                             "simulator's policies and a radio team play yellow)")
+        if self.hardware and self.rival.kind != OpponentKind.POLICY:
+            raise ValueError('--hardware plays one stack: run the other team yourself')
         self.executor = ExecutorKind(self.executor)
+
+    def stacks(self) -> dict[Team, Path | None]:
+        """The stacks that play, by colour: None for this checkout's, else the checkout
+        whose programs play (`stack:DIR`)."""
+        out: dict[Team, Path | None] = {self.home_team: None}
+        if self.rival.is_stack:
+            out[self.home_team.other] = self.rival.checkout
+        return dict(sorted(out.items(), key=lambda kv: kv[0] != Team.BLUE))
 
     def node_names(self) -> tuple[NodeName, ...]:
         return HARDWARE_NODES if self.hardware else SIM_NODES
@@ -123,9 +153,11 @@ def ros_value(v: Any) -> str:
     return str(v)
 
 
-def node_parameters(cfg: MatchConfig, rf_port: int) -> dict[NodeName, dict[str, Any]]:
-    """Each node's parameters for this match (node name -> {parameter: value})."""
-    sim = {'seed': int(cfg.seed), 'opponent': cfg.opponent, 'width': int(cfg.width),
+def node_parameters(cfg: MatchConfig, rf_port: int, rf_port_opponent: int | None = None
+                    ) -> dict[NodeName, dict[str, Any]]:
+    """Each node's parameters for this match (node name -> {parameter: value}): the
+    simulator's and the blue stack's (the yellow stack's: `stack_parameters`)."""
+    sim = {'seed': int(cfg.seed), 'opponent': cfg.rival.sim_opponent, 'width': int(cfg.width),
            'height': int(cfg.height), 'real_time_factor': float(cfg.real_time_factor),
            'rf_port': int(rf_port),
            'clock_period': CLOCK_PERIOD_S,
@@ -135,15 +167,18 @@ def node_parameters(cfg: MatchConfig, rf_port: int) -> dict[NodeName, dict[str, 
            'start_image_subscribers': 2 + bool(cfg.record),
            'start_clock_subscribers': 5 + bool(cfg.record)}
     sim.update(cfg.disturbances.sim_parameters())
-    port = cfg.serial_port if cfg.hardware else f'socket://{RF_HOST}:{rf_port}'
-    sim_time = not cfg.hardware
-    params: dict[NodeName, dict[str, Any]] = {
-        NodeName.VISION: {'use_sim_time': sim_time},
-        NodeName.PLANNER: {'use_sim_time': sim_time},
-        NodeName.STRATEGY: {'use_sim_time': sim_time},
-        NodeName.RF_BRIDGE: {'use_sim_time': sim_time, 'port': port,
-                             'max_age': BRIDGE_MAX_AGE_S},
-    }
+    if cfg.rival.kind != OpponentKind.POLICY:
+        sim['rf_port_opponent'] = int(rf_port_opponent or RF_PORT_OPPONENT)
+    if cfg.rival.is_stack:
+        # The yellow stack's vision and its observer read the image; its four nodes and
+        # its observer /clock.
+        sim['start_image_subscribers'] += 2
+        sim['start_clock_subscribers'] += 5
+    elif cfg.rival.kind == OpponentKind.RADIO:
+        # Time waits for the other team's camera reader (any team in the simulator has one).
+        sim['start_image_subscribers'] += 1
+        sim['start_timeout'] = float(cfg.radio_wait)
+    params = stack_parameters(cfg, Team.BLUE, rf_port)
     if cfg.hardware:
         params[NodeName.CAMERA_CAPTURE] = {'device': cfg.camera_device, 'width': int(cfg.width),
                                            'height': int(cfg.height)}
@@ -152,19 +187,58 @@ def node_parameters(cfg: MatchConfig, rf_port: int) -> dict[NodeName, dict[str, 
     return params
 
 
+def stack_parameters(cfg: MatchConfig, team: Team, rf_port: int | None
+                     ) -> dict[NodeName, dict[str, Any]]:
+    """A team's stack's parameters: the same settings for either team, plus the team's own
+    (whose robots are home, which goal it attacks, its radio; teams.team_parameters) when two
+    stacks play or the stack plays yellow."""
+    sim_time = not cfg.hardware
+    port = cfg.serial_port if cfg.hardware else f'socket://{RF_HOST}:{rf_port}'
+    params: dict[NodeName, dict[str, Any]] = {
+        NodeName.VISION: {'use_sim_time': sim_time},
+        NodeName.PLANNER: {'use_sim_time': sim_time},
+        NodeName.STRATEGY: {'use_sim_time': sim_time},
+        NodeName.RF_BRIDGE: {'use_sim_time': sim_time, 'port': port,
+                             'max_age': BRIDGE_MAX_AGE_S},
+    }
+    if len(cfg.stacks()) > 1 or team != Team.BLUE:
+        for name, own in team_parameters(team, rf_port or 0).items():
+            params[name].update(own if name != NodeName.RF_BRIDGE or not cfg.hardware else {})
+    return params
+
+
+def summary_teams(cfg: MatchConfig) -> dict[str, dict[str, Any]]:
+    """The summary's `teams`: what played each colour."""
+    out: dict[str, dict[str, Any]] = {}
+    for team, checkout in cfg.stacks().items():
+        if checkout is None:
+            out[team.value] = {'stack': 'this checkout', 'commit': git_commit(BIN.parents[1])}
+        else:
+            out[team.value] = {'stack': str(checkout), 'checkout': str(checkout),
+                               'commit': git_commit(checkout)}
+    if cfg.rival.kind == OpponentKind.POLICY:
+        out[Team.YELLOW.value] = {'policy': cfg.rival.policy}
+    elif cfg.rival.kind == OpponentKind.RADIO:
+        port = cfg.rf_port_opponent or RF_PORT_OPPONENT
+        out[Team.YELLOW.value] = {'radio': f'socket://{RF_HOST}:{port}'}
+    return out
+
+
 SCRIPTS = {NodeName.SIM: 'soccer-sim', NodeName.VISION: 'soccer-vision',
            NodeName.PLANNER: 'soccer-planner', NodeName.STRATEGY: 'soccer-strategy',
            NodeName.RF_BRIDGE: 'soccer-rf-bridge'}
 
 
-def node_argv(name: NodeName, params: dict[str, Any],
-              params_file: str | None = None) -> list[str]:
+def node_argv(name: NodeName, params: dict[str, Any], params_file: str | None = None,
+              bin_dir: Path = BIN, ros_args: list[str] | tuple[str, ...] = ()) -> list[str]:
+    """A node's command line; `bin_dir` another checkout's programs, `ros_args` its team's
+    namespace rules (teams.stack_ros_args)."""
     if name == NodeName.CAMERA_CAPTURE:
         cmd = [sys.executable, '-m', 'soccer_vision.capture']
     else:
-        cmd = [str(BIN / SCRIPTS[name])]
+        cmd = [str(bin_dir / SCRIPTS[name])]
     # The node's name is the NodeName value, so that a parameter file's key is that name.
-    cmd += ['--ros-args', '-r', f'__node:={name.value}']
+    cmd += ['--ros-args', '-r', f'__node:={name.value}', *ros_args]
     if params_file:
         cmd += ['--params-file', params_file]
     for k, v in params.items():
@@ -179,7 +253,8 @@ def recorder_argv(out_dir: str, use_sim_time: bool) -> list[str]:
     return cmd
 
 
-def child_specs(cfg: MatchConfig, rf_port: int) -> list[ChildSpec]:
+def child_specs(cfg: MatchConfig, rf_port: int, rf_port_opponent: int | None = None
+                ) -> list[ChildSpec]:
     """The match's processes in start order: the recorder first, so it misses nothing; the
     camera source (simulator or capture) last, once the others listen, so that no frame of
     the match goes unanswered while a node is still starting."""
@@ -187,10 +262,22 @@ def child_specs(cfg: MatchConfig, rf_port: int) -> list[ChildSpec]:
     if cfg.record:
         specs.append(ChildSpec(SUMMARY_LABELS[NodeName.RECORD],
                                recorder_argv(cfg.record, not cfg.hardware)))
-    params = node_parameters(cfg, rf_port)
+    params = node_parameters(cfg, rf_port, rf_port_opponent)
+    stacks = cfg.stacks()
     for name in cfg.node_names():
+        if name in STACK_NODES and stacks.get(Team.BLUE) is not None:
+            continue    # another checkout's stack plays blue: below
         specs.append(ChildSpec(SUMMARY_LABELS[name], node_argv(name, params[name],
                                                              cfg.params_files.get(name))))
+    for team, checkout in stacks.items():
+        if team == Team.BLUE and checkout is None:
+            continue    # this checkout's blue stack: above
+        own = stack_parameters(cfg, team, rf_port if team == Team.BLUE else rf_port_opponent)
+        bin_dir = BIN if checkout is None else Opponent(OpponentKind.STACK,
+                                                        checkout=checkout).bin_dir
+        for name in STACK_NODES:
+            specs.insert(-1, ChildSpec(child_label(team, SUMMARY_LABELS[name]), node_argv(
+                name, own[name], bin_dir=bin_dir, ros_args=stack_ros_args(team))))
     return specs
 
 

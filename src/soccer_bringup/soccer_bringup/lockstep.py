@@ -16,9 +16,15 @@ The nodes' ROS clocks are set by the runner itself, to the simulator's time afte
 messages a frame taken by four nodes were 16 of the 45 executor dispatches of a frame. The
 simulator still publishes /clock while a recorder or another tool listens.
 
+Two stacks (`opponent='stack'`, issue 15): the second plays yellow, a second set of the same
+node classes in the namespace /yellow (soccer_bringup.teams), the simulator's yellow robots on
+their own RF port; each frame waits for both strategies. `opponent='stack:DIR'`: the second
+stack is another checkout's programs, run as processes (soccer_bringup.external) on /clock.
+
 The summary (`summary.MatchSummary`) has the keys of `soccer-match`'s (score, goals, duration,
 frames, dropped, compute_latency, record, ...) plus the free balls and the wall time in each
-node's callbacks.
+node's callbacks; with two stacks also `yellow` (the yellow stack's frames, dropped images and
+compute latency), `home_team`, `score_by_colour` and `teams`.
 """
 from __future__ import annotations
 
@@ -34,6 +40,7 @@ from rclpy.time import Time
 from soccer_msgs_py import topics
 from soccer_msgs_py.camera import FRAME_PERIOD_S
 from soccer_msgs_py.topics import NodeName
+from soccer_msgs_py.types import Team
 
 from .config import (
     SUMMARY_LABELS,
@@ -42,9 +49,19 @@ from .config import (
     free_domain,
     free_tcp_port,
     node_parameters,
+    stack_parameters,
+    summary_teams,
 )
 from .stats import latency_figures
 from .summary import MatchSummary
+from .teams import (
+    STACK_NODES,
+    ColourScore,
+    OpponentKind,
+    child_label,
+    observer_ros_args,
+    stack_ros_args,
+)
 
 RF_SYNC_TIMEOUT_S = 0.2  # wall seconds to wait for the bridge's bytes in the receiver
 
@@ -121,8 +138,16 @@ class LockstepMatch:
             self.domain = context.get_domain_id()
         self.context = context
         fine_timer_slack()   # the thread that will spin (see there)
+        if cfg.rival.kind == OpponentKind.RADIO:
+            raise ValueError('the lockstep runner cannot wait for a team it does not run: '
+                             'play --opponent radio with soccer-match')
         self.rf_port = free_tcp_port()
-        self.params = node_parameters(cfg, self.rf_port)
+        self.rf_port_opponent = free_tcp_port() if cfg.rival.is_stack else None
+        self.params = node_parameters(cfg, self.rf_port, self.rf_port_opponent)
+        # Each team's stack: None runs in this process, else the checkout whose programs run.
+        self.stacks = cfg.stacks()
+        self.yellow_params = (stack_parameters(cfg, Team.YELLOW, self.rf_port_opponent)
+                              if Team.YELLOW in self.stacks else {})
         sim = self.params[NodeName.SIM]
         sim['lockstep'] = True
         del sim['real_time_factor']
@@ -130,14 +155,20 @@ class LockstepMatch:
         sim['clock_period'] = FRAME_PERIOD_S / max(1, cfg.substeps)
         for name, extra in cfg.extra_parameters.items():
             self.params.setdefault(NodeName(name), {}).update(extra)
-        self.nodes: dict[NodeName, Any] = {}
+        self.nodes: dict[NodeName, Any] = {}          # the simulator and the root (blue) stack
+        self.yellow_nodes: dict[NodeName, Any] = {}   # the yellow stack, when it runs here
+        self.yellow_observer: Any = None
+        self.external: Any = None                     # a stack of another checkout's processes
         self.timer = CallbackTimer()
         self.step_seconds = 0.0
         self.frames_stepped = 0
         self.unanswered = 0
         self.compute: list[float] = []
+        self.compute_yellow: list[float] = []
+        self.unanswered_yellow = 0
         self.recorder = None
-        self._rf_base = 0       # bytes the simulator's receiver had from bridges now gone
+        # Bytes each team's receiver had from bridges now gone.
+        self._rf_base = {Team.BLUE: 0, Team.YELLOW: 0}
         # Frames counted by nodes since removed (the planner's plans, the bridge's commands).
         self._gone = {NodeName.PLANNER: 0, NodeName.RF_BRIDGE: 0}
         try:
@@ -147,17 +178,28 @@ class LockstepMatch:
             raise
 
     # --- construction -------------------------------------------------------------------
-    def _make(self, name: NodeName) -> Any:
+    def _make(self, name: NodeName, team: Team = Team.BLUE) -> Any:
         ctor = _node_class(name)
-        node = ctor(context=self.context, parameter_overrides=_parameters(self.params[name]))
-        self.nodes[name] = node
+        params = self.params[name] if team == Team.BLUE else self.yellow_params[name]
+        args = stack_ros_args(team)    # the namespace and the shared topics (none for blue)
+        node = ctor(context=self.context, parameter_overrides=_parameters(params),
+                    **({'cli_args': ['--ros-args', *args]} if args else {}))
+        self._team_nodes(team)[name] = node
         if name != NodeName.SIM:
             self._drive_clock(node)
         self.executor.add_node(node)
         # Always wrapped: the runner knows the stack is idle when a spin runs no callback.
-        self.timer.wrap_node(SUMMARY_LABELS[name], node)
+        self.timer.wrap_node(child_label(team, SUMMARY_LABELS[name]), node)
         self._entities_changed()
         return node
+
+    def _team_nodes(self, team: Team) -> dict[NodeName, Any]:
+        return self.nodes if team == Team.BLUE else self.yellow_nodes
+
+    def _stack_nodes(self) -> list[Any]:
+        """Every node of the stacks in this process (the simulator not)."""
+        return [n for name, n in self.nodes.items() if name != NodeName.SIM] + list(
+            self.yellow_nodes.values())
 
     def _drive_clock(self, node: Any) -> None:
         """The runner sets this node's ROS clock (see the module's docstring): its /clock
@@ -174,13 +216,13 @@ class LockstepMatch:
 
     def _entities_changed(self) -> None:
         """Caches what _settle and _set_time look at (rebuilt when a node comes or goes)."""
-        driven = [(name, node) for name, node in self.nodes.items()
-                  if name != NodeName.SIM and node.get_clock().clock_type == ClockType.ROS_TIME
+        driven = [node for node in self._stack_nodes()
+                  if node.get_clock().clock_type == ClockType.ROS_TIME
                   and node.get_clock().ros_time_is_active]
-        self._clocks = [node.get_clock() for _, node in driven]
+        self._clocks = [node.get_clock() for node in driven]
         # Within a frame (the slices) only timers run, so only their nodes' clocks need the
         # slice times; the others get the frame's time before its messages reach them.
-        self._timer_clocks = [node.get_clock() for _, node in driven if node.timers]
+        self._timer_clocks = [node.get_clock() for node in driven if node.timers]
         self._timers = self._sim_time_timers()
 
     def _build(self) -> None:
@@ -189,19 +231,43 @@ class LockstepMatch:
         self.observer = MatchMonitor(lockstep=True, context=self.context)
         self.executor.add_node(self.observer)
         self.timer.wrap_node('observer', self.observer)
-        # The sim first: its RF receiver must listen before the bridge connects.
+        if Team.YELLOW in self.stacks:
+            # The yellow stack's topics, the simulator's from the root.
+            self.yellow_observer = MatchMonitor(
+                lockstep=True, context=self.context,
+                cli_args=['--ros-args', *observer_ros_args(Team.YELLOW)])
+            self.executor.add_node(self.yellow_observer)
+            self.timer.wrap_node('observer', self.yellow_observer)
+        # The sim first: its RF receivers must listen before the bridges connect.
         self.sim = self._make(NodeName.SIM)
-        for name in (NodeName.VISION, NodeName.PLANNER, NodeName.STRATEGY, NodeName.RF_BRIDGE):
-            self._make(name)
+        for team, checkout in self.stacks.items():
+            if checkout is None:
+                for name in STACK_NODES:
+                    self._make(name, team)
+            else:
+                self._start_external(team, checkout)
         if self.cfg.record:
             from soccer_recording.record import Recorder
             self.recorder = Recorder(self.observer, self.cfg.record)
-        # Let discovery settle (one context: immediate, but the bridge must connect).
+        # Let discovery settle (one context: immediate, but the bridges must connect).
+        bridges = [n[NodeName.RF_BRIDGE] for n in (self.nodes, self.yellow_nodes)
+                   if NodeName.RF_BRIDGE in n]
         end = time.monotonic() + 5.0
         while time.monotonic() < end:
             self.executor.spin_once(timeout_sec=0.01)
-            if self.nodes[NodeName.RF_BRIDGE].connected:
+            if all(b.connected for b in bridges):
                 break
+
+    def _start_external(self, team: Team, checkout: Any) -> None:
+        """Another checkout's stack: its programs as processes, on /clock (the simulator
+        publishes it while they listen)."""
+        from .external import ExternalStack
+        from .teams import Opponent
+        params = stack_parameters(self.cfg, team, self.rf_port if team == Team.BLUE
+                                  else self.rf_port_opponent)
+        bin_dir = Opponent(OpponentKind.STACK, checkout=checkout).bin_dir
+        self.external = ExternalStack(team, bin_dir, params, self.domain, self.cfg.log_dir)
+        self.external.wait_ready(self.observer, lambda: self.executor.spin_once(timeout_sec=0.05))
 
     # --- play ------------------------------------------------------------------------------
     @property
@@ -232,13 +298,21 @@ class LockstepMatch:
         if not wait:
             self._settle()
             return answered
+        stamp_ns = obs.truth_stamps[-1] if answered else None
         if answered:
-            stamp_ns = obs.truth_stamps[-1]
             answered = self._spin_until(lambda: obs.strategy_answered(stamp_ns))
         if answered:
             self.compute.append(time.perf_counter() - t1)
         else:
             self.unanswered += 1
+        yobs = self.yellow_observer
+        if yobs is not None and stamp_ns is not None:
+            # The second stack answers the same image (both teams' cameras see one field).
+            if self._spin_until(lambda: yobs.strategy_answered(stamp_ns)):
+                self.compute_yellow.append(time.perf_counter() - t1)
+            else:
+                self.unanswered_yellow += 1
+                answered = False
         # Everything else this frame caused (paths, commands into the bridge, its writes).
         self._settle()
         return answered
@@ -280,11 +354,16 @@ class LockstepMatch:
         Loopback TCP can hand them over some microseconds after the write (later on a loaded
         machine); read one step later, they would take effect later and change the match.
         """
-        bridge, rf = self.nodes.get(NodeName.RF_BRIDGE), getattr(self.sim, 'rf', None)
+        for team in self.stacks:
+            self._sync_team_rf(team)
+
+    def _sync_team_rf(self, team: Team) -> None:
+        bridge = self._team_nodes(team).get(NodeName.RF_BRIDGE)
+        rf = getattr(self.sim, 'rf' if team == Team.BLUE else 'rf_opponent', None)
         link = getattr(bridge, 'link', None)
         if link is None or rf is None:
             return
-        want = self._rf_base + link.bytes_written
+        want = self._rf_base[team] + link.bytes_written
         end = None
         while rf.bytes_total < want:
             rf.poll(self.sim_world().time)
@@ -293,7 +372,7 @@ class LockstepMatch:
             now = time.perf_counter()
             end = end or now + RF_SYNC_TIMEOUT_S
             if now > end:   # lost (a connection reset): count from here
-                self._rf_base = rf.bytes_total - link.bytes_written
+                self._rf_base[team] = rf.bytes_total - link.bytes_written
                 return
 
     def _set_time(self, t_ns: int, clocks: list | None = None) -> None:
@@ -305,9 +384,7 @@ class LockstepMatch:
 
     def _sim_time_timers(self) -> list:
         out = []
-        for name, node in self.nodes.items():
-            if name == NodeName.SIM:
-                continue
+        for node in self._stack_nodes():
             for tm in node.timers:
                 if tm.clock.clock_type == ClockType.ROS_TIME:
                     out.append(tm)
@@ -363,7 +440,7 @@ class LockstepMatch:
         self.executor.remove_node(node)
         link = getattr(node, 'link', None) if name == NodeName.RF_BRIDGE else None
         if link is not None:
-            self._rf_base += link.bytes_written   # still to be read from the closed socket
+            self._rf_base[Team.BLUE] += link.bytes_written   # still to be read from the socket
         if name in self._gone:
             self._gone[name] += self._node_count(name, node)
         node.destroy_node()
@@ -391,9 +468,15 @@ class LockstepMatch:
     def _node_count(name: NodeName, node: Any) -> int:
         return int(getattr(node, 'plans' if name == NodeName.PLANNER else 'commands_in', 0))
 
-    def frames_of(self, name: NodeName) -> int:
-        """Paths the planner published / commands the bridge received, restarts included."""
+    def frames_of(self, name: NodeName, team: Team = Team.BLUE) -> int | None:
+        """Paths the planner published / commands the bridge received, restarts included
+        (None for a stack of processes: the runner does not see their counters)."""
+        if team == Team.YELLOW:
+            node = self.yellow_nodes.get(name)
+            return None if node is None else self._node_count(name, node)
         node = self.nodes.get(name)
+        if node is None and self.stacks.get(Team.BLUE) is not None:
+            return None
         return self._gone[name] + (self._node_count(name, node) if node is not None else 0)
 
     def brief(self, wall: float) -> dict:
@@ -405,7 +488,7 @@ class LockstepMatch:
         w = self.sim_world()
         cpu = time.process_time() - getattr(self, 'cpu0', 0.0)
         played = self.frames_stepped * FRAME_PERIOD_S
-        score = [int(v) for v in w.score]
+        colours = ColourScore.of_world(w.score, self.cfg.home_team)
         obs = self.observer
         frames = {'sim': self.frames_stepped, 'vision': obs.counts['vision'],
                   'planner': self.frames_of(NodeName.PLANNER), 'strategy': obs.counts['strategy'],
@@ -431,10 +514,23 @@ class LockstepMatch:
         }
         if self.cfg.profile:
             extra.update(profile_seconds=profile, profile_ms_per_frame=per_frame_ms)
+        extra.update(colours.summary_keys(), teams=summary_teams(self.cfg))
+        yobs = self.yellow_observer
+        if yobs is not None:
+            extra['yellow'] = {
+                'frames': {'vision': yobs.counts['vision'],
+                           'planner': self.frames_of(NodeName.PLANNER, Team.YELLOW),
+                           'strategy': yobs.counts['strategy'],
+                           'rf_bridge': self.frames_of(NodeName.RF_BRIDGE, Team.YELLOW)},
+                'dropped': {'unanswered': self.unanswered_yellow, **yobs.dropped()},
+                'compute_latency': latency_figures(self.compute_yellow),
+                'air_latency': yobs.air_latency()}
+        if self.external is not None:
+            extra['external_logs'] = str(self.external.log_dir)
         dropped = obs.dropped()
         return MatchSummary(
-            cfg=self.cfg, mode='in-process', score=score,
-            goals=[{'team': g['team'], 'time': round(float(g['time']), 3)} for g in w.goals],
+            cfg=self.cfg, mode='in-process', score=colours.home_score,
+            goals=colours.goals(w.goals),
             duration=round(self.sim_time, 3), frames=frames,
             dropped={'unanswered': self.unanswered, **dropped},
             compute_latency=latency_figures(self.compute), air_latency=obs.air_latency(),
@@ -459,9 +555,19 @@ class LockstepMatch:
             except Exception:
                 pass
         self.nodes.clear()
-        if getattr(self, 'observer', None) is not None:
+        for node in list(getattr(self, 'yellow_nodes', {}).values()):
             with contextlib.suppress(Exception):
-                self.observer.destroy_node()
+                if ex is not None:
+                    ex.remove_node(node)
+                node.destroy_node()
+        self.yellow_nodes.clear()
+        if getattr(self, 'external', None) is not None:
+            self.external.close()
+            self.external = None
+        for obs in (getattr(self, 'observer', None), getattr(self, 'yellow_observer', None)):
+            if obs is not None:
+                with contextlib.suppress(Exception):
+                    obs.destroy_node()
         if ex is not None:
             with contextlib.suppress(Exception):
                 ex.shutdown()

@@ -22,9 +22,10 @@ import time
 from pathlib import Path
 from typing import Any
 
+from soccer_msgs_py import topics
 from soccer_msgs_py.camera import DEFAULT_RATE_HZ as CAMERA_RATE_HZ
-from soccer_msgs_py.topics import RF_PORT
-from soccer_sim.world import OPPONENT_POLICIES
+from soccer_msgs_py.topics import RF_HOST, RF_PORT, RF_PORT_OPPONENT
+from soccer_msgs_py.types import Team
 
 from .config import (
     HARDWARE_NODES,
@@ -34,14 +35,18 @@ from .config import (
     child_specs,
     choose_rf_port,
     default_domain,
+    free_tcp_port,
     match_env,
     params_file_names,
     parse_resolution,
+    summary_teams,
+    tcp_port_free,
     undeclared_parameters,
 )
-from .stats import latency_figures, progress_line
+from .stats import latency_figures, progress_line, result_of
 from .summary import MatchSummary, air_latency, format_summary
 from .supervisor import Supervisor
+from .teams import ColourScore, OpponentKind, observer_ros_args, tcp_clients
 
 PROG = 'soccer-match'
 # A stack that produces no sim time for this long (wall seconds) has hung.
@@ -58,7 +63,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--duration', type=float, default=60.0,
                    help='match length in simulated seconds (wall seconds with --hardware)')
     p.add_argument('--seed', type=int, default=1)
-    p.add_argument('--opponent', choices=OPPONENT_POLICIES, default='chasers')
+    p.add_argument('--opponent', default='chasers', metavar='NAME',
+                   help="the yellow team: a simulator policy (idle, chasers, any plug-in or "
+                        "module:Class), 'stack' (a second copy of this stack), 'stack:DIR' "
+                        "(the stack of another checkout with two-team support, set up by its "
+                        "./tools/setup), 'radio' (any program on the yellow radio port)")
+    p.add_argument('--home-team', choices=[t.value for t in Team], default=Team.BLUE.value,
+                   help="the colour this checkout's stack plays (yellow: only against a stack)")
+    p.add_argument('--rf-port-opponent', type=int,
+                   help=f'TCP port of the yellow radio (default {RF_PORT_OPPONENT}; with a '
+                        'stack, a free one if taken)')
+    p.add_argument('--radio-wait', type=float, default=300.0, metavar='S',
+                   help='--opponent radio: wall seconds simulated time waits for that team')
     p.add_argument('--resolution', default='320x240', help='camera WxH (default 320x240)')
     p.add_argument('--real-time-factor', type=float, default=1.0,
                    help='simulated seconds per wall second the simulator aims for')
@@ -117,7 +133,11 @@ def config_from_args(a: argparse.Namespace) -> MatchConfig:
         raise ValueError('--real-time-factor must be positive')
     if a.max_restarts < 0:
         raise ValueError('--max-restarts must be 0 or more')
+    if a.radio_wait < 0:
+        raise ValueError('--radio-wait must be 0 or more')
     return MatchConfig(duration=a.duration, seed=a.seed, opponent=a.opponent, width=w, height=h,
+                       home_team=Team(a.home_team), rf_port_opponent=a.rf_port_opponent,
+                       radio_wait=a.radio_wait,
                        real_time_factor=a.real_time_factor, record=a.record, summary=a.summary,
                        domain=a.domain, rf_port=a.rf_port,
                        disturbances=Disturbances(a.noise, a.gain, cast, a.blur, a.distortion),
@@ -155,6 +175,9 @@ class Match:
         self.cpu_start: dict[str, float | None] = {}
         self.startup_s: float | None = None
         self.clock_start: float | None = None   # wall time at which simulated time first moved
+        self.yellow_monitor: Any = None
+        self.radio_port: int | None = None      # --opponent radio: the port to watch
+        self.radio_connected = False
         self.restarts: dict[str, int] = {}      # child name -> times restarted
 
     def say(self, text: str) -> None:
@@ -170,6 +193,11 @@ class Match:
         cfg = self.cfg
         domain = cfg.domain if cfg.domain is not None else default_domain()
         rf_port = choose_rf_port(cfg.rf_port)
+        rf_port_opponent = self._opponent_port(rf_port)
+        if rf_port_opponent == -1:
+            return 2
+        if cfg.rival.kind == OpponentKind.RADIO:
+            self.radio_port = rf_port_opponent
         if cfg.record and Path(cfg.record).exists():
             self.say(f'cannot start: recording directory {cfg.record} exists already')
             return 2
@@ -184,10 +212,17 @@ class Match:
         ctx = Context()
         rclpy.init(context=ctx, domain_id=domain)
         monitor = MatchMonitor(context=ctx)
+        # The second stack's own monitor, in its namespace (the field's topics from the root).
+        yellow = (MatchMonitor(context=ctx, cli_args=['--ros-args',
+                                                      *observer_ros_args(Team.YELLOW)])
+                  if len(cfg.stacks()) > 1 else None)
+        self.yellow_monitor = yellow
         # The events executor: the monitor shares the 2 cores with the nodes it measures, and
         # it rebuilds no wait set per message (a third of the CPU of the plain executor).
         executor = EventsExecutor(context=ctx)
         executor.add_node(monitor)
+        if yellow is not None:
+            executor.add_node(yellow)
         self.say(f'domain {domain}, logs in {log_dir}'
                  + (f', recording to {cfg.record}' if cfg.record else ''))
         wall0 = time.monotonic()
@@ -195,7 +230,11 @@ class Match:
         rc = 0
         try:
             try:
-                specs = child_specs(cfg, rf_port)
+                specs = child_specs(cfg, rf_port, rf_port_opponent)
+                if cfg.rival.kind == OpponentKind.RADIO:
+                    self.say(f'the yellow team is whatever connects to socket://{RF_HOST}:'
+                             f'{rf_port_opponent} and reads {topics.absolute(topics.CAMERA_IMAGE)}'
+                             f': simulated time waits for it (at most {cfg.radio_wait:g} s)')
                 self.say('starting ' + ', '.join(sp.name for sp in specs))
                 for spec in specs[:-1]:
                     sup.start(spec)
@@ -245,8 +284,11 @@ class Match:
             self.startup_s = self.play_start - wall0
         self.summary = self._summary(monitor, wall, cpu, stack_cpu, codes, domain, log_dir,
                                      rf_port, os.times().user - cpu0.user)
+        self.summary.update(self._two_team_summary(rf_port_opponent))
         executor.shutdown()
         monitor.destroy_node()
+        if yellow is not None:
+            yellow.destroy_node()
         rclpy.try_shutdown(context=ctx)
         self._report()
         return rc
@@ -259,6 +301,40 @@ class Match:
         self.cpu_start[dead.name] = 0.0
         self.say(f'{dead.name} died ({dead.why()}) at {t:.1f} s; restarted '
                  f'({new.restarts} of {self.cfg.max_restarts})')
+
+    def _opponent_port(self, rf_port: int) -> int | None:
+        """The yellow team's radio port (None: no radio team; -1: cannot start). A radio team
+        expects 7425 (or --rf-port-opponent); a stack of ours takes a free one if need be."""
+        cfg = self.cfg
+        if cfg.rival.kind == OpponentKind.POLICY:
+            return None
+        port = cfg.rf_port_opponent or RF_PORT_OPPONENT
+        if port != rf_port and tcp_port_free(port):
+            return port
+        if cfg.rival.kind == OpponentKind.RADIO or cfg.rf_port_opponent:
+            self.say(f'cannot start: the yellow radio port {port} is taken')
+            return -1
+        return free_tcp_port()
+
+    def _two_team_summary(self, rf_port_opponent: int | None) -> dict[str, Any]:
+        """Who played which colour, the score by colour, and the yellow stack's figures."""
+        cfg, s = self.cfg, self.summary
+        colours = ColourScore.of_world(s['score'], cfg.home_team)
+        out: dict[str, Any] = {'score': colours.home_score, 'goals': colours.goals(s['goals']),
+                               'result': result_of(colours.home_score),
+                               **colours.summary_keys(), 'teams': summary_teams(cfg)}
+        if rf_port_opponent is not None:
+            out['rf_port_opponent'] = rf_port_opponent
+        if cfg.rival.kind == OpponentKind.RADIO:
+            out['teams'][Team.YELLOW.value].update(connected=self.radio_connected)
+        y = self.yellow_monitor
+        if y is not None:
+            compute = latency_figures(y.compute_lat.latencies)
+            out['yellow'] = {'frames': y.frames(), 'dropped': y.dropped(),
+                             'compute_latency': compute,
+                             'vision_latency': latency_figures(y.vision_lat.latencies),
+                             'air_latency': air_latency(y.rf_history, compute)}
+        return out
 
     def _report_dead(self, dead) -> int:
         self.failed_child = dead.name
@@ -359,6 +435,10 @@ class Match:
                 self.end_reason = f'no simulated time for {STALL_TIMEOUT_S:.0f} s'
                 self.say(f'stack stalled: {self.end_reason}')
                 return 1
+            if self.radio_port is not None and not self.radio_connected and tcp_clients(
+                    self.radio_port):
+                self.radio_connected = True
+                self.say(f'the yellow team is on the radio (port {self.radio_port})')
             if cfg.progress and now - last_progress >= (0.5 if tty else 10.0):
                 last_progress = now
                 t0 = self.clock_start or self.play_start or wall0

@@ -1,8 +1,13 @@
-"""`soccer-tournament`: N seeded matches against each opponent policy, in parallel.
+"""`soccer-tournament`: N seeded matches against each opponent, in parallel.
 
 Each match is a lockstep in-process run (`soccer_bringup.lockstep`) in its own worker process on
 its own ROS domain, so matches neither see nor slow each other's messages. Shows a progress
-bar, then a table of goals for and against, wins, draws and losses per opponent policy.
+bar, then a table of goals for and against, wins, draws and losses per opponent.
+
+An opponent is a simulator policy, `stack` (a second copy of this stack as yellow: a second set
+of runner nodes) or `stack:DIR` (another checkout's stack, as processes). `--swap-sides` plays
+the first half of each opponent's seeds with this stack as blue and the second half as yellow,
+and prints the colour table: who won by colour, the symmetry check of issue 15.
 """
 from __future__ import annotations
 
@@ -15,9 +20,11 @@ import time
 from pathlib import Path
 from typing import Any
 
-from soccer_sim.world import OPPONENT_POLICIES
+from soccer_msgs_py.types import Team
 
 from .config import MatchConfig, domain_in_use, parse_resolution
+from .standings import colour_table, format_colour_table
+from .teams import Opponent, OpponentKind
 
 PROG = 'soccer-tournament'
 _worker_domain: int | None = None
@@ -31,15 +38,17 @@ def _init_worker(domains: Any) -> None:
 def _play(job: dict) -> dict:
     from .lockstep import run_match
     cfg = MatchConfig(duration=job['duration'], seed=job['seed'], opponent=job['opponent'],
-                      width=job['width'], height=job['height'], domain=_worker_domain,
-                      profile=False, log_level='warn')
+                      home_team=Team(job.get('home_team', Team.BLUE)), width=job['width'],
+                      height=job['height'], domain=_worker_domain, profile=False,
+                      log_level='warn')
     t0 = time.monotonic()
     try:
         s = run_match(cfg).to_dict()
         s['error'] = None
     except Exception as e:  # one broken match must not end the tournament
         s = {'score': [0, 0], 'goals': [], 'error': f'{type(e).__name__}: {e}'}
-    s.update(seed=job['seed'], opponent=job['opponent'], wall_time=time.monotonic() - t0)
+    s.update(seed=job['seed'], opponent=job['opponent'], wall_time=time.monotonic() - t0,
+             home_team=str(job.get('home_team', Team.BLUE)))
     return s
 
 
@@ -60,11 +69,12 @@ def table(results: list[dict], opponents: list[str]) -> list[dict]:
 
 
 def format_table(rows: list[dict]) -> str:
-    head = (f"{'opponent':<10} {'matches':>7} {'for':>5} {'against':>7} {'wins':>5} {'draws':>5} "
-            f"{'losses':>6} {'free balls':>10}")
+    wo = max([10, *(len(r['opponent']) for r in rows)])
+    head = (f"{'opponent':<{wo}} {'matches':>7} {'for':>5} {'against':>7} {'wins':>5} "
+            f"{'draws':>5} {'losses':>6} {'free balls':>10}")
     lines = [head, '-' * len(head)]
     for r in rows:
-        lines.append(f"{r['opponent']:<10} {r['matches']:>7} {r['goals_for']:>5} "
+        lines.append(f"{r['opponent']:<{wo}} {r['matches']:>7} {r['goals_for']:>5} "
                      f"{r['goals_against']:>7} {r['wins']:>5} {r['draws']:>5} {r['losses']:>6} "
                      f"{r['free_balls']:>10}"
                      + (f"   ({r['errors']} failed)" if r['errors'] else ''))
@@ -86,7 +96,13 @@ def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser(prog=PROG, description=__doc__.split('\n\n')[0])
     p.add_argument('--matches', type=int, default=5, help='matches per opponent policy')
     p.add_argument('--duration', type=float, default=120.0, help='simulated seconds per match')
-    p.add_argument('--opponents', default='idle,chasers', help='comma-separated policies')
+    p.add_argument('--opponents', default='idle,chasers',
+                   help="comma-separated opponents: simulator policies, 'stack', 'stack:DIR'")
+    p.add_argument('--opponent', metavar='NAME',
+                   help='one opponent (instead of --opponents), e.g. stack or stack:DIR')
+    p.add_argument('--swap-sides', action='store_true',
+                   help='this stack plays blue for the first half of the seeds and yellow for '
+                        'the second (opponents that are stacks); prints the colour table')
     p.add_argument('--seed', type=int, default=1, help='first seed (match k has seed+k)')
     p.add_argument('--resolution', default='320x240')
     p.add_argument('--jobs', type=int, default=os.cpu_count() or 1, help='parallel matches')
@@ -96,12 +112,35 @@ def main(argv: list[str] | None = None) -> None:
         w, h = parse_resolution(a.resolution)
     except ValueError as e:
         p.error(str(e))
-    opponents = [o.strip() for o in a.opponents.split(',') if o.strip()]
-    bad = [o for o in opponents if o not in OPPONENT_POLICIES]
-    if bad or a.matches < 1 or a.jobs < 1:
-        p.error(f'bad --opponents {bad}' if bad else '--matches and --jobs must be >= 1')
-    jobs = [{'opponent': o, 'seed': a.seed + k, 'duration': a.duration, 'width': w, 'height': h}
+    names = [a.opponent] if a.opponent else a.opponents.split(',')
+    opponents = [o.strip() for o in names if o.strip()]
+    if a.matches < 1 or a.jobs < 1:
+        p.error('--matches and --jobs must be >= 1')
+    for o in opponents:
+        try:
+            rival = Opponent.parse(o)
+        except ValueError as e:
+            p.error(f'--opponent {o}: {e}')
+        if rival.kind == OpponentKind.RADIO:
+            p.error('radio: the lockstep runner cannot wait for a team it does not run '
+                    '(play it with soccer-match --opponent radio)')
+        if a.swap_sides and not rival.is_stack:
+            p.error(f"--swap-sides: {o} is not a stack (the simulator's policies play yellow)")
+
+    def side(k: int) -> str:
+        """Blue for the first half of the seeds, yellow for the second (--swap-sides)."""
+        return (Team.YELLOW if a.swap_sides and k >= a.matches // 2 else Team.BLUE).value
+    jobs = [{'opponent': o, 'seed': a.seed + k, 'duration': a.duration, 'width': w, 'height': h,
+             'home_team': side(k)}
             for o in opponents for k in range(a.matches)]
+    if a.swap_sides:
+        # Played alternately from both halves, so that a tournament cut short still has both
+        # sides (the seeds stay: the first half blue, the second yellow).
+        half = (a.matches + 1) // 2
+        order = [k for pair in zip(range(half), range(half, 2 * half)) for k in pair]
+        order = [k for k in order if k < a.matches]
+        jobs = [j for o in opponents for k in order
+                for j in jobs if j['opponent'] == o and j['seed'] == a.seed + k]
     n_workers = min(a.jobs, len(jobs))
     ctx = mp.get_context('spawn')  # a fresh interpreter per worker: no inherited DDS state
     domains = ctx.Queue()
@@ -120,6 +159,8 @@ def main(argv: list[str] | None = None) -> None:
         with ctx.Pool(n_workers, initializer=_init_worker, initargs=(domains,)) as pool:
             for r in pool.imap_unordered(_play, jobs):
                 results.append(r)
+                if a.json:   # after every match: a run cut short keeps what it played
+                    Path(a.json).write_text(json.dumps({'matches': results}, indent=2) + '\n')
                 print(progress_bar(len(results), len(jobs), results), file=sys.stderr,
                       end='\r' if tty else '\n', flush=True)
     except KeyboardInterrupt:
@@ -133,8 +174,16 @@ def main(argv: list[str] | None = None) -> None:
     print(f'{len(results)} matches of {a.duration:.0f} s simulated, {a.resolution}, '
           f'{time.monotonic() - t0:.0f} s wall on {n_workers} workers')
     print(format_table(rows))
+    out: dict[str, Any] = {'table': rows}
+    stacks = [o for o in opponents if Opponent.parse(o, check=False).is_stack]
+    for o in stacks:
+        colours = colour_table([r for r in results if r['opponent'] == o])
+        out.setdefault('colours', {})[o] = colours
+        print(f'\nby colour against {o}:')
+        print(format_colour_table(colours))
     if a.json:
-        Path(a.json).write_text(json.dumps({'table': rows, 'matches': results}, indent=2) + '\n')
+        out['matches'] = results
+        Path(a.json).write_text(json.dumps(out, indent=2) + '\n')
     sys.exit(1 if any(r.get('error') for r in results) or len(results) < len(jobs) else 0)
 
 

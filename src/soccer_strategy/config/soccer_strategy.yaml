@@ -2,6 +2,7 @@
 #   soccer-strategy --ros-args --params-file soccer_strategy.yaml
 soccer_strategy:
   ros__parameters:
+    team: 'blue'      # blue attacks +x of the field frame, yellow -x (INTERFACES.md, Two teams)
     keeper_id: 0      # home robot that keeps goal (NK, thesis 5.3)
     max_age: 0.5      # seconds: older snapshots and paths are not acted on
     lead: 0.12        # seconds our robots' poses are extrapolated ahead (image-to-air latency)

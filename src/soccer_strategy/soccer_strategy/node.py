@@ -4,6 +4,11 @@ In: /vision/home_robots, /vision/opponents, /vision/ball (assembled by stamp), /
 /soccer/stop. Out, on every snapshot: /robot_N/goal, /robot_N/command, /strategy/status.
 The vision topics and paths are taken, and the outputs published, serialized
 (soccer_msgs_py.wire.cdr: the same bytes rclpy would make, without message objects).
+
+`team:=yellow` (INTERFACES.md, Two teams): the strategy core always attacks +x, so the node
+turns its inputs (vision, paths) into the frame where yellow does and its goals back into
+`field` (soccer_strategy.mirror); commands are relative to the robot and stay as they are.
+With no robot of its team in view it says so (state `no_robots`) and commands nothing.
 """
 from __future__ import annotations
 
@@ -19,16 +24,30 @@ from soccer_msgs_py import convert, topics
 from soccer_msgs_py.assembly import MAX_FUTURE_S, Piece, WorldAssembler
 from soccer_msgs_py.node_runner import StartupError, declare, run_node
 from soccer_msgs_py.qos import LATCHED, RELIABLE, SENSOR_SUB
-from soccer_msgs_py.types import STOP_COMMAND, WorldSnapshot
+from soccer_msgs_py.types import STOP_COMMAND, Team, WorldSnapshot
 from soccer_msgs_py.wire import cdr
 
 from . import constants as C
+from .mirror import TeamFrame
 from .strategy import State, Status, Strategy
+
+# The node's own state beyond the core's State: none of its team's robots is in view.
+NO_ROBOTS = 'no_robots'
 
 
 class StrategyNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__(topics.NodeName.STRATEGY.value, **kwargs)
+        team = str(declare(self, 'team', Team.BLUE.value,
+                           'blue attacks +x of the field frame, yellow -x (INTERFACES.md, '
+                           'Two teams)'))
+        try:
+            self.team = Team(team)
+        except ValueError:
+            raise StartupError(f'team must be one of {", ".join(Team)}, got {team!r}') from None
+        self.frame = TeamFrame(mirrored=self.team.attack_sign < 0)
+        self.last_state = ''      # the last /strategy/status state and message (for runners)
+        self.last_message = ''
         self.keeper_id = int(declare(self, 'keeper_id', 0,
                                      'home robot that keeps goal (NK, thesis 5.3)'))
         self.max_age = float(declare(self, 'max_age', C.MAX_AGE,
@@ -108,29 +127,42 @@ class StrategyNode(Node):
             self._on_world(world)
 
     # --- one snapshot ----------------------------------------------------------------------
-    def _on_world(self, world: WorldSnapshot) -> None:
+    def _on_world(self, field_world: WorldSnapshot) -> None:
         now = self._now()
+        world = self.frame.world_in(field_world)   # the frame where the team attacks +x
         paths = {i: p for i, (t, p) in self.paths.items() if now - t <= self.max_age}
-        out = self.strategy.update(world, paths, now)
+        out = self.strategy.update(world, self.frame.paths_in(paths), now)
+        goals = self.frame.goals_out(out.goals)
         ns = convert.sec_to_ns(world.stamp)
         for i, pub in enumerate(self.goal_pubs):
-            pub.publish(convert.point_to_cdr(out.goals.get(i), ns))
+            pub.publish(convert.point_to_cdr(goals.get(i), ns))
         for i, cmd in out.commands.items():
             if 0 <= i < len(self.cmd_pubs):
                 self.cmd_pubs[i].publish(convert.command_to_cdr(cmd))
-        self.status_pub.publish(status_to_cdr(out.status, ns))
+        state = message = str(out.status.state)
+        if out.status.state != State.STOPPED and not any(r.active for r in world.home):
+            # Nothing to drive (a stack started for the team that is not on the field).
+            state, message = NO_ROBOTS, f'no {self.team} robot in view'
+        self.last_state, self.last_message = state, message
+        self.status_pub.publish(status_to_cdr(out.status, ns, self.team, state, message))
 
 
 _OK, _WARN = DiagnosticStatus.OK[0], DiagnosticStatus.WARN[0]   # level is a byte
 
 
-def status_to_cdr(status: Status, stamp_ns: int) -> bytes:
-    """/strategy/status, serialized: one entry for the team (state, ball region, score), one
-    per robot; header frame_id empty."""
+def status_to_cdr(status: Status, stamp_ns: int, team: Team = Team.BLUE,
+                  state: str | None = None, message: str | None = None) -> bytes:
+    """/strategy/status, serialized: one entry for the team (team, state, ball region, score),
+    one per robot; header frame_id empty. Regions and score are the team's own view (its
+    region 9 is the goal it attacks, whichever colour). `state`/`message` replace the core's
+    (the node's own NO_ROBOTS)."""
     region = '' if status.ball_region is None else str(status.ball_region)
-    out = [cdr.StatusFields(level=_OK if status.state == State.PLAY else _WARN, name='strategy',
-                            message=status.state, hardware_id='strategy',
-                            values=[('state', status.state), ('ball_region', region),
+    state = str(status.state) if state is None else state
+    out = [cdr.StatusFields(level=_OK if state == State.PLAY else _WARN, name='strategy',
+                            message=state if message is None else message,
+                            hardware_id='strategy',
+                            values=[('team', str(team)), ('state', state),
+                                    ('ball_region', region),
                                     ('score', f'{status.score[0]}:{status.score[1]}')])]
     for i, rs in sorted(status.robots.items()):
         out.append(cdr.StatusFields(

@@ -1,0 +1,62 @@
+"""A team's stack as processes beside the lockstep runner: another checkout's programs.
+
+The lockstep runner plays this checkout's nodes in its own process; another checkout's code
+must not mix with ours, so its nodes run as their own processes (DIR/.venv/bin/soccer-*) on
+the runner's ROS domain, on simulated time through /clock, in their team's namespace. The
+runner then waits, each frame, for that team's strategy to answer (its observer sees it).
+"""
+from __future__ import annotations
+
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+from soccer_msgs_py import topics
+from soccer_msgs_py.topics import NodeName
+
+from .config import SUMMARY_LABELS, match_env, node_argv
+from .supervisor import ChildSpec, Supervisor
+from .teams import NAMESPACES, STACK_NODES, Team, child_label, stack_ros_args
+
+READY_TIMEOUT_S = 90.0     # a loaded 2-core machine: imports and discovery of four processes
+
+
+class ExternalStack:
+    """Starts a team's four nodes from `bin_dir`; `wait_ready` until they are on the graph."""
+
+    def __init__(self, team: Team, bin_dir: Path, params: dict[NodeName, dict[str, Any]],
+                 domain: int, log_dir: str | None = None) -> None:
+        self.team = team
+        self.log_dir = Path(log_dir or tempfile.mkdtemp(prefix=f'soccer-{team.value}-stack-'))
+        self.sup = Supervisor(self.log_dir, match_env(domain))
+        for name in STACK_NODES:
+            label = child_label(team, SUMMARY_LABELS[name])
+            argv = node_argv(name, params[name], bin_dir=bin_dir,
+                             ros_args=stack_ros_args(team))
+            self.sup.start(ChildSpec(label, argv))
+
+    def wait_ready(self, node: Any, spin: Any, timeout: float = READY_TIMEOUT_S) -> None:
+        """Spins (`spin()`) until the four nodes are on the graph as seen from `node`, their
+        vision reads the camera and their strategy publishes its status; RuntimeError if one
+        dies or they are not up in time."""
+        ns = NAMESPACES[self.team]
+        status = topics.absolute(topics.STRATEGY_STATUS, ns)
+        want = {n.value for n in STACK_NODES}
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            spin()
+            dead = self.sup.dead()
+            if dead is not None:
+                raise RuntimeError(f'{dead.name} died ({dead.why()}): {dead.tail()[-500:]}')
+            up = {n for n, space in node.get_node_names_and_namespaces() if space == ns}
+            if want <= up and node.count_publishers(status) > 0:
+                return
+        raise RuntimeError(f'the {self.team.value} stack is not up after {timeout:.0f} s '
+                           f'(logs in {self.log_dir})')
+
+    def exit_codes(self) -> dict[str, int | None]:
+        return {c.name: c.popen.returncode for c in self.sup.children}
+
+    def close(self) -> None:
+        self.sup.stop_all()

@@ -1,0 +1,109 @@
+"""Two stacks on one field (issue 15): this stack as blue and a second copy as yellow in the
+namespace /yellow, the yellow robots on their own radio port (`opponent:=radio`).
+
+In-process (the lockstep runner with two sets of nodes) and as separate processes
+(`soccer-match --opponent stack`). Expectations come from the simulator's ground truth and the
+nodes' own counters, never from the code under test's idea of the match.
+"""
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from rosutil import ROOT, node_env
+
+from soccer_bringup.config import MatchConfig
+from soccer_bringup.lockstep import LockstepMatch
+from soccer_bringup.teams import Team
+from soccer_msgs_py.topics import NodeName
+
+pytestmark = pytest.mark.timeout(600)
+MATCH = str(Path(sys.executable).parent / 'soccer-match')
+
+
+def _moved(before, after) -> list[float]:
+    return [math.hypot(a.x - b.x, a.y - b.y) + abs(math.remainder(a.theta - b.theta, 2 * math.pi))
+            * 0.05 for a, b in zip(after, before)]
+
+
+def test_two_stacks_in_lockstep_each_drive_their_own_robots(ros_context):
+    """Eight seconds, both stacks in the runner: each answers every image, and each team's
+    robots move; the yellow ones only through the yellow bridge (the simulator has no policy
+    for them with `radio`)."""
+    cfg = MatchConfig(opponent='stack', seed=2, duration=8.0, frame_timeout=20.0)
+    with LockstepMatch(cfg, context=ros_context) as m:
+        assert set(m.yellow_nodes) == {NodeName.VISION, NodeName.PLANNER, NodeName.STRATEGY,
+                                       NodeName.RF_BRIDGE}
+        assert m.yellow_nodes[NodeName.STRATEGY].get_namespace() == '/yellow'
+        assert m.sim.params['opponent'] == 'radio'
+        w = m.sim_world()
+        home0, opp0 = w.home_poses(), w.opponent_poses()
+        s = m.run().to_dict()
+        home1, opp1 = w.home_poses(), w.opponent_poses()
+        yb, bb = m.yellow_nodes[NodeName.RF_BRIDGE], m.nodes[NodeName.RF_BRIDGE]
+        assert yb.commands_in > 100 and bb.commands_in > 100
+        assert yb.link.bytes_written > 0 and bb.link.bytes_written > 0
+    frames = int(round(8.0 / 0.04))
+    assert s['frames']['strategy'] >= frames - 1
+    assert s['yellow']['frames']['strategy'] >= frames - 1
+    assert s['dropped']['unanswered'] == 0
+    assert s['opponent'] == 'stack' and s['home_team'] == 'blue'
+    assert set(s['teams']) == {'blue', 'yellow'}
+    assert s['score_by_colour'] == {'blue': s['score'][0], 'yellow': s['score'][1]}
+    assert sum(d > 0.05 for d in _moved(home0, home1)) >= 2, 'blue robots did not play'
+    assert sum(d > 0.05 for d in _moved(opp0, opp1)) >= 2, 'yellow robots did not play'
+
+
+def test_two_stacks_swapped_the_home_stack_plays_yellow(ros_context):
+    cfg = MatchConfig(opponent='stack', seed=5, duration=1.0, home_team=Team.YELLOW,
+                      frame_timeout=20.0)
+    with LockstepMatch(cfg, context=ros_context) as m:
+        s = m.run().to_dict()
+    assert s['home_team'] == 'yellow'
+    by = s['score_by_colour']
+    assert s['score'] == [by['yellow'], by['blue']]
+    assert s['frames']['strategy'] >= 24 and s['yellow']['frames']['strategy'] >= 24
+
+
+def test_a_yellow_stack_with_no_yellow_robot_in_view_drives_nothing(ros_context):
+    """The yellow robots carried off the field (out of the camera's view): the yellow stack's
+    strategy says so and sends no command; its bridge never writes a frame that would move a
+    robot."""
+    cfg = MatchConfig(opponent='stack', seed=3, duration=3.0, frame_timeout=20.0)
+    with LockstepMatch(cfg, context=ros_context) as m:
+        w = m.sim_world()
+        for i in range(3):
+            w.place_robot('opponent', i, 0.3 * (i - 1), 3.0, 0.0)   # 2.3 m beyond the wall
+        opp0 = w.opponent_poses()
+        m.run()
+        ystrat = m.yellow_nodes[NodeName.STRATEGY]
+        assert ystrat.last_state == 'no_robots'
+        assert ystrat.last_message == 'no yellow robot in view'
+        ybridge = m.yellow_nodes[NodeName.RF_BRIDGE]
+        assert ybridge.commands_in == 0 and ybridge.link.bytes_written == 0
+        assert max(_moved(opp0, w.opponent_poses())) < 1e-6
+        assert m.yellow_observer.counts['strategy'] >= 70   # it kept answering, saying so
+        assert m.nodes[NodeName.RF_BRIDGE].commands_in > 0    # blue plays on
+
+
+def test_soccer_match_with_a_second_stack_as_processes(tmp_path, ros_domain):
+    """`soccer-match --opponent stack:ROOT`: this checkout's programs as the second stack,
+    nine processes; both stacks answer the images and the summary says who played."""
+    summary = tmp_path / 'summary.json'
+    cmd = [MATCH, '--domain', str(ros_domain), '--no-progress', '--log-dir',
+           str(tmp_path / 'logs'), '--summary', str(summary), '--duration', '6',
+           '--opponent', f'stack:{ROOT}']
+    p = subprocess.run(cmd, env=node_env(ros_domain), capture_output=True, text=True,
+                       timeout=400)
+    assert p.returncode == 0, (p.stdout + p.stderr)[-4000:]
+    s = json.loads(summary.read_text())
+    assert s['opponent'] == f'stack:{ROOT}' and s['home_team'] == 'blue'
+    assert s['teams']['yellow']['checkout'] == str(ROOT)
+    assert s['frames']['strategy'] >= 75 and s['yellow']['frames']['strategy'] >= 75
+    assert s['frames']['rf_bridge'] > 0 and s['yellow']['frames']['rf_bridge'] > 0
+    assert set(s['exit_codes']) >= {'vision', 'yellow_vision', 'yellow_strategy', 'sim'}
+    assert all(c == 0 for c in s['exit_codes'].values()), s['exit_codes']
