@@ -58,7 +58,7 @@ class Broken(Node):
         super().__init__('broken')
         if sys.argv[1] == 'startup':
             raise StartupError('parameter x must be positive, got -1')
-        {}['missing']   # a programming error
+        len(None)   # a programming error (a TypeError: one line once, no traceback)
 
 sys.exit(run_node(Broken, argv=sys.argv[:1], prog='broken'))
 '''
@@ -74,4 +74,5 @@ def test_a_start_up_error_is_one_line(ros_domain):
 def test_a_programming_error_keeps_its_traceback(ros_domain):
     p = run([sys.executable, '-c', _SCRIPT, 'bug'], ros_domain)
     assert p.returncode != 0
-    assert 'Traceback' in p.stderr and "KeyError: 'missing'" in p.stderr, p.stderr
+    assert 'Traceback' in p.stderr and 'TypeError: object of type' in p.stderr, \
+        p.stderr
