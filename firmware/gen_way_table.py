@@ -73,6 +73,7 @@ def render(table: dict) -> str:
         f'RF_PREAMBLE_MIN  EQU  D\'{table["preamble_min"]}\'',
         f'RF_ADDRESS_BASE  EQU  D\'{table["address_base"]}\'',
         f'RF_MAX_ROBOTS    EQU  D\'{table["max_robots"]}\'',
+        f'RF_PACKET_MAX    EQU  D\'{table["packet_max_triples"]}\'',
         f'RF_WAY_MIN       EQU  D\'{min(ways)}\'',
         f'RF_WAY_MAX       EQU  D\'{max(ways)}\'',
         f'RF_MAX_POWER     EQU  D\'{max_power}\'',

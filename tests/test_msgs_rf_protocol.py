@@ -14,17 +14,26 @@ U = 0x55
 
 
 def brute_force_frames(data: bytes) -> list[tuple[int, int, int, int]]:
-    """Every (end index, robot, way, power) whose last three preamble bytes are 0x55.
+    """Every (end index, robot, way, power) of a good triple that starts a packet (three 0x55
+    right before it) or follows the first or second good triple of one.
 
-    Frame bytes (address, way, power) can never be 0x55, so frames found this way cannot
-    overlap, and this is exactly the set a correct state machine accepts.
+    Triple bytes (address, way, power) can never be 0x55 and an address is never a way or a
+    power, so triples found this way cannot overlap, and this is exactly the set a correct
+    state machine accepts. Written by position, not as a state machine.
     """
-    out = []
-    for i in range(3, len(data) - 2):
-        if data[i - 3:i] == b'UUU' and 40 <= data[i] <= 42 and 1 <= data[i + 1] <= 9 \
-                and 0 <= data[i + 2] <= 10:
-            out.append((i + 2, data[i] - 40, data[i + 1], data[i + 2]))
-    return out
+    def good(i: int) -> bool:
+        return i + 2 < len(data) and 40 <= data[i] <= 42 and 1 <= data[i + 1] <= 9 \
+            and 0 <= data[i + 2] <= 10
+
+    position: dict[int, int] = {}  # start index of a good triple -> its place in the packet
+    for i in range(len(data)):
+        if not good(i):
+            continue
+        if i >= 3 and data[i - 3:i] == b'UUU':
+            position[i] = 1
+        elif position.get(i - 3, 3) < 3:
+            position[i] = position[i - 3] + 1
+    return [(i + 2, data[i] - 40, data[i + 1], data[i + 2]) for i in sorted(position)]
 
 
 @pytest.mark.parametrize('vec', VECTORS, ids=[v['name'] for v in VECTORS])
@@ -65,12 +74,51 @@ def test_encode_rejects(args):
 def test_link_arithmetic():
     assert rf.BYTE_TIME_S == pytest.approx(1 / 240)
     assert rf.FRAME_TIME_S == pytest.approx(0.025)
+    # Thesis 2.1.2: three robots' data is 9 bytes; with one preamble, 12 bytes = 50 ms.
+    assert [rf.packet_bytes(k) for k in (1, 2, 3)] == [6, 9, 12]
+    assert rf.packet_time(3) == pytest.approx(0.05)
+    assert rf.FrameFormat('thesis').max_triples == 1
+    assert rf.FrameFormat('packed').max_triples == 3
+
+
+def test_packet_encoding_by_hand():
+    assert rf.encode_packet([(0, 8, 10), (2, 4, 3), (1, 5, 0)]) == \
+        bytes([0x55, 0x55, 0x55, 40, 8, 10, 42, 4, 3, 41, 5, 0])
+    assert rf.encode_packet([(1, 9, 7)]) == rf.encode(1, 9, 7)
+
+
+@pytest.mark.parametrize('triples', [[], [(0, 8, 1)] * 2, [(0, 8, 1), (1, 8, 1), (2, 8, 1),
+                                                            (0, 8, 2)], [(0, 8, 1), (1, 0, 1)],
+                                     [(3, 8, 1)], [(0, 8, 11)]])
+def test_packet_encoding_rejects(triples):
+    with pytest.raises(ValueError):
+        rf.encode_packet(triples)
+
+
+def test_every_packet_round_trips():
+    rnd = random.Random(3)
+    for _ in range(500):
+        robots = rnd.sample(range(3), rnd.randint(1, 3))
+        ts = [(r, rnd.randint(1, 9), rnd.randint(0, 10)) for r in robots]
+        assert rf.StreamDecoder().feed(rf.encode_packet(ts)) == [rf.Frame(*t) for t in ts]
 
 
 def _random_stream(rnd: random.Random, n: int) -> bytes:
-    # Biased towards the interesting bytes so that near-frames are common.
-    pool = [U] * 6 + [40, 41, 42, 43, 39] + list(range(0, 12)) + [255, 128]
-    return bytes(rnd.choice(pool) if rnd.random() < 0.8 else rnd.randrange(256) for _ in range(n))
+    # Biased towards the interesting bytes so that near-packets are common: runs of 0x55 and
+    # runs of good triples.
+    pool = [U] * 6 + [40, 41, 42, 43, 39] + list(range(12)) + [255, 128]
+    out = bytearray()
+    while len(out) < n:
+        x = rnd.random()
+        if x < 0.05:
+            out += b'UUU'
+            for _ in range(rnd.randrange(5)):
+                out += bytes([rnd.randint(40, 42), rnd.randint(1, 9), rnd.randint(0, 10)])
+        elif x < 0.1:
+            out += bytes([rnd.randint(40, 42), rnd.randint(1, 9), rnd.randint(0, 10)])
+        else:
+            out.append(rnd.choice(pool) if rnd.random() < 0.8 else rnd.randrange(256))
+    return bytes(out[:n])
 
 
 @pytest.mark.parametrize('seed', range(40))
@@ -79,6 +127,7 @@ def test_fuzz_against_brute_force(seed):
     data = _random_stream(rnd, 2000)
     got = [(i, f.robot, f.way, f.power) for i, f in rf.StreamDecoder().feed_indexed(data)]
     assert got == brute_force_frames(data)
+    assert sum(1 for i, *_ in got if data[i - 5:i - 2] != b'UUU') > 5  # packets did occur
     for _, robot, way, power in got:  # nothing the rules reject is ever returned
         assert 0 <= robot <= 2 and 1 <= way <= 9 and 0 <= power <= 10
 

@@ -30,6 +30,13 @@ def frame(robot: int, way: int, power: int, pre: int = 3) -> list[int]:
     return [U] * pre + [40 + robot, way, power]
 
 
+def packet(*triples: tuple[int, int, int], pre: int = 3) -> list[int]:
+    out = [U] * pre
+    for robot, way, power in triples:
+        out += [40 + robot, way, power]
+    return out
+
+
 def ok(robot: int, way: int, power: int) -> dict:
     left, right = expected_wheels(way, power)
     return {'robot': robot, 'way': way, 'power': power, 'left': left, 'right': right}
@@ -73,9 +80,72 @@ def main() -> None:
     junk = [rnd.randrange(256) for _ in range(200)]
     junk = [b for b in junk if b != U]  # keep the burst free of accidental preambles
     add('long garbage burst then a frame', junk + frame(1, 7, 1), [ok(1, 7, 1)])
+    # Packets: one preamble, then up to three triples (thesis 2.1.2, 2.3). Each good triple
+    # counts on its own; a bad byte drops its triple and the rest of the packet.
+    a, b, c = (0, 8, 10), (1, 4, 3), (2, 6, 2)
+    add('packet of two triples', packet(a, b), [ok(*a), ok(*b)])
+    add('packet of three triples', packet(a, b, c), [ok(*a), ok(*b), ok(*c)])
+    add('packet of three triples, robots 2 0 1', packet(c, a, b), [ok(*c), ok(*a), ok(*b)])
+    add('packet of three triples after five preamble bytes', packet(b, c, a, pre=5),
+        [ok(*b), ok(*c), ok(*a)])
+    for robot in range(3):
+        for pos in range(3):
+            others = [(r, 9 - r, r + 1) for r in range(3) if r != robot]
+            mine = (robot, 7, 4)
+            ts = others[:pos] + [mine] + others[pos:]
+            add(f'robot {robot} in position {pos + 1} of three', packet(*ts),
+                [ok(*t) for t in ts])
+    add('repeated address: both triples, in order', packet((0, 8, 10), (0, 2, 3)),
+        [ok(0, 8, 10), ok(0, 2, 3)])
+    add('one robot three times', packet((1, 8, 1), (1, 8, 2), (1, 8, 3)),
+        [ok(1, 8, 1), ok(1, 8, 2), ok(1, 8, 3)])
+    add('a fourth triple is not part of the packet', packet(a, b, c) + [40, 5, 0],
+        [ok(*a), ok(*b), ok(*c)])
+    add('a fourth triple, then a packet', packet(a, b, c) + [41, 5, 0] + packet((1, 9, 9)),
+        [ok(*a), ok(*b), ok(*c), ok(1, 9, 9)])
+    add('packet cut short after an address', packet(a) + [41], [ok(*a)])
+    add('packet cut short after a way', packet(a) + [41, 4], [ok(*a)])
+    add('packet cut short, then a packet (0x55 as power starts its preamble)',
+        packet(a) + [41, 4] + packet(c), [ok(*a), ok(*c)])
+    add('packet cut short by two 0x55 only', packet(a) + [41, 4, U, U, 42, 6, 2], [ok(*a)])
+    add('bad way in the second triple: the rest of the packet ignored',
+        packet(a) + [41, 0, 3, 42, 6, 2], [ok(*a)])
+    add('bad power in the second triple', packet(a) + [41, 8, 11, 42, 6, 2], [ok(*a)])
+    add('bad power 255 in the third triple', packet(a, b) + [42, 6, 255], [ok(*a), ok(*b)])
+    add('address 43 ends the packet', packet(a) + [43, 8, 1, 42, 6, 2], [ok(*a)])
+    add('address where the second way should be', packet(a) + [41, 42, 6, 2], [ok(*a)])
+    add('bad byte in the first triple: nothing', [U, U, U, 40, 12, 5, 41, 8, 8], [])
+    add('bad byte inside, then the next packet', packet(a) + [41, 0, 3] + packet(c),
+        [ok(*a), ok(*c)])
+    add('a lone 0x55 after a triple ends the packet', packet(a) + [U, 41, 8, 8], [ok(*a)])
+    add('two packets back to back', packet(a, b) + packet(c, a), [ok(*a), ok(*b), ok(*c), ok(*a)])
+    add('bytes right after a triple that form a triple are one', packet(a) + [41, 8, 8],
+        [ok(*a), ok(1, 8, 8)])
+    add('noise between packets', packet(a, b) + [7, 200, U, U, 41, 8, 8, 3, 0, 255]
+        + packet(c), [ok(*a), ok(*b), ok(*c)])
+    add('noise with an address and a full preamble inside',
+        packet(c) + [0, 41, 8, 8, U, U, U, 12, 40, 1, 1] + packet(b, a),
+        [ok(*c), ok(*b), ok(*a)])
+    # Random packets of 1..3 triples with random noise between them. The noise holds no 0x55
+    # (no accidental preamble) and starts with a byte that is not an address (it ends the
+    # packet before it), so exactly the packets written here are accepted.
+    rnd = random.Random(19)
+    for k in range(6):
+        data, frames = [], []
+        for _ in range(12):
+            n = rnd.randint(1, 3)
+            ts = [(rnd.randrange(3), rnd.randint(1, 9), rnd.randint(0, 10)) for _ in range(n)]
+            data += packet(*ts, pre=rnd.choice([3, 3, 4, 7]))
+            frames += [ok(*t) for t in ts]
+            noise = [rnd.choice([0, 9, 11, 39, 43, 200, 255])]
+            noise += [x for x in (rnd.randrange(256) for _ in range(rnd.randrange(12)))
+                      if x != U]
+            data += noise
+        add(f'random packets with noise between them {k}', data, frames)
     doc = {
-        'description': 'RF test vectors: a byte stream in, the frames a receiver accepts out, with '
-                       'the signed wheel commands (-10..10, 0 = duty 0) each frame sets. Read by '
+        'description': 'RF test vectors: a byte stream in, the address/way/power triples a '
+                       'receiver accepts out (a thesis frame is a packet of one triple), with '
+                       'the signed wheel commands (-10..10, 0 = duty 0) each sets. Read by '
                        'the codec, simulator receiver and firmware tests. Made by '
                        'tools/make_rf_vectors.py.',
         'vectors': vs,
