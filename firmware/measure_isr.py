@@ -3,7 +3,7 @@
 
     make -C firmware && python3 firmware/measure_isr.py
 
-Sends a stream of frames for this robot, other robots and garbage, stops at every entry to
+Sends a stream of packets (1..3 triples) for this robot and others, and garbage, stops at every entry to
 `isr` and at its `retfie`, and prints the longest and typical times. At 4 MHz a cycle is 1 us
 and a byte at 2400 baud is 4167 cycles, so the ratio says how much of the chip a busy link
 uses. Standard library only (plus the shared codec when it is importable, for the frames).
@@ -34,8 +34,10 @@ def main() -> int:
     rnd = random.Random(1)
     data = bytearray()
     for _ in range(40):
-        robot, way, power = rnd.randrange(3), rnd.randrange(1, 10), rnd.randrange(11)
-        data += bytes([0x55, 0x55, 0x55, 40 + robot, way, power])
+        # packets of 1..3 triples (a thesis frame is the one-triple packet)
+        data += bytes([0x55, 0x55, 0x55])
+        for robot in rnd.sample(range(3), rnd.randint(1, 3)):
+            data += bytes([40 + robot, rnd.randrange(1, 10), rnd.randrange(11)])
         data += bytes(rnd.randrange(256) for _ in range(rnd.randrange(4)))
     s = gh.Session(cod, robot=0)
     end = s.send(bytes(data), at=gh.ms(20))

@@ -36,6 +36,10 @@ MUTANTS = [
      '\nrx_bad\n        bcf     T1CON, TMR1ON\n        clrf    TMR1H\n        bsf     T1CON, TMR1ON\n'
      '        clrf    rx_state'),
     ('left duty from the right table', '        movwf   CCPR1L\n', '        movwf   CCPR2L\n'),
+    ('one triple per packet', 'movwf   rx_state                ; room for another', 'nop ;'),
+    ('a fourth triple accepted', 'movlw   RF_PACKET_MAX\n', 'movlw   RF_PACKET_MAX + 1\n'),
+    ('the byte that ends a packet is lost', 'clrf    rx_state                ; rx_preamble is 0 since the power byte\n        goto    rx_want_address',
+     'clrf    rx_state\n        goto    isr_poll'),
 ]
 
 

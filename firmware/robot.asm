@@ -9,8 +9,11 @@
 ;   RB7      alive/battery LED, toggled every LED_TICKS Timer0 overflows
 ;
 ; Everything runs from the interrupt routine; the main loop only clears the watchdog.
-;   USART receive -> the frame state machine (same rules as soccer_msgs_py.rf_protocol.StreamDecoder)
-;   Timer1        -> the 100 ms run time of a good frame (one-shot, reloaded by every good frame)
+;   USART receive -> the packet state machine (same rules as soccer_msgs_py.rf_protocol.StreamDecoder):
+;                    UUU, then 1..RF_PACKET_MAX address/way/power triples (thesis 2.1.2, 2.3);
+;                    this robot's triple is taken from any place in the packet
+;   Timer1        -> the 100 ms run time of a good triple for this robot (one-shot, reloaded
+;                    by each)
 ;   Timer0        -> the LED
 ; Timer2 is the PWM time base for CCP1 and CCP2.
 
@@ -46,9 +49,11 @@ PWM_MODE        EQU     0x0C                    ; CCPxCON: PWM, duty low bits 0
         status_save
         pclath_save
         rx_byte                 ; the byte just received
-        rx_state                ; 0 = preamble/address, 1 = want way, 2 = want power
+        rx_state                ; 0 = preamble/address, 1 = want way, 2 = want power,
+                                ; 3 = after a good triple (an address continues the packet)
+        rx_triples              ; good triples so far in this packet
         rx_preamble             ; consecutive 0x55 seen, saturating at RF_PREAMBLE_MIN
-        rx_addr                 ; robot number of the frame being received (0..2)
+        rx_addr                 ; robot number of the triple being received (0..2)
         rx_way                  ; its way (1..9)
         my_robot                ; from RB0..RB1 at reset (3 = none)
         entry                   ; way-table entry of the frame being applied
@@ -117,7 +122,7 @@ on_led_tick
         xorwf   PORTB, F                ; RB0..RB6 are inputs: writing their latches is harmless
         goto    isr_poll
 
-; ---- USART: one received byte through the frame state machine
+; ---- USART: one received byte through the packet state machine
 on_rx
         ; RCSTA's error bits belong to the byte at the head of the FIFO: read them first.
         btfsc   RCSTA, OERR
@@ -132,19 +137,44 @@ on_rx
         xorlw   1
         btfsc   STATUS, Z
         goto    rx_want_way
+        xorlw   1 ^ 3                   ; W = state ^ 3
+        btfsc   STATUS, Z
+        goto    rx_after_triple
         ; state 2: the power byte, 0..RF_MAX_POWER
         movlw   RF_MAX_POWER + 1
         subwf   rx_byte, W              ; C = 1 when byte >= RF_MAX_POWER + 1
         btfsc   STATUS, C
         goto    rx_bad
-        clrf    rx_state                ; a whole good frame
+        clrf    rx_state                ; a whole good triple
         clrf    rx_preamble
+        incf    rx_triples, F
+        movlw   RF_PACKET_MAX
+        subwf   rx_triples, W           ; C = 1 when the packet is full
+        movlw   3                       ; (movlw leaves C alone)
+        btfss   STATUS, C
+        movwf   rx_state                ; room for another triple: an address may follow
         movf    rx_addr, W
         xorwf   my_robot, W
         btfss   STATUS, Z
         goto    isr_poll                ; for another robot: changes nothing
         call    apply_frame
         goto    isr_poll
+
+; After a good triple: an address starts the next triple of the packet; any other byte ends
+; the packet and is read as a byte between packets (a 0x55 begins the next preamble).
+rx_after_triple
+        movlw   RF_ADDRESS_BASE
+        subwf   rx_byte, W              ; W = byte - 40 = robot number (wraps below 40)
+        movwf   rx_addr
+        sublw   RF_MAX_ROBOTS - 1       ; C = 1 when robot <= MAX_ROBOTS - 1
+        btfss   STATUS, C
+        goto    rx_end_packet
+        movlw   1
+        movwf   rx_state
+        goto    isr_poll
+rx_end_packet
+        clrf    rx_state                ; rx_preamble is 0 since the power byte
+        goto    rx_want_address
 
 rx_want_way
         movlw   RF_WAY_MIN
@@ -181,11 +211,13 @@ rx_not_preamble
         sublw   RF_MAX_ROBOTS - 1       ; C = 1 when robot <= MAX_ROBOTS - 1
         btfss   STATUS, C
         goto    isr_poll                ; not an address: wait for the next preamble
+        clrf    rx_triples              ; the first triple of a packet
         movlw   1
         movwf   rx_state
         goto    isr_poll
 
-; A bad byte drops the frame. A bad 0x55 is the first byte of the next preamble.
+; A bad byte drops its triple and the rest of the packet (the triples before it stand).
+; A bad 0x55 is the first byte of the next preamble.
 rx_bad
         clrf    rx_state
         clrf    rx_preamble
@@ -321,6 +353,7 @@ main
         clrf    TMR1L
         clrf    rx_state
         clrf    rx_preamble
+        clrf    rx_triples
         clrf    frames_ok
         clrf    rx_errors
         movlw   LED_TICKS

@@ -165,6 +165,63 @@ def test_frames_for_other_robots_change_nothing(cod):
                for w in motor_writes), [(w.reg, w.cycle - accepted[0]) for w in motor_writes]
 
 
+@pytest.mark.parametrize('robot', [0, 1, 2])
+def test_packets_of_three_keep_the_robot_running_from_any_place(cod, robot):
+    """Back-to-back packets of three triples (12 bytes = 50 ms), this robot's triple in every
+    place in turn: each one applied, no stop in between, the stop 100 ms after the last."""
+    rnd = random.Random(19 + robot)
+    s = gh.Session(cod, robot=robot)
+    packets, mine = [], []
+    for k in range(30):
+        order = [r for r in range(3) if r != robot]
+        order.insert(k % 3, robot)
+        ts = [(r, rnd.choice([1, 2, 3, 4, 6, 7, 8, 9]), rnd.randrange(1, 11)) for r in order]
+        packets.append(rf.encode_packet(ts))
+        mine += [(w, p) for r, w, p in ts if r == robot]
+    end = s.send(b''.join(packets), at=START)
+    s.sample(end + ms(110))
+    s.log_writes('frames_ok', *gh.MOTOR_REGS)
+    r = s.run()
+    states = gh.replay(r.writes, r.samples[0]['pr2'])[1:]
+    assert len(states) == len(mine)
+    for (cycle, regs), (way, power) in zip(states, mine):
+        assert gh.check_motors(regs, *rf.wheels(way, power), moving_dirs(way)) is None
+    first, last = states[0][0], states[-1][0]
+    assert not [c for c in stop_writes(r) if first < c < last + ms(100) - ms(1)]
+    stops = [c for c in stop_writes(r) if c > last]
+    assert abs(stops[0] - last - ms(100)) < ms(0.5)
+    assert gh.motors_stopped(r.samples[0])
+
+
+def test_packets_without_a_good_own_triple_do_not_restart_the_run_time(cod):
+    """After this robot's good triple: packets for the others only, packets where its triple
+    is damaged, cut short or a fourth one. None of them restarts the 100 ms or moves it."""
+    s = gh.Session(cod, robot=0)
+    end = s.send(rf.encode_packet([(1, 8, 3), (0, 4, 6), (2, 8, 3)]), at=START)
+    U = 0x55
+    junk = [
+        rf.encode_packet([(1, 5, 0), (2, 8, 10)]),
+        bytes([U, U, U, 41, 8, 8, 40, 8, 11]),            # own power 11
+        bytes([U, U, U, 42, 8, 8, 40, 0, 5]),             # own way 0
+        bytes([U, U, U, 41, 8, 0, 42, 12, 1, 40, 8, 8]),  # a bad triple before it
+        bytes([U, U, U, 41, 1, 1, 42, 1, 1, 41, 1, 1, 40, 8, 8]),  # a fourth triple
+        bytes([U, U, U, 42, 6, 6, 40, 9]),                # cut short
+        bytes([U, U, 40, 8, 8]),                           # short preamble
+    ]
+    s.send(b''.join(junk * 2), at=end + ms(10))
+    own = end - 3 * gh.BYTE_CYCLES            # robot 0's triple is the second of three
+    s.sample(own + ms(95))
+    s.sample(own + ms(105))
+    s.log_writes('frames_ok', 'portd', 'ccpr1l', 'ccpr2l')
+    r = s.run()
+    assert gh.check_motors(r.samples[0], -6, 6) is None
+    assert gh.motors_stopped(r.samples[1])
+    accepted = [w.cycle for w in r.writes_to('frames_ok')][1:]
+    assert len(accepted) == 1
+    stops = [c for c in stop_writes(r) if c > accepted[0]]
+    assert len(stops) == 1 and abs(stops[0] - accepted[0] - ms(100)) < ms(0.5)
+
+
 @pytest.mark.parametrize('bad', [
     [0x55, 0x55, 0x55, 40, 0, 5],      # way 0
     [0x55, 0x55, 0x55, 40, 10, 5],     # way 10

@@ -1,6 +1,6 @@
 """Fuzz: the same random byte streams into the firmware (in gpsim) and into the Python
-streaming decoder; both must accept exactly the same frames, at the same byte, with the
-wheels the codec's table gives.
+streaming decoder; both must accept exactly the same triples (thesis frames and packets), at
+the same byte, with the wheels the codec's table gives.
 
 The firmware's acceptances are read from its good-frame counter's writes (logged by gpsim
 with their cycle) and the motor registers at that moment; a cycle maps to the byte whose
@@ -29,14 +29,22 @@ U = rf.PREAMBLE_BYTE
 
 
 def random_stream(rnd: random.Random, n: int) -> bytes:
-    """Biased towards the bytes that matter so near-frames are common, with real frames
-    (for any robot, sometimes with a longer preamble) mixed in."""
-    pool = [U] * 7 + [39, 40, 41, 42, 43] + list(range(0, 12)) + [255, 128]
+    """Biased towards the bytes that matter so near-packets are common, with real packets of
+    1..3 triples mixed in (any robots, repeats, sometimes a longer preamble, sometimes a
+    fourth triple or a cut-short or damaged triple after them)."""
+    pool = [U] * 7 + [39, 40, 41, 42, 43] + list(range(12)) + [255, 128]
     out = bytearray()
     while len(out) < n:
-        if rnd.random() < 0.15:
-            out += bytes([U] * rnd.randrange(0, 3)) + rf.encode(rnd.randrange(3), rnd.randrange(1, 10),
-                                                                rnd.randrange(11))
+        x = rnd.random()
+        if x < 0.15:
+            triples = [(rnd.randrange(3), rnd.randrange(1, 10), rnd.randrange(11))
+                       for _ in range(rnd.randint(1, 3))]
+            out += bytes([U] * rnd.randrange(0, 3)) + bytes([U] * 3)
+            for r, w, p in triples:
+                out += bytes([40 + r, w, p])
+            if rnd.random() < 0.3:  # a fourth, cut-short or damaged triple
+                out += bytes([rnd.randint(40, 42), rnd.choice([0, 5, 10, U]),
+                              rnd.choice([0, 10, 11])][:rnd.randint(1, 3)])
         else:
             out.append(rnd.choice(pool) if rnd.random() < 0.85 else rnd.randrange(256))
     return bytes(out[:n])
@@ -88,8 +96,10 @@ def test_fuzz_back_to_back_bytes(cod, seed):
     rnd = random.Random(5000 + seed)
     robot = seed % 3
     data = random_stream(rnd, 3000)
-    want = [f for f in rf.StreamDecoder().feed(data) if f.robot == robot]
+    want = [(i, f) for i, f in rf.StreamDecoder().feed_indexed(data) if f.robot == robot]
     assert len(want) >= 10          # the stream does exercise acceptance
+    # ... and this robot's triples after the first of a packet
+    assert sum(1 for i, _ in want if data[i - 5:i - 2] != b'UUU') >= 5
     accepted, final = run_stream(cod, robot, data)
     assert not compare(robot, data, accepted, final)
 

@@ -132,15 +132,18 @@ def main() -> None:
     rnd = random.Random(19)
     for k in range(6):
         data, frames = [], []
-        for _ in range(12):
+        for j in range(12):
             n = rnd.randint(1, 3)
             ts = [(rnd.randrange(3), rnd.randint(1, 9), rnd.randint(0, 10)) for _ in range(n)]
+            if j == 11:  # the last packet names every robot: each one runs at the end
+                ts = [(r, rnd.randint(1, 9), rnd.randint(0, 10)) for r in rnd.sample(range(3), 3)]
             data += packet(*ts, pre=rnd.choice([3, 3, 4, 7]))
             frames += [ok(*t) for t in ts]
-            noise = [rnd.choice([0, 9, 11, 39, 43, 200, 255])]
-            noise += [x for x in (rnd.randrange(256) for _ in range(rnd.randrange(12)))
-                      if x != U]
-            data += noise
+            if j < 11:
+                noise = [rnd.choice([0, 9, 11, 39, 43, 200, 255])]
+                noise += [x for x in (rnd.randrange(256) for _ in range(rnd.randrange(12)))
+                          if x != U]
+                data += noise
         add(f'random packets with noise between them {k}', data, frames)
     doc = {
         'description': 'RF test vectors: a byte stream in, the address/way/power triples a '
