@@ -31,6 +31,15 @@ def poll_until(server: RfServer, cond, now: float = 0.0, timeout: float = 20.0) 
 
 @pytest.fixture
 def server():
+    """Lines that hold any backlog: the vectors go over in one write."""
+    s = RfServer('127.0.0.1', 0, hold_s=None)
+    yield s
+    s.close()
+
+
+@pytest.fixture
+def bounded():
+    """As the simulator runs it."""
     s = RfServer('127.0.0.1', 0)
     yield s
     s.close()
@@ -42,7 +51,7 @@ def url(server: RfServer) -> str:
 
 @pytest.mark.parametrize('v', VECTORS, ids=[v['name'] for v in VECTORS])
 def test_line_accepts_exactly_the_vectors_frames_with_their_wheels(v):
-    line = VirtualLine()
+    line = VirtualLine(hold_s=None)
     line.push(bytes(v['bytes']), 0.0)
     frames = line.due(1e9)
     assert [(f.robot, f.way, f.power) for _, f in frames] == expected(v)
@@ -132,14 +141,55 @@ def test_a_dropped_half_frame_does_not_spoil_the_next_connection(server):
     b.close()
 
 
-def test_bytes_of_a_client_that_dropped_are_still_played_out(server):
-    a = serial.serial_for_url(url(server), timeout=5)
-    a.write(rf_protocol.encode(0, 2, 5) * 3)
+def test_the_backlog_of_a_client_that_dropped_is_dropped(bounded):
+    """What a client wrote that had not started on the air when it left is gone with it; the
+    byte on the air then finishes. A robot does not keep turning after its bridge has left."""
+    a = serial.serial_for_url(url(bounded), timeout=5)
+    a.write(rf_protocol.encode(0, 2, 5))
     a.flush()
+    assert poll_until(bounded, lambda: bounded.bytes_total == 6, now=0.0)
+    a.write(rf_protocol.encode(0, 8, 5) * 3)
+    a.flush()
+    assert poll_until(bounded, lambda: bounded.bytes_total == 24, now=3 * BT)
     a.close()
-    assert poll_until(server, lambda: server.bytes_total == 18 and server.connected == 0)
-    assert len(server.due(6 * BT)) == 1       # still on the air after the drop
-    assert len(server.due(1.0)) == 2
+    # Noticed half-way through the second byte of the second frame: that byte is on the air.
+    assert poll_until(bounded, lambda: bounded.connected == 0, now=7.5 * BT)
+    frames = bounded.due(10.0)
+    assert [(f.robot, f.way, f.power) for _, f in frames] == [(0, 2, 5)]
+    assert bounded.bytes_dropped == 24 - 8
+
+
+def test_a_flood_is_bounded_to_what_a_line_holds(bounded):
+    """6 kB at once (a runaway writer): the line keeps LINE_HOLD_S of air, the rest is lost,
+    and once the client has gone nothing of it is played out beyond that."""
+    from soccer_sim.rf_receiver import LINE_HOLD_S
+    hold = round(LINE_HOLD_S / BT)
+    assert hold == 48   # four three-robot packets (thesis 2.1.2: 3 + 9 bytes each)
+    a = serial.serial_for_url(url(bounded), timeout=5)
+    flood = rf_protocol.encode_packet([(0, 6, 10), (1, 6, 10), (2, 6, 10)]) * 500
+    a.write(flood)
+    a.flush()
+    assert poll_until(bounded, lambda: bounded.bytes_total == len(flood), now=1.0)
+    assert bounded.bytes_dropped == len(flood) - hold
+    frames = bounded.due(1e9)
+    assert len(frames) == 3 * hold // 12
+    assert max(t for t, _ in frames) == pytest.approx(1.0 + hold * BT)
+    a.close()
+
+
+def test_lines_queue_within_their_hold_and_play_every_paced_byte():
+    """Bytes written at the pace of the link (a packet as the last one ends, in 40 ms steps)
+    are never dropped."""
+    line = VirtualLine()
+    pkt = rf_protocol.encode_packet([(0, 8, 3), (1, 8, 3), (2, 8, 3)])
+    t, step, written = 0.0, 0.04, 0
+    while t < 10.0:
+        while written * BT < t + step:   # two packets may go in one step
+            line.push(pkt, t)
+            written += len(pkt)
+        t += step
+    assert line.bytes_dropped == 0
+    assert len(line.due(1e9)) == 3 * written // 12
 
 
 def test_port_in_use_is_an_error(server):
