@@ -574,3 +574,33 @@ def test_in_process_lockstep_steps_keep_every_robot_alive(ros_context, server):
     assert n / span == pytest.approx(40.0, abs=1.5)
     for r, ts in steady.items():
         assert max(gaps(ts)) <= 0.1 + 1e-6, (r, max(gaps(ts)))
+
+
+# --- timing at the node level ----------------------------------------------------------------
+def _new_every_time(t: float) -> dict[int, list[int]]:
+    k = int(round(t / 0.04))
+    return {r: [8, (k + r) % 11] for r in range(3)}
+
+
+@pytest.mark.parametrize('fmt', ['thesis', 'packed'])
+def test_every_robot_fed_when_every_command_changes(ros_context, ros_domain, server, fmt):
+    """Commands for robots 0, 1, 2 at 25 Hz, a new value every time (issue 17: robot 2 got one
+    frame in 4 s). Every robot must get its triples at the refresh cadence throughout."""
+    cmd = Commander(ros_context)
+    p = start_bridge(ros_domain, f'socket://127.0.0.1:{server.port}', '-p',
+                     f'frame_format:={fmt}')
+    try:
+        assert wait_for(lambda: server.connections == 1, 20.0), 'bridge never connected'
+        cmd.play(30.0, _new_every_time, until=lambda: len(server.rx.snapshot()[1]) > 0)
+        t0 = time.monotonic()
+        t1 = cmd.play(4.0, _new_every_time)
+        _, frames = server.rx.snapshot()
+    finally:
+        assert_clean_exit(p)
+        cmd.close()
+    for r in range(3):
+        ts = [t for t, _, rr, w, pw in frames if rr == r and t0 + 0.2 <= t <= t1 and (w, pw) != STOP]
+        assert len(ts) >= 4.0 / 0.1 - 2, (r, len(ts))
+        g = sorted(gaps(ts))
+        # Wall-clock arrivals on a loaded machine: the bulk within the 100 ms the robots run.
+        assert g[int(0.95 * (len(g) - 1))] <= 0.1, (r, g[-10:])
