@@ -222,7 +222,9 @@ def _feasible_by_search(deadlines: list[float], first: float) -> bool:
 
 def test_repeat_chosen_over_a_change_only_when_the_change_would_break_a_deadline():
     rng = random.Random(7)
-    s = LinkScheduler(lead=0.0125)
+    # Refreshes of up to 4 slots (100 ms) fit within this max_gap less the margin: the
+    # scheduler has a choice to make.
+    s = LinkScheduler(lead=0.0125, max_gap=0.105)
     feed, _ = behaviour_feed(s, rng, hold=0.15)
     t, k, checked = 0.0, 0, 0
     while t < 8.0:
@@ -230,14 +232,16 @@ def test_repeat_chosen_over_a_change_only_when_the_change_would_break_a_deadline
         s._update(t)
         live = {r: st for r, st in s.robots.items() if st.live}
         pending = [r for r, st in live.items() if st.cmd != st.on_air]
-        deadlines = {r: st.t_slot + s.max_gap for r, st in live.items()
+        # deadlines on the ends of the robots' last frames (t_slot), planned gap plan_gap
+        deadlines = {r: st.t_slot + s.plan_gap for r, st in live.items()
                      if st.t_slot is not None and st.chain}
         for f in s.poll(t):
             if f.kind == 'repeat' and pending:
                 checked += 1
                 for c in pending:
                     others = [d for q, d in deadlines.items() if q != c]
-                    assert not _feasible_by_search(others, f.slot + T)
+                    # c in this slot: the others' frames end from the next slot's end on
+                    assert not _feasible_by_search(others, f.slot + 2 * T)
         k += 1
         t = k * T
     assert checked > 10  # the situation did arise
@@ -246,7 +250,7 @@ def test_repeat_chosen_over_a_change_only_when_the_change_would_break_a_deadline
 def test_changes_go_before_round_robin_would_send_them():
     """Behaviour-like load: median command age well below plain round robin's cycle."""
     rng = random.Random(3)
-    s = LinkScheduler(lead=0.0125)
+    s = LinkScheduler(lead=0.0125, max_gap=0.105)   # room for 4-slot refreshes
     feed, log = behaviour_feed(s, rng)
     sent = run(s, 0.0, 20.0, dt=T, feed=feed)
     ages = []
@@ -271,7 +275,7 @@ def test_latest_command_wins():
     s.command(0, [6, 7], 0.002)
     (f,) = s.poll(0.002)
     assert (f.way, f.power) == (6, 7)
-    assert f.age == pytest.approx(0.0)
+    assert f.age == pytest.approx(T)   # at the robot: the frame's last byte
 
 
 def test_unchanged_command_refresh_is_a_repeat():

@@ -1,41 +1,55 @@
-"""The RF link scheduler: which robot's frame goes on the 2400-baud wire next, and when.
+"""The RF link scheduler: which robots' triples go on the 2400-baud wire next, and when.
 
 Pure Python, no rclpy: the caller passes the time (seconds on any monotonic clock, the node's
 ROS clock in the node) to every call, so it runs the same on wall time, simulated time and in
 a benchmark's virtual time.
 
-The limit (thesis 2.3, 4.3.1; INTERFACES.md, RF link): 8N1 at 2400 baud is 240 bytes/s, a
-frame (UUU + address, way, power) is 6 bytes = 25 ms, so 40 frames/s for all robots together;
-a robot stops 100 ms after its last good frame.
+The limit (thesis 2.1.2, 2.3, 4.3.1; INTERFACES.md, RF link): 8N1 at 2400 baud is 240 bytes/s;
+a robot stops 100 ms after its last good triple. Two formats (`rf_protocol.FrameFormat`):
+- thesis: UUU + one triple, 6 bytes = 25 ms, 40 frames/s for all robots; keeping three robots
+  alive takes 30 of them (75 % of the link).
+- packed: UUU + one to three triples, 6/9/12 bytes = 25/37.5/50 ms; three robots in one
+  12-byte packet every 100 ms is 50 % of the link.
 
-Two parts:
-- `Pacer`: a model of the wire as a credit of bytes that grows at the baud rate (10 bits per
-  byte). A frame may be written when a frame's worth of credit is there. Credit saved while
-  busy is capped at `burst_frames` frames, so a late timer tick is made up (the long-run rate
-  stays exactly 240/s) but a stall never turns into a burst; credit is not saved while idle
-  beyond one frame. A frame may go up to `lead` seconds before its credit is complete (half
-  the caller's tick, so ticks round to the nearest one). Over any window of W seconds at most
-  240*(W + lead) + 6*burst_frames bytes are written; a real UART never holds more than
-  burst_frames frames.
-- `LinkScheduler`: latest command wins per robot. A changed command goes first (oldest change
-  first) unless sending it would make another robot miss its refresh deadline (earliest
-  deadline first test over the next slots); otherwise the least recently refreshed robot is
-  repeated, so the link is always full while commands flow. A command older than `max_age` is
-  no longer repeated: the robot gets `stop_frames` stop frames (5, 0), then silence. The
-  global stop (/soccer/stop) sends stop frames to every robot and no motion until released.
+Parts:
+- `Pacer`: a model of the wire. The next packet's slot on an ideal grid is when the wire is
+  free; a packet may be written up to `lead` before its slot (half the caller's tick, so ticks
+  round to the nearest one). While busy the slot may lag the clock by `burst_frames - 1`
+  frames, so a late tick is made up (the long-run rate stays exactly 240 B/s) but a stall never
+  turns into a burst; after idle time the slot is now. Over any window of W seconds at most
+  240*(W + lead) + burst_frames packets' bytes are written.
+- `LinkScheduler`: latest command wins per robot; every live robot's triple must reach it
+  within the planned gap, `max_gap` less what the caller's timing adds (the spread of the
+  writes' lateness against their slots, measured over the last writes: a loaded machine, a
+  lockstep clock). Changed commands go first, oldest change first, unless that would make a
+  robot miss its refresh (an earliest-deadline-first test over the next slots). With thesis
+  frames the link is always full: otherwise the least recently refreshed robot is repeated.
+  With packets, a packet goes when a command changed or a refresh is due; it then also takes
+  the robots whose refresh would be due soon after it, so they share one preamble, and the
+  link is left free otherwise, so the next change goes at once. A command older than
+  `max_age` is no longer repeated: the robot gets `stop_frames` stop triples (5, 0), then
+  silence. The global stop (/soccer/stop) sends stop triples to every robot and no motion
+  until released.
 """
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass, field
 from typing import Iterable, Sequence
 
 from soccer_msgs_py import rf_protocol as rf
+from soccer_msgs_py.rf_protocol import FrameFormat
 
 STOP_CMD = (rf.STOP_WAY, 0)  # thesis Figure 4.10: way 5 is stop
-# INTERFACES.md: a good frame runs a robot for 100 ms.
+# INTERFACES.md: a good triple runs a robot for 100 ms.
 ROBOT_TIMEOUT_S = rf.TIMEOUT_S
 _EPS = 1e-6  # seconds: float slack when comparing planned times
+# Writes whose lateness against their slots sets the planning margin (about 5 s of packets).
+LATE_WINDOW = 200
+# Planned refreshes stay at least this far inside max_gap even on exact ticks, so that a
+# triple never lands on the very instant a robot's 100 ms run out.
+MIN_MARGIN_S = rf.BYTE_TIME_S
 
 
 def validate(robot: int, data: Sequence[int] | bytes, robot_ids: Iterable[int]) -> str | None:
@@ -53,7 +67,7 @@ def validate(robot: int, data: Sequence[int] | bytes, robot_ids: Iterable[int]) 
 
 
 class Pacer:
-    """Credit of wire time: frames go out no faster than the baud rate, whatever the port."""
+    """The wire: packets go out no faster than the baud rate, whatever the port."""
 
     def __init__(self, baud: int = rf.BAUD, burst_frames: int = 2, lead: float = 0.0,
                  frame_bytes: int = rf.FRAME_BYTES) -> None:
@@ -67,92 +81,107 @@ class Pacer:
         self.burst_frames = burst_frames
         if not 0.0 <= lead < self.frame_time:
             raise ValueError(f'lead must be in [0, one frame time), got {lead}')
-        # A frame whose credit completes within `lead` of now goes now: the caller's ticks
-        # then round the credit's due times to the nearest tick, not always the next one.
+        # A packet whose slot comes within `lead` of now goes now: the caller's ticks then
+        # round the slots to the nearest tick, not always the next one.
         self.lead = lead
-        self._spent: float | None = None      # the credit pointer: credit = now - _spent
+        self._free: float | None = None       # the next slot: when the wire is free (grid)
         self._uart_free = -math.inf           # when a real UART would have sent all we wrote
         self._last_now = -math.inf
         self._idle = True                     # nothing to send at the last look
 
     def reset(self, now: float) -> None:
-        """Start afresh (new connection, clock jumped back): one frame of credit."""
-        self._spent = now - self.frame_time
+        """Start afresh (new connection, clock jumped back): the wire is free now."""
+        self._free = now
         self._uart_free = -math.inf
         self._last_now = now
         self._idle = True
 
     def _sync(self, now: float) -> None:
-        if self._spent is None or now < self._last_now - _EPS:
+        if self._free is None or now < self._last_now - _EPS:
             self.reset(now)
         self._last_now = max(self._last_now, now)
-        # Cap the saved credit: a stall is not made up by more than a short burst, and time
-        # spent idle is not saved at all beyond the one frame that may go at once.
-        frames = 1 if self._idle else self.burst_frames
-        self._spent = max(self._spent, now - frames * self.frame_time)
+        # While busy the slot may lag the clock by a short burst (late ticks are made up);
+        # time spent idle is not saved at all.
+        lag = 0.0 if self._idle else (self.burst_frames - 1) * self.frame_time
+        self._free = max(self._free, now - lag)
 
     def ready(self, now: float) -> bool:
-        """Whether a frame may be written now (up to `lead` before its credit completes)."""
+        """Whether a packet may be written now (up to `lead` before its slot)."""
         self._sync(now)
-        return now - self._spent >= self.frame_time - self.lead - _EPS
+        return now >= self._free - self.lead - _EPS
 
     def next_slot(self, now: float) -> float:
-        """When the next frame's credit completes: its slot on the ideal 25 ms grid, which
-        late or early ticks do not move (planning uses it, so jitter does not)."""
+        """The next packet's slot on the ideal grid, which late or early ticks do not move
+        (planning uses it, so jitter does not)."""
         self._sync(now)
-        return self._spent + self.frame_time
+        return self._free
 
     def next_start(self, now: float) -> float:
-        """When the first byte of a frame written now leaves a real UART."""
+        """When the first byte of a packet written now leaves a real UART."""
         return max(now, self._uart_free)
 
-    def consume(self, now: float) -> float:
-        """Spends one frame of credit; returns the frame's start on the wire."""
+    def consume(self, now: float, nbytes: int | None = None) -> float:
+        """Spends the wire time of one packet (a frame by default); returns its start."""
         self._sync(now)
+        t = (self.frame_bytes if nbytes is None else nbytes) * self.byte_time
         start = self.next_start(now)
-        self._spent += self.frame_time
-        self._uart_free = start + self.frame_time
+        self._free += t
+        self._uart_free = start + t
         self._idle = False
         return start
 
     def idle(self, now: float) -> None:
-        """Nothing to send now: keep no more than one frame of credit (no burst after idle)."""
+        """Nothing to send now: no time is saved for a burst later."""
         self._sync(now)
         self._idle = True
-        self._spent = max(self._spent, now - self.frame_time)
+        self._free = max(self._free, now)
 
 
 @dataclass(frozen=True)
 class SentFrame:
+    """One robot's triple as it went on the air (a thesis frame, or one triple of a packet)."""
     robot: int
     way: int
     power: int
+    data: bytes             # the bytes of the packet it went in
+    start: float            # first byte of its packet on the wire (UART model)
+    slot: float             # its packet's slot on the pacer's grid
+    end: float              # its own last byte on the wire: when the robot applies it
+    index: int              # its place in the packet (0 = first)
+    kind: str               # 'change', 'repeat' or 'stop'
+    age: float | None       # for a change: end - arrival of the command (its command age)
+    gap: float | None       # end - end of this robot's previous triple, while it was live
+
+
+@dataclass(frozen=True)
+class SentPacket:
     data: bytes
     start: float            # first byte on the wire (UART model)
-    slot: float             # its slot on the pacer's grid (what the deadlines plan with)
-    kind: str               # 'change', 'repeat' or 'stop'
-    age: float | None       # for a change: start - arrival of the command (its command age)
-    gap: float | None       # start - start of this robot's previous frame, while it was live
+    slot: float             # its slot on the pacer's grid
+    frames: tuple[SentFrame, ...]
 
 
 @dataclass
 class RobotState:
     cmd: tuple[int, int] | None = None     # latest valid command (way, power)
     t_cmd: float = -math.inf               # arrival of the latest command message
-    t_change: float = -math.inf            # since when what it should get differs from on_air
+    t_value: float = -math.inf             # arrival of what it should get now (for its age)
+    t_dirty: float | None = None           # since when what it should get differs from on_air
     live: bool = False                     # a fresh command and no global stop
-    stops_left: int = 0                    # stop frames still to send (expired / global stop)
-    on_air: tuple[int, int] | None = None  # the last frame sent to it
-    t_start: float | None = None           # start of its last frame
-    t_slot: float | None = None            # grid slot of its last frame
-    chain: bool = False                    # the last frame was sent while live (for gaps)
+    stops_left: int = 0                    # stop triples still to send (expired / global stop)
+    on_air: tuple[int, int] | None = None  # the last triple sent to it
+    t_start: float | None = None           # start of the packet of its last triple
+    t_end: float | None = None             # end of its last triple (UART model)
+    t_slot: float | None = None            # end of its last triple on the grid (for deadlines)
+    chain: bool = False                    # the last triple was sent while live (for gaps)
 
 
 @dataclass
 class WindowStats:
     """What happened since the last `LinkScheduler.take_stats`."""
     t0: float
-    frames: int = 0
+    packets: int = 0
+    frames: int = 0         # triples
     bytes: int = 0
     changes: int = 0
     stops: int = 0
@@ -162,11 +191,13 @@ class WindowStats:
 
 
 class LinkScheduler:
-    """Decides, at each poll, which frames the link carries now (see the module docstring)."""
+    """Decides, at each poll, which packets the link carries now (see the module docstring)."""
 
     def __init__(self, robot_ids: Iterable[int] = (0, 1, 2), baud: int = rf.BAUD,
                  max_age: float = 0.15, max_gap: float = ROBOT_TIMEOUT_S, stop_frames: int = 3,
-                 burst_frames: int = 2, lead: float = 0.0) -> None:
+                 burst_frames: int = 2, lead: float = 0.0,
+                 frame_format: FrameFormat | str = FrameFormat.THESIS,
+                 tick: float | None = None) -> None:
         ids = sorted(set(int(r) for r in robot_ids))
         if not ids:
             raise ValueError('robot_ids must name at least one robot')
@@ -177,9 +208,16 @@ class LinkScheduler:
             raise ValueError(f'max_age must be positive, got {max_age}')
         if stop_frames < 1:
             raise ValueError(f'stop_frames must be at least 1, got {stop_frames}')
+        self.format = FrameFormat(frame_format)
+        self.max_triples = self.format.max_triples
         self.pacer = Pacer(baud, burst_frames, lead)
         if max_gap < self.pacer.frame_time:
             raise ValueError(f'max_gap {max_gap} s is shorter than one frame')
+        # The caller's timer period: with packets, the next chance to send after waiting.
+        self.tick = tick if tick is not None else (
+            rf.FRAME_TIME_S if self.format is FrameFormat.THESIS else rf.TRIPLE_TIME_S)
+        if self.tick <= 0:
+            raise ValueError(f'tick must be positive, got {self.tick}')
         self.robot_ids = tuple(ids)
         self.max_age = max_age
         self.max_gap = max_gap
@@ -188,23 +226,27 @@ class LinkScheduler:
         self.robots = {r: RobotState() for r in ids}
         self.rejects = 0
         self.total_frames = 0
+        self.total_packets = 0
         self._stats = WindowStats(t0=-math.inf)
-        self._last_tick: float | None = None
-        self._tick_dts: list[float] = []     # recent intervals between the caller's ticks
+        self._late: deque[float] = deque(maxlen=LATE_WINDOW)  # write time - slot
+
+    def _bytes_time(self, nbytes: int) -> float:
+        return nbytes * self.pacer.byte_time
+
+    def _packet_time(self, triples: int) -> float:
+        return self._bytes_time(rf.packet_bytes(triples))
 
     @property
-    def effective_max_gap(self) -> float:
-        """max_gap less what coarse ticks add: frames written in one tick reach a receiver
-        together, so when the clock moves in steps longer than a frame (a lockstep simulator
-        stepping 40 ms), arrival gaps can exceed the planned ones by the difference."""
-        if not self._tick_dts:
-            return self.max_gap
-        dts = sorted(self._tick_dts)
-        quantum = dts[len(dts) // 2]
-        T = self.pacer.frame_time
-        if quantum <= 1.25 * T:
-            return self.max_gap  # ticks of about a frame: ordinary timer jitter, no steps
-        return max(T, self.max_gap - (quantum - T))
+    def margin(self) -> float:
+        """How much later than planned a triple may reach a receiver: the spread of the
+        writes' lateness against their slots (a receiver sees the writes, not the grid)."""
+        spread = max(self._late) - min(self._late) if self._late else 0.0
+        return max(MIN_MARGIN_S, spread)
+
+    @property
+    def plan_gap(self) -> float:
+        """The gap between two triples to one robot that planning allows (grid time)."""
+        return max(self.pacer.frame_time, self.max_gap - self.margin)
 
     # --- inputs ------------------------------------------------------------------------------
     def command(self, robot: int, data: Sequence[int] | bytes, now: float) -> str | None:
@@ -218,53 +260,72 @@ class LinkScheduler:
         st = self.robots[robot]
         cmd = (int(data[0]), int(data[1]))
         if cmd != st.cmd or not st.live:
-            st.t_change = now
+            st.t_value = now
+            _mark(st, now)
         st.cmd, st.t_cmd = cmd, now
         self._update(now)
         return None
 
     def set_stop(self, flag: bool, now: float) -> None:
-        """/soccer/stop: true sends stop frames to every robot and holds motion until false."""
+        """/soccer/stop: true sends stop triples to every robot and holds motion until false."""
         flag = bool(flag)
         if flag == self.stopped:
             return
         self._update(now)
         self.stopped = flag
         for st in self.robots.values():
-            st.t_change = now
+            st.t_value = now
+            _mark(st, now)
             if flag:
                 st.stops_left = self.stop_frames
         self._update(now)
 
+    def stop_all(self, now: float) -> None:
+        """Every robot is to get stop triples now (the bridge shutting down), whatever it
+        was doing; commands that arrive later count again."""
+        self._update(now)
+        for st in self.robots.values():
+            st.cmd, st.live, st.chain = None, False, False
+            st.stops_left = self.stop_frames
+            st.t_value = now
+            _mark(st, now)
+
     def link_reset(self, now: float) -> None:
         """The port was reopened: nothing is known to be on the air; pacing starts afresh."""
         self.pacer.reset(now)
+        self._late.clear()
         for st in self.robots.values():
-            st.on_air, st.t_start, st.t_slot, st.chain = None, None, None, False
-            st.t_change = now
+            st.on_air, st.t_start, st.t_end, st.t_slot, st.chain = None, None, None, None, False
+            st.t_value, st.t_dirty = now, now
             st.stops_left = self.stop_frames if self.stopped else 0
         self._update(now)
 
     # --- output ------------------------------------------------------------------------------
     def poll(self, now: float) -> list[SentFrame]:
-        """The frames to write now: call on every tick of the caller's timer (usually zero or
-        one frame; two after a late tick). Calling only on ticks keeps the writes on the
-        pacer's grid (a frame's slot rounded to the nearest tick)."""
+        """`poll_packets`, as the triples they carry, in order."""
+        return [f for p in self.poll_packets(now) for f in p.frames]
+
+    def poll_packets(self, now: float) -> list[SentPacket]:
+        """The packets to write now: call on every tick of the caller's timer (usually zero
+        or one; two after a late tick). Calling only on ticks keeps the writes on the pacer's
+        grid (a packet's slot rounded to the nearest tick)."""
         self._update(now)
-        if self._last_tick is not None and now > self._last_tick:
-            self._tick_dts = (self._tick_dts + [now - self._last_tick])[-16:]
-        self._last_tick = now
-        out: list[SentFrame] = []
+        out: list[SentPacket] = []
         while self.pacer.ready(now):
-            r = self._choose(self.pacer.next_slot(now))
-            if r is None:
+            s0 = self.pacer.next_slot(now)
+            if self.max_triples == 1:
+                r = self._choose(s0)
+                plan = [] if r is None else [r]
+            else:
+                plan = self._plan_packet(s0)
+            if not plan:
                 self.pacer.idle(now)
                 break
-            out.append(self._send(r, now))
+            out.append(self._send(plan, now, s0))
         return out
 
     def pending(self, now: float) -> bool:
-        """Whether any robot is to get frames (live, or stop frames left)."""
+        """Whether any robot is to get triples (live, or stop triples left)."""
         self._update(now)
         return any(st.live or st.stops_left > 0 for st in self.robots.values())
 
@@ -282,12 +343,15 @@ class LinkScheduler:
             if st.live and not live:
                 st.chain = False
                 if not self.stopped:
-                    # Expired: stop frames from the moment it expired, if it was ever sent.
-                    st.t_change = st.t_cmd + self.max_age
+                    # Expired: stop triples from the moment it expired, if it was ever sent.
+                    t = st.t_cmd + self.max_age
+                    st.t_value = t
+                    _mark(st, t)
                     st.stops_left = self.stop_frames if st.on_air is not None else 0
             elif live and not st.live:
                 st.stops_left = 0
-                st.t_change = max(st.t_change, st.t_cmd)  # live again: a change from then
+                st.t_value = max(st.t_value, st.t_cmd)  # live again: a change from then
+                _mark(st, st.t_value)
             st.live = live
 
     def _target(self, st: RobotState) -> tuple[int, int] | None:
@@ -295,53 +359,133 @@ class LinkScheduler:
             return st.cmd
         return STOP_CMD if st.stops_left > 0 else None
 
-    def _choose(self, s0: float) -> int | None:
-        T = self.pacer.frame_time
-        gap = self.effective_max_gap
-        deadlines = {r: st.t_slot + gap for r, st in self.robots.items()
-                     if st.live and st.t_slot is not None and st.chain}
+    def _deadlines(self) -> dict[int, float]:
+        """Grid time by which each live robot's next triple must end. A robot that has not
+        had a triple since it became live counts from when it did."""
+        gap = self.plan_gap
+        out = {}
+        for r, st in self.robots.items():
+            if not st.live:
+                continue
+            if st.chain and st.t_slot is not None:
+                out[r] = st.t_slot + gap
+            elif st.t_dirty is not None:
+                out[r] = st.t_dirty + gap
+        return out
+
+    def _queues(self) -> tuple[list[int], list[int]]:
+        """(changed robots, oldest change first; robots to repeat, least recent first)."""
         changes, repeats = [], []
         for r, st in self.robots.items():
             target = self._target(st)
             if target is None:
                 continue
             if target != st.on_air:
-                changes.append((st.t_change, r))
+                changes.append((st.t_dirty if st.t_dirty is not None else -math.inf, r))
             else:
-                repeats.append((st.t_start if st.t_start is not None else -math.inf, r))
-        for _, r in sorted(changes) + sorted(repeats):
-            if _feasible([d for q, d in deadlines.items() if q != r], s0 + T, T):
+                st.t_dirty = None  # changed and changed back before it went out
+                repeats.append((st.t_slot if st.t_slot is not None else -math.inf, r))
+        return [r for _, r in sorted(changes)], [r for _, r in sorted(repeats)]
+
+    def _choose(self, s0: float) -> int | None:
+        """Thesis frames: the robot for the frame in slot s0 (the link is kept full)."""
+        T = self.pacer.frame_time
+        deadlines = self._deadlines()
+        changes, repeats = self._queues()
+        for r in changes + repeats:
+            if _feasible([d for q, d in deadlines.items() if q != r], s0 + 2 * T, T):
                 return r
         if deadlines:
             return min(deadlines, key=lambda q: (deadlines[q], q))
-        pool = sorted(changes) + sorted(repeats)
-        return pool[0][1] if pool else None
+        pool = changes + repeats
+        return pool[0] if pool else None
 
-    def _send(self, r: int, now: float) -> SentFrame:
-        st = self.robots[r]
-        target = self._target(st)
-        assert target is not None
-        slot = self.pacer.next_slot(now)
-        start = self.pacer.consume(now)
-        change = target != st.on_air
-        kind = 'stop' if not st.live else ('change' if change else 'repeat')
-        age = start - st.t_change if change else None
-        gap = start - st.t_start if (st.live and st.chain and st.t_start is not None) else None
-        if not st.live:
-            st.stops_left -= 1
-        st.on_air, st.t_start, st.t_slot, st.chain = target, start, slot, st.live
-        data = rf.encode(r, *target)
-        self.total_frames += 1
+    def _plan_ok(self, plan: list[int], s0: float, deadlines: dict[int, float]) -> bool:
+        """Do the robots in `plan` (in that order, in the packet at s0) and then all the others
+        (in later packets, earliest deadline first) meet their deadlines?"""
+        for i, r in enumerate(plan):
+            if r in deadlines and s0 + self._packet_time(i + 1) > deadlines[r] + _EPS:
+                return False
+        rest = sorted(d for q, d in deadlines.items() if q not in plan)
+        n0 = s0 + self._packet_time(len(plan)) if plan else s0 + self.tick
+        K = self.max_triples
+        full = self._packet_time(K)
+        return all(n0 + (j // K) * full + self._packet_time(j % K + 1) <= d + _EPS
+                   for j, d in enumerate(rest))
+
+    def _plan_packet(self, s0: float) -> list[int]:
+        """Packets: the robots for a packet in slot s0, in order; [] to wait for a later tick."""
+        K = self.max_triples
+        deadlines = self._deadlines()
+        changes, repeats = self._queues()
+        plan: list[int] = []
+        for r in changes:
+            if len(plan) < K and self._plan_ok(plan + [r], s0, deadlines):
+                plan.append(r)
+        by_deadline = sorted((r for r in repeats if r in deadlines),
+                             key=lambda q: (deadlines[q], q))
+        # Refreshes that cannot wait for a later packet.
+        for r in by_deadline:
+            if self._plan_ok(plan, s0, deadlines) or len(plan) >= K:
+                break
+            plan.append(r)
+        if not self._plan_ok(plan, s0, deadlines):
+            # Over-committed (a stall, a clock step): earliest deadline first, changes after.
+            urgent = sorted(deadlines, key=lambda q: (deadlines[q], q))
+            plan = (urgent + [r for r in changes if r not in urgent])[:K]
+            plan = [r for r in plan if self._target(self.robots[r]) is not None]
+        if not plan:
+            return []
+        # Robots whose refresh would be due soon after this packet share its preamble.
+        horizon = s0 + self._packet_time(len(plan)) + self.plan_gap / 2
+        for r in by_deadline:
+            if len(plan) < K and r not in plan and deadlines[r] <= horizon:
+                plan.append(r)
+        return plan
+
+    def _send(self, plan: list[int], now: float, s0: float) -> SentPacket:
+        targets = []
+        for r in plan:
+            t = self._target(self.robots[r])
+            assert t is not None
+            targets.append(t)
+        data = rf.encode_packet([(r, *t) for r, t in zip(plan, targets)])
+        start = self.pacer.consume(now, len(data))
+        self._late.append(now - s0)
+        frames = []
         w = self._stats
-        w.frames += 1
+        for i, (r, target) in enumerate(zip(plan, targets)):
+            st = self.robots[r]
+            off = self._packet_time(i + 1)
+            end, end_slot = start + off, s0 + off
+            change = target != st.on_air
+            kind = 'stop' if not st.live else ('change' if change else 'repeat')
+            age = end - st.t_value if change and st.live else None
+            gap = end - st.t_end if (st.live and st.chain and st.t_end is not None) else None
+            if not st.live:
+                st.stops_left -= 1
+            st.on_air, st.t_start, st.t_end, st.t_slot = target, start, end, end_slot
+            st.chain, st.t_dirty = st.live, None
+            frames.append(SentFrame(r, target[0], target[1], data, start, s0, end, i, kind,
+                                    age, gap))
+            w.frames += 1
+            w.changes += kind == 'change'
+            w.stops += kind == 'stop'
+            if gap is not None:
+                w.gaps.setdefault(r, []).append(gap)
+            if age is not None:
+                w.ages.setdefault(r, []).append(age)
+        self.total_frames += len(plan)
+        self.total_packets += 1
+        w.packets += 1
         w.bytes += len(data)
-        w.changes += kind == 'change'
-        w.stops += kind == 'stop'
-        if gap is not None:
-            w.gaps.setdefault(r, []).append(gap)
-        if age is not None and st.live:
-            w.ages.setdefault(r, []).append(age)
-        return SentFrame(r, target[0], target[1], data, start, slot, kind, age, gap)
+        return SentPacket(data, start, s0, tuple(frames))
+
+
+def _mark(st: RobotState, t: float) -> None:
+    """What the robot should get differs from what it has since t (unless it already did)."""
+    if st.t_dirty is None:
+        st.t_dirty = t
 
 
 def _feasible(deadlines: list[float], first: float, slot: float) -> bool:
