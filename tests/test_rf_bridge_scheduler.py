@@ -356,3 +356,197 @@ def test_coarse_ticks_keep_arrival_gaps_within_the_robot_timeout():
         arrivals = [t for t, f in sent if f.robot == r and t > 0.5]
         assert max(b - a for a, b in zip(arrivals, arrivals[1:])) <= 0.1 + 1e-9
     assert len(sent) / 10.0 == pytest.approx(40.0, abs=0.5)
+
+
+# --- packets ---------------------------------------------------------------------------------
+TRIPLE = 3 / 240.0   # one address/way/power triple on the wire
+TICK_P = TRIPLE      # the packed format's tick
+
+
+def packed(**kw) -> LinkScheduler:
+    from soccer_rf_bridge.scheduler import default_lead
+    kw.setdefault('lead', default_lead('packed', TICK_P))
+    return LinkScheduler(frame_format='packed', tick=TICK_P, **kw)
+
+
+def run_packets(s: LinkScheduler, t0: float, t1: float, dt: float = TICK_P, feed=None,
+                jitter=None, rng=None):
+    """Polls at ticks; returns [(write time, SentPacket)]."""
+    out, k = [], 0
+    while True:
+        t = t0 + k * dt
+        if t > t1 + 1e-9:
+            return out
+        if jitter is not None:
+            t += jitter(rng)
+        if feed is not None:
+            feed(t)
+        out += [(t, p) for p in s.poll_packets(t)]
+        k += 1
+
+
+def wire(sent) -> tuple[bytes, list[tuple[float, rf.Frame]]]:
+    """The byte stream and the triples a receiver decodes from it, each with the time its
+    last byte is in (bytes leave at 240 B/s behind each other, from their write time)."""
+    data, times, free = bytearray(), [], -math.inf
+    for t, p in sent:
+        start = max(t, free)
+        for i in range(len(p.data)):
+            times.append(start + (i + 1) / BYTE_RATE)
+        free = start + len(p.data) / BYTE_RATE
+        data += p.data
+    return bytes(data), [(times[i], f) for i, f in rf.StreamDecoder().feed_indexed(bytes(data))]
+
+
+def test_packets_on_the_wire_are_what_the_receivers_decode():
+    rng = random.Random(2)
+    s = packed()
+    feed, log = behaviour_feed(s, rng, hold=0.1)
+    sent = run_packets(s, 0.0, 5.0, feed=feed)
+    data, got = wire(sent)
+    frames = [f for _, p in sent for f in p.frames]
+    assert [(f.robot, f.way, f.power) for f in frames] == [(g.robot, g.way, g.power)
+                                                            for _, g in got]
+    published = {(r, v) for _, r, v in log} | {(r, (5, 0)) for r in range(3)}
+    assert all((f.robot, (f.way, f.power)) in published for f in frames)
+    # Packets of one to three triples (a robot may come twice: a change right after its
+    # refresh goes at once).
+    starts = [i for i, (_, p) in enumerate(sent) if not p.continues]
+    sizes = [b - a for a, b in zip(starts, starts[1:] + [len(sent)])]
+    assert set(sizes) <= {1, 2, 3} and 3 in sizes
+    assert data.count(b'UUU') == len(starts)
+
+
+@pytest.mark.parametrize('seed', range(3))
+@pytest.mark.parametrize('ticks', ['ideal', 'jitter', 'lockstep'])
+def test_packets_refresh_every_robot_within_its_timeout_at_the_receiver(seed, ticks):
+    """Behaviour-like load; the receiver's clock: no live robot waits 100 ms for a triple,
+    even when the ticks come late or in 40 ms steps."""
+    rng = random.Random(seed)
+    dt = 0.04 if ticks == 'lockstep' else TICK_P
+    s = packed()
+    feed, _ = behaviour_feed(s, rng)
+    jit = (lambda g: g.uniform(0.0, 0.008)) if ticks == 'jitter' else None
+    sent = run_packets(s, 0.0, 10.0, dt=dt, feed=feed, jitter=jit, rng=random.Random(seed))
+    _, got = wire(sent)
+    for r in range(3):
+        ts = [t for t, f in got if f.robot == r and t > 0.5]
+        assert max(b - a for a, b in zip(ts, ts[1:])) < rf.TIMEOUT_S, r
+
+
+def _brute_force_ok(deadlines: list[float], end: float, open_triples: int) -> bool:
+    """Can the robots with these deadlines be served in some order, back to back from `end`,
+    the open packet taking up to 3 - open_triples more triples and new packets after it?"""
+    for order in itertools.permutations(deadlines):
+        t, n, ok = end, open_triples, True
+        for d in order:
+            t += TRIPLE if 0 < n < 3 else 2 * TRIPLE
+            n = n + 1 if 0 < n < 3 else 1
+            ok &= t <= d + 1e-6
+        if ok:
+            return True
+    return False
+
+
+def test_packets_repeat_over_a_change_only_when_the_change_would_break_a_deadline():
+    """Whenever a refresh goes while a change waits, serving the change instead would have
+    left some robot without a triple in time: checked against every order of the others."""
+    rng = random.Random(11)
+    s = packed(max_gap=0.06)   # tight deadlines: the situation arises often
+    feed, _ = behaviour_feed(s, rng, hold=0.1)
+    t, k, checked = 0.0, 0, 0
+    while t < 8.0:
+        feed(t)
+        s._update(t)
+        pending = [r for r, st in s.robots.items() if st.live and st.cmd != st.on_air]
+        gap = min(s.max_gap, rf.TIMEOUT_S - 1 / BYTE_RATE)
+        deadlines = {r: st.t_end + gap for r, st in s.robots.items()
+                     if st.live and st.chain and st.t_end is not None}
+        open_before = s._open
+        for p in s.poll_packets(t):
+            f = p.frames[0]
+            if f.kind == 'repeat' and pending:
+                checked += 1
+                for c in pending:
+                    end = p.start + (TRIPLE if p.continues else 2 * TRIPLE)
+                    n = open_before + 1 if p.continues else 1
+                    assert not _brute_force_ok([d for q, d in deadlines.items() if q != c],
+                                               end, n)
+            open_before = s._open
+            pending = [r for r in pending if r != f.robot]
+        k += 1
+        t = k * TICK_P
+    assert checked > 5
+
+
+def test_packets_link_free_when_nothing_changes():
+    """Unchanged commands: a refresh about every 90 ms per robot (inside the robots' 100 ms),
+    all three in one packet, and the link free in between (thesis frames: all of it)."""
+    s = packed()
+    sent = run_packets(s, 0.0, 5.0, feed=lambda t: [s.command(r, [8, 5], t) for r in range(3)])
+    busy = [(t, p) for t, p in sent if t > 1.0]
+    nbytes = sum(len(p.data) for _, p in busy)
+    assert nbytes / 4.0 <= 0.6 * BYTE_RATE        # 12 bytes per ~90 ms
+    opens = sum(not p.continues for _, p in busy)
+    assert abs(3 * opens - len(busy)) <= 2    # packets of three (the window cuts one)
+
+
+def test_packets_a_change_goes_in_the_next_triple():
+    s = packed()
+    sent = run_packets(s, 0.0, 2.0, feed=lambda t: [s.command(r, [8, 5], t) for r in range(3)])
+    # robot 1 changes at a random moment; its triple ends within two triple times (plus a
+    # preamble if a packet must open) and a tick
+    for t_c in (2.0031, 2.3517, 2.6799):
+        s.command(1, [2, 7], t_c)
+        got = run_packets(s, t_c + 1e-4, t_c + 0.2, feed=lambda t: [
+            s.command(r, [8, 5] if r != 1 else [2, 7], t) for r in range(3)])
+        f = next(f for _, p in got for f in p.frames if f.robot == 1 and f.kind == 'change')
+        assert f.end - t_c <= TICK_P + 4 * TRIPLE + 1e-6
+        run_packets(s, t_c + 0.2, t_c + 0.3,
+                    feed=lambda t: [s.command(r, [8, 5], t) for r in range(3)])
+
+
+def test_packets_stop_every_robot_on_soccer_stop_in_one_packet():
+    s = packed(stop_frames=2)
+    run_packets(s, 0.0, 1.0, feed=lambda t: [s.command(r, [8, 9], t) for r in range(3)])
+    s.set_stop(True, 1.0)
+    sent = run_packets(s, 1.0, 1.5)
+    frames = [f for _, p in sent for f in p.frames]
+    assert sorted(f.robot for f in frames[:3]) == [0, 1, 2]
+    assert len(frames) == 6 and all((f.way, f.power) == (5, 0) for f in frames)
+    assert not sent[1][1].continues or sent[0][1].data.startswith(b'UUU')
+
+
+def test_stop_all_reaches_every_robot():
+    for fmt in ('thesis', 'packed'):
+        s = LinkScheduler(frame_format=fmt, stop_frames=3)
+        run(s, 0.0, 0.5, feed=lambda t: [s.command(r, [8, 9], t) for r in range(3)])
+        s.stop_all(0.5)
+        frames = [f for _, f in run(s, 0.5, 1.5)]
+        assert [(f.way, f.power) for f in frames] == [(5, 0)] * 9
+        assert sorted(f.robot for f in frames) == [0, 0, 0, 1, 1, 1, 2, 2, 2]
+
+
+@pytest.mark.parametrize('fmt', ['thesis', 'packed'])
+@pytest.mark.parametrize('phases', [(0.0, 0.0, 0.0), (0.0, 0.013, 0.027), (0.03, 0.02, 0.01)])
+def test_no_robot_starves_when_every_command_changes(fmt, phases):
+    """Issue 17: commands for robots 0, 1, 2 at 25 Hz, each a new value every time, arriving
+    together or staggered: every robot gets a triple within its 100 ms throughout."""
+    tick = rf.FRAME_TIME_S if fmt == 'thesis' else TICK_P
+    from soccer_rf_bridge.scheduler import default_lead
+    s = LinkScheduler(frame_format=fmt, tick=tick, lead=default_lead(fmt, tick))
+    k = {r: 0 for r in range(3)}
+    nxt = dict(enumerate(phases))
+
+    def feed(t):
+        for r in range(3):
+            while nxt[r] <= t:
+                s.command(r, [8, (k[r] + r) % 11], nxt[r])
+                k[r] += 1
+                nxt[r] += 0.04
+    sent = run_packets(s, 0.0, 4.0, dt=tick, feed=feed)
+    _, got = wire(sent)
+    for r in range(3):
+        ts = [t for t, f in got if f.robot == r and t > 0.2]
+        assert len(ts) >= 4.0 / 0.1
+        assert max(b - a for a, b in zip(ts, ts[1:])) < rf.TIMEOUT_S, r

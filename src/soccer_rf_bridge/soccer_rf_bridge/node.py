@@ -1,12 +1,14 @@
-"""soccer-rf-bridge: /robot_N/command out on the 2400-baud RF link (thesis 2.3, 4.3.1).
+"""soccer-rf-bridge: /robot_N/command out on the 2400-baud RF link (thesis 2.1.2, 2.3, 4.3.1).
 
 Thin node: parameters, subscriptions, a timer on the node's ROS clock and /rf/status. What goes
 on the air and when is decided by `scheduler.LinkScheduler`; the port is `port.SerialLink`.
+On the way out (SIGINT, SIGTERM, a runner destroying it) every robot gets stop triples.
 """
 from __future__ import annotations
 
 import math
 import sys
+import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
@@ -17,9 +19,20 @@ from soccer_msgs_py import rf_protocol as rf
 from soccer_msgs_py.node_runner import StartupError, declare, run_node
 
 from .port import SerialLink
-from .scheduler import LinkScheduler, percentile
+from .scheduler import LinkScheduler, default_lead, percentile
 
 DEFAULT_PORT = 'socket://127.0.0.1:7424'  # the simulator's receiver (INTERFACES.md, RF link)
+# Packets: their commands reach the robots sooner (bench/bench_rf_link.py, docs/rf_bridge.md).
+DEFAULT_FORMAT = rf.FrameFormat.PACKED
+# The scheduler's timer: one write per tick; with packets a triple time, so each next triple
+# is chosen while the one before it is on the air.
+DEFAULT_TICK = {rf.FrameFormat.THESIS: rf.FRAME_TIME_S, rf.FrameFormat.PACKED: rf.TRIPLE_TIME_S}
+# A command is repeated this long after it arrived: commands come with every image (40 ms),
+# so a dead strategy or vision stops the wheels within about 0.06 s + a frame + the image
+# period (docs/rf_bridge.md).
+DEFAULT_MAX_AGE_S = 0.06
+# Longest wall time spent sending the stop triples on the way out.
+FINAL_STOP_WAIT_S = 1.0
 
 
 class RfBridgeNode(Node):
@@ -28,16 +41,28 @@ class RfBridgeNode(Node):
         self.port_name = str(declare(self, 'port', DEFAULT_PORT,
                                      'serial device (/dev/ttyUSB0) or pyserial URL (socket://h:p)'))
         baud = int(declare(self, 'baud', rf.BAUD, 'bits per second, 8N1 (thesis 2.3: 2400)'))
-        robot_ids = list(declare(self, 'robot_ids', [0, 1, 2], 'robots this bridge commands'))
-        max_age = float(declare(self, 'max_age', 0.15,
+        fmt_name = str(declare(self, 'frame_format', DEFAULT_FORMAT.value,
+                               'thesis (UUU + one robot) or packed (UUU + up to three robots)'))
+        try:
+            self.frame_format = rf.FrameFormat(fmt_name)
+        except ValueError:
+            raise StartupError(f'parameter frame_format must be thesis or packed, '
+                               f'got {fmt_name!r}') from None
+        robot_ids = declare(self, 'robot_ids', [0, 1, 2], 'robots this bridge commands')
+        if not robot_ids:  # `robot_ids:=[]` comes as None
+            raise StartupError('parameter robot_ids must name at least one robot (0..2), '
+                               'got []')
+        robot_ids = list(robot_ids)
+        max_age = float(declare(self, 'max_age', DEFAULT_MAX_AGE_S,
                                 'seconds a command is repeated after it arrived; then stop frames'))
         max_gap = float(declare(self, 'max_gap', rf.TIMEOUT_S,
-                                'longest planned time between two frames to one robot (s)'))
+                                'longest planned time between two triples to one robot (s); '
+                                'always within the robots\' 100 ms less the measured jitter'))
         stop_frames = int(declare(self, 'stop_frames', 3, 'stop frames sent before falling silent'))
         burst = int(declare(self, 'burst_frames', 2,
                             'most frames of saved wire time written at once (late ticks)'))
-        tick = float(declare(self, 'tick_period', rf.FRAME_TIME_S,
-                             'scheduler timer period (s), ROS clock: one frame per tick'))
+        tick = float(declare(self, 'tick_period', DEFAULT_TICK[self.frame_format],
+                             'scheduler timer period (s), ROS clock: one write per tick'))
         backoff = float(declare(self, 'reconnect_max', 0.25,
                                 'longest wait between reopen tries (s)'))
         status_period = float(declare(self, 'status_period', 1.0, '/rf/status period (s)'))
@@ -48,11 +73,11 @@ class RfBridgeNode(Node):
             raise StartupError(f'parameter baud must be positive, got {baud}')
         if tick <= 0 or status_period <= 0:
             raise StartupError('tick_period and status_period must be positive')
-        # Ticks round a frame's slot to the nearest tick (half a tick early at most).
-        lead = min(tick / 2.0, 0.5 * 10.0 / baud * rf.FRAME_BYTES)
+        lead = default_lead(self.frame_format, tick) * rf.BAUD / baud
         try:
             self.sched = LinkScheduler(robot_ids, baud=baud, max_age=max_age, max_gap=max_gap,
-                                       stop_frames=stop_frames, burst_frames=burst, lead=lead)
+                                       stop_frames=stop_frames, burst_frames=burst, lead=lead,
+                                       frame_format=self.frame_format, tick=tick)
         except ValueError as e:
             raise StartupError(str(e)) from None
         self.link = SerialLink(self.port_name, baud, backoff, log=self._log)
@@ -77,7 +102,8 @@ class RfBridgeNode(Node):
         self._t_status = self._now()
         self.link.service(self._now())
         self.get_logger().info(
-            f'RF bridge on {self.port_name} at {baud} baud for robots {list(self.sched.robot_ids)}')
+            f'RF bridge on {self.port_name} at {baud} baud, {self.frame_format.value} frames, '
+            f'for robots {list(self.sched.robot_ids)}')
 
     # --- helpers -----------------------------------------------------------------------------
     def _now(self) -> float:
@@ -130,8 +156,8 @@ class RfBridgeNode(Node):
         self.link.flush(now)
         if self.link.busy():
             return  # the OS is not taking bytes: do not queue stale frames behind them
-        for frame in self.sched.poll(now):
-            self.link.write(frame.data, now)
+        for packet in self.sched.poll_packets(now):
+            self.link.write(packet.data, now)
             if not self.link.connected:
                 break
 
@@ -149,7 +175,11 @@ class RfBridgeNode(Node):
             'port': self.port_name,
             'connected': str(self.link.connected),
             'bytes_per_s': f'{bytes_per_s:.1f}',
+            'frame_format': self.frame_format.value,
             'frames_per_s': f'{w.frames / span:.1f}',
+            'packets_per_s': f'{w.packets / span:.1f}',
+            'triples_per_packet': f'{w.frames / w.packets:.2f}' if w.packets else 'nan',
+            'plan_margin_ms': _ms(max(self.sched.margin, self.sched.tick_excess)),
             'link_use': f'{bytes_per_s * pacer.byte_time:.3f}',
             'changes': str(w.changes),
             'stop_frames': str(w.stops),
@@ -187,9 +217,30 @@ class RfBridgeNode(Node):
         msg.header.stamp = self.get_clock().now().to_msg()
         self.status_pub.publish(msg)
 
+    def send_final_stops(self) -> None:
+        """Stop triples to every robot, paced on wall time (the ROS clock may no longer
+        move), and time for them to leave the port; then the port may close."""
+        if not self.link.connected or all(st.on_air is None for st in self.sched.robots.values()):
+            return
+        t0, base = time.monotonic(), self._now()
+        self.sched.stop_all(base)
+        while self.link.connected and time.monotonic() - t0 < FINAL_STOP_WAIT_S:
+            now = base + time.monotonic() - t0
+            self._pump(now)
+            if not self.sched.pending(now):
+                break
+            time.sleep(self.sched.tick / 2.0)
+        now = base + time.monotonic() - t0
+        self.link.flush(now)
+        # What a real UART still holds goes out at the baud rate.
+        time.sleep(min(FINAL_STOP_WAIT_S, max(0.0, self.sched.pacer.uart_free - now)))
+
     def destroy_node(self) -> None:
-        self.link.close()
-        super().destroy_node()
+        try:
+            self.send_final_stops()
+        finally:
+            self.link.close()
+            super().destroy_node()
 
 
 def _ms(seconds: float) -> str:

@@ -12,24 +12,25 @@ a robot stops 100 ms after its last good triple. Two formats (`rf_protocol.Frame
   12-byte packet every 100 ms is 50 % of the link.
 
 Parts:
-- `Pacer`: a model of the wire. The next packet's slot on an ideal grid is when the wire is
-  free; a packet may be written up to `lead` before its slot (half the caller's tick, so ticks
-  round to the nearest one). While busy the slot may lag the clock by `burst_frames - 1`
+- `Pacer`: a model of the wire. The next write's slot on an ideal grid is when the wire is
+  free; a write may go up to `lead` before its slot (`default_lead`). While busy the slot may lag the clock by `burst_frames - 1`
   frames, so a late tick is made up (the long-run rate stays exactly 240 B/s) but a stall never
   turns into a burst; after idle time the slot is now. Over any window of W seconds at most
-  240*(W + lead) + burst_frames packets' bytes are written.
-- `LinkScheduler`: latest command wins per robot; every live robot's triple must reach it
-  within the planned gap, `max_gap` less what the caller's timing adds (the spread of the
-  writes' lateness against their slots, measured over the last writes: a loaded machine, a
-  lockstep clock). Changed commands go first, oldest change first, unless that would make a
-  robot miss its refresh (an earliest-deadline-first test over the next slots). With thesis
-  frames the link is always full: otherwise the least recently refreshed robot is repeated.
-  With packets, a packet goes when a command changed or a refresh is due; it then also takes
-  the robots whose refresh would be due soon after it, so they share one preamble, and the
-  link is left free otherwise, so the next change goes at once. A command older than
-  `max_age` is no longer repeated: the robot gets `stop_frames` stop triples (5, 0), then
-  silence. The global stop (/soccer/stop) sends stop triples to every robot and no motion
-  until released.
+  240*(W + lead) bytes plus burst_frames frames are written.
+- `LinkScheduler`: latest command wins per robot. Changed commands go first, oldest change
+  first (so a robot whose command changes with every image cannot be passed over for good),
+  unless that would make a live robot's next triple miss its deadline (an earliest-deadline-
+  first test over the next slots). Deadlines are planned against the timing actually seen: a
+  robot must get a triple within `max_gap` and always within its 100 ms less what the caller's
+  timing adds (measured over the last writes and polls: a loaded machine, a lockstep clock).
+  With thesis frames the link is always full: when nothing changed, the least recently
+  refreshed robot is repeated. With packets the decision is one triple at a time: a triple
+  written while the packet on the air is still going out extends it (no new preamble; the
+  receivers cannot tell it from a packet planned whole), so a change goes out within one or
+  two triple times; a refresh goes only when it cannot wait for a later poll, and the link is
+  left free otherwise. A command older than `max_age` is no longer repeated: the robot gets
+  `stop_frames` stop triples (5, 0), then silence. The global stop (/soccer/stop) sends stop
+  triples to every robot and no motion until released.
 """
 from __future__ import annotations
 
@@ -75,7 +76,8 @@ class Pacer:
             raise ValueError(f'baud must be positive, got {baud}')
         if burst_frames < 1:
             raise ValueError(f'burst_frames must be at least 1, got {burst_frames}')
-        self.byte_time = 10.0 / baud          # 8N1: start + 8 data + stop bits
+        self.bit_time = 1.0 / baud
+        self.byte_time = 10.0 * self.bit_time  # 8N1: start + 8 data + stop bits
         self.frame_time = frame_bytes * self.byte_time
         self.frame_bytes = frame_bytes
         self.burst_frames = burst_frames
@@ -116,6 +118,11 @@ class Pacer:
         self._sync(now)
         return self._free
 
+    @property
+    def uart_free(self) -> float:
+        """When a real UART will have sent all that was written."""
+        return self._uart_free
+
     def next_start(self, now: float) -> float:
         """When the first byte of a packet written now leaves a real UART."""
         return max(now, self._uart_free)
@@ -143,8 +150,8 @@ class SentFrame:
     robot: int
     way: int
     power: int
-    data: bytes             # the bytes of the packet it went in
-    start: float            # first byte of its packet on the wire (UART model)
+    data: bytes             # the bytes written for it (with the preamble if it opened a packet)
+    start: float            # its first byte written on the wire (UART model)
     slot: float             # its packet's slot on the pacer's grid
     end: float              # its own last byte on the wire: when the robot applies it
     index: int              # its place in the packet (0 = first)
@@ -155,10 +162,13 @@ class SentFrame:
 
 @dataclass(frozen=True)
 class SentPacket:
+    """Bytes to write: a preamble and a triple, or (`continues`) one more triple of the packet
+    still on the air."""
     data: bytes
     start: float            # first byte on the wire (UART model)
     slot: float             # its slot on the pacer's grid
     frames: tuple[SentFrame, ...]
+    continues: bool = False
 
 
 @dataclass
@@ -218,6 +228,7 @@ class LinkScheduler:
             rf.FRAME_TIME_S if self.format is FrameFormat.THESIS else rf.TRIPLE_TIME_S)
         if self.tick <= 0:
             raise ValueError(f'tick must be positive, got {self.tick}')
+        self._open = 0             # triples in the packet on the air (0: none)
         self.robot_ids = tuple(ids)
         self.max_age = max_age
         self.max_gap = max_gap
@@ -229,12 +240,20 @@ class LinkScheduler:
         self.total_packets = 0
         self._stats = WindowStats(t0=-math.inf)
         self._late: deque[float] = deque(maxlen=LATE_WINDOW)  # write time - slot
+        self._poll_dts: deque[float] = deque(maxlen=LATE_WINDOW)  # between polls
+        self._last_poll: float | None = None
 
     def _bytes_time(self, nbytes: int) -> float:
         return nbytes * self.pacer.byte_time
 
     def _packet_time(self, triples: int) -> float:
         return self._bytes_time(rf.packet_bytes(triples))
+
+    @property
+    def tick_excess(self) -> float:
+        """How much later than `tick` after the previous one the caller's polls have come
+        (recent worst case): a late timer, a loaded machine, a clock moving in steps."""
+        return max(0.0, max(self._poll_dts) - self.tick) if self._poll_dts else 0.0
 
     @property
     def margin(self) -> float:
@@ -294,6 +313,7 @@ class LinkScheduler:
         """The port was reopened: nothing is known to be on the air; pacing starts afresh."""
         self.pacer.reset(now)
         self._late.clear()
+        self._open = 0
         for st in self.robots.values():
             st.on_air, st.t_start, st.t_end, st.t_slot, st.chain = None, None, None, None, False
             st.t_value, st.t_dirty = now, now
@@ -310,18 +330,21 @@ class LinkScheduler:
         or one; two after a late tick). Calling only on ticks keeps the writes on the pacer's
         grid (a packet's slot rounded to the nearest tick)."""
         self._update(now)
+        if self._last_poll is not None and now > self._last_poll:
+            self._poll_dts.append(now - self._last_poll)
+        self._last_poll = now
         out: list[SentPacket] = []
         while self.pacer.ready(now):
             s0 = self.pacer.next_slot(now)
             if self.max_triples == 1:
-                r = self._choose(s0)
-                plan = [] if r is None else [r]
+                r, cont = self._choose(s0), False
             else:
-                plan = self._plan_packet(s0)
-            if not plan:
+                cont = self._can_continue(now, s0)
+                r = self._choose_triple(now, cont)
+            if r is None:
                 self.pacer.idle(now)
                 break
-            out.append(self._send(plan, now, s0))
+            out.append(self._send(r, now, s0, cont))
         return out
 
     def pending(self, now: float) -> bool:
@@ -400,86 +423,112 @@ class LinkScheduler:
         pool = changes + repeats
         return pool[0] if pool else None
 
-    def _plan_ok(self, plan: list[int], s0: float, deadlines: dict[int, float]) -> bool:
-        """Do the robots in `plan` (in that order, in the packet at s0) and then all the others
-        (in later packets, earliest deadline first) meet their deadlines?"""
-        for i, r in enumerate(plan):
-            if r in deadlines and s0 + self._packet_time(i + 1) > deadlines[r] + _EPS:
+    def _can_continue(self, now: float, s0: float) -> bool:
+        """Whether a triple written now extends the packet on the air: the packet has room
+        and the UART is still sending it (no idle line in between, which would let a radio's
+        data slicer drift; a bit time of mark in between is nothing to it)."""
+        return (0 < self._open < self.max_triples
+                and self.pacer.uart_free >= now - self.pacer.bit_time)
+
+    def _future_ok(self, deadlines: list[float], t: float, in_packet: int,
+                   poll: float) -> bool:
+        """Can robots with these deadlines each get a triple, earliest deadline first, after
+        the UART is free at t with a packet of `in_packet` triples open (0: none), when the
+        next write can happen at `poll`? Later polls are taken at their worst: a triple may be
+        written `lead` before the UART is free, and the first poll after that comes within a
+        tick plus the lateness the caller's ticks have shown."""
+        K = self.max_triples
+        step = self.tick + self.tick_excess
+        lead = self.pacer.lead
+        triple, opening = self._bytes_time(rf.TRIPLE_BYTES), self._packet_time(1)
+        for d in sorted(deadlines):
+            x = t - lead
+            if x > poll + _EPS:
+                poll = x + step
+            start = max(t, poll)
+            if start > t + self.pacer.bit_time or not 0 < in_packet < K:
+                t, in_packet = start + opening, 1   # the line went idle: a new preamble
+            else:
+                t, in_packet = start + triple, in_packet + 1
+            if t > d + _EPS:
                 return False
-        rest = sorted(d for q, d in deadlines.items() if q not in plan)
-        n0 = s0 + self._packet_time(len(plan)) if plan else s0 + self.tick
-        K = self.max_triples
-        full = self._packet_time(K)
-        return all(n0 + (j // K) * full + self._packet_time(j % K + 1) <= d + _EPS
-                   for j, d in enumerate(rest))
+        return True
 
-    def _plan_packet(self, s0: float) -> list[int]:
-        """Packets: the robots for a packet in slot s0, in order; [] to wait for a later tick."""
-        K = self.max_triples
-        deadlines = self._deadlines()
+    def _choose_triple(self, now: float, cont: bool) -> int | None:
+        """Packets, one triple at a time: the robot for the triple written now (continuing
+        the packet on the air when `cont`), or None to leave the link free. Planned on the
+        times the triples reach the robots (the UART model: what a socket's reader sees too),
+        with the next chance after waiting as late as the caller's ticks have come."""
+        gap = min(self.max_gap, ROBOT_TIMEOUT_S - MIN_MARGIN_S)
+        deadlines = {r: st.t_end + gap if st.chain and st.t_end is not None
+                     else (st.t_dirty if st.t_dirty is not None else now) + gap
+                     for r, st in self.robots.items() if st.live}
         changes, repeats = self._queues()
-        plan: list[int] = []
-        for r in changes:
-            if len(plan) < K and self._plan_ok(plan + [r], s0, deadlines):
-                plan.append(r)
-        by_deadline = sorted((r for r in repeats if r in deadlines),
-                             key=lambda q: (deadlines[q], q))
-        # Refreshes that cannot wait for a later packet.
-        for r in by_deadline:
-            if self._plan_ok(plan, s0, deadlines) or len(plan) >= K:
-                break
-            plan.append(r)
-        if not self._plan_ok(plan, s0, deadlines):
-            # Over-committed (a stall, a clock step): earliest deadline first, changes after.
-            urgent = sorted(deadlines, key=lambda q: (deadlines[q], q))
-            plan = (urgent + [r for r in changes if r not in urgent])[:K]
-            plan = [r for r in plan if self._target(self.robots[r]) is not None]
-        if not plan:
-            return []
-        # Robots whose refresh would be due soon after this packet share its preamble.
-        horizon = s0 + self._packet_time(len(plan)) + self.plan_gap / 2
-        for r in by_deadline:
-            if len(plan) < K and r not in plan and deadlines[r] <= horizon:
-                plan.append(r)
-        return plan
+        # Stop triples still to repeat go like changes: a robot past max_age gets them soon.
+        changes += [r for r in repeats if not self.robots[r].live]
+        n = self._open + 1 if cont else 1
+        start = self.pacer.next_start(now)
+        end = start + (self._bytes_time(rf.TRIPLE_BYTES) if cont else self._packet_time(1))
 
-    def _send(self, plan: list[int], now: float, s0: float) -> SentPacket:
-        targets = []
-        for r in plan:
-            t = self._target(self.robots[r])
-            assert t is not None
-            targets.append(t)
-        data = rf.encode_packet([(r, *t) for r, t in zip(plan, targets)])
+        for r in changes:
+            if self._future_ok([d for q, d in deadlines.items() if q != r], end, n, now):
+                return r
+        if not deadlines:
+            return changes[0] if changes else None
+        # Earliest deadline first when no change can go without a robot missing its refresh
+        # (or all are late: a stall), or when a refresh cannot wait for a later poll.
+        # Otherwise the link is left free, so that the next change goes at once.
+        first = min(deadlines, key=lambda q: (deadlines[q], q))
+        waiting_ok = self._future_ok(list(deadlines.values()), start, n - 1,
+                                     now + self.tick + self.tick_excess)
+        if changes or not waiting_ok:
+            return first
+        return None
+
+    def _send(self, r: int, now: float, s0: float, cont: bool) -> SentPacket:
+        st = self.robots[r]
+        target = self._target(st)
+        assert target is not None
+        data = rf.encode(r, *target)
+        if cont:
+            data = data[rf.PREAMBLE_MIN:]  # the packet on the air goes on with this triple
         start = self.pacer.consume(now, len(data))
         self._late.append(now - s0)
-        frames = []
+        off = self._bytes_time(len(data))
+        end, end_slot = start + off, s0 + off
+        index = self._open if cont else 0
+        self._open = index + 1
+        change = target != st.on_air
+        kind = 'stop' if not st.live else ('change' if change else 'repeat')
+        age = end - st.t_value if change and st.live else None
+        gap = end - st.t_end if (st.live and st.chain and st.t_end is not None) else None
+        if not st.live:
+            st.stops_left -= 1
+        st.on_air, st.t_start, st.t_end, st.t_slot = target, start, end, end_slot
+        st.chain, st.t_dirty = st.live, None
+        frame = SentFrame(r, target[0], target[1], data, start, s0, end, index, kind, age, gap)
         w = self._stats
-        for i, (r, target) in enumerate(zip(plan, targets)):
-            st = self.robots[r]
-            off = self._packet_time(i + 1)
-            end, end_slot = start + off, s0 + off
-            change = target != st.on_air
-            kind = 'stop' if not st.live else ('change' if change else 'repeat')
-            age = end - st.t_value if change and st.live else None
-            gap = end - st.t_end if (st.live and st.chain and st.t_end is not None) else None
-            if not st.live:
-                st.stops_left -= 1
-            st.on_air, st.t_start, st.t_end, st.t_slot = target, start, end, end_slot
-            st.chain, st.t_dirty = st.live, None
-            frames.append(SentFrame(r, target[0], target[1], data, start, s0, end, i, kind,
-                                    age, gap))
-            w.frames += 1
-            w.changes += kind == 'change'
-            w.stops += kind == 'stop'
-            if gap is not None:
-                w.gaps.setdefault(r, []).append(gap)
-            if age is not None:
-                w.ages.setdefault(r, []).append(age)
-        self.total_frames += len(plan)
-        self.total_packets += 1
-        w.packets += 1
+        w.frames += 1
+        w.packets += not cont
         w.bytes += len(data)
-        return SentPacket(data, start, s0, tuple(frames))
+        w.changes += kind == 'change'
+        w.stops += kind == 'stop'
+        if gap is not None:
+            w.gaps.setdefault(r, []).append(gap)
+        if age is not None:
+            w.ages.setdefault(r, []).append(age)
+        self.total_frames += 1
+        self.total_packets += not cont
+        return SentPacket(data, start, s0, (frame,), cont)
+
+
+def default_lead(frame_format: FrameFormat | str, tick: float) -> float:
+    """How early before its slot a write may go. Thesis frames: half a tick, so ticks round
+    slots to the nearest one. Packets: a whole tick (at most one triple time), so the next
+    triple is in the UART before the one on the air ends and the packet goes on unbroken."""
+    if FrameFormat(frame_format) is FrameFormat.THESIS:
+        return min(tick / 2.0, rf.FRAME_TIME_S / 2.0)
+    return min(tick, rf.TRIPLE_TIME_S)
 
 
 def _mark(st: RobotState, t: float) -> None:
