@@ -201,6 +201,12 @@ def gaps(times: list[float]) -> list[float]:
     return [b - a for a, b in zip(times, times[1:])]
 
 
+def assert_only_packets(chunks, frames) -> None:
+    """Every byte on the wire belongs to a packet: 3 preamble bytes per packet, 3 per triple."""
+    raw = b''.join(c[2] for c in chunks)
+    assert len(raw) == 3 * raw.count(b'UUU') + 3 * len(frames), (len(raw), len(frames))
+
+
 class Commander:
     """The test's ROS side: command and stop publishers, /rf/status listener."""
 
@@ -289,9 +295,11 @@ def assert_clean_exit(p, sig=signal.SIGINT) -> str:
 
 
 # --- the main flow ---------------------------------------------------------------------------
-def test_socket_exact_frames_paced_fresh_then_stop_frames(ros_context, ros_domain, server):
+@pytest.mark.parametrize('fmt', ['thesis', 'packed'])
+def test_socket_exact_frames_paced_fresh_then_stop_frames(ros_context, ros_domain, server, fmt):
     cmd = Commander(ros_context)
-    p = start_bridge(ros_domain, f'socket://127.0.0.1:{server.port}')
+    p = start_bridge(ros_domain, f'socket://127.0.0.1:{server.port}', '-p',
+                     f'frame_format:={fmt}')
     try:
         assert wait_for(lambda: server.connections == 1, 20.0), 'bridge never connected'
         # Commands at 25 Hz until frames flow (DDS discovery), then 4 s more.
@@ -306,7 +314,9 @@ def test_socket_exact_frames_paced_fresh_then_stop_frames(ros_context, ros_domai
         cmd.close()
 
     # Exact frames: every byte belongs to a frame, every frame carries a published value.
-    assert sum(len(c[2]) for c in chunks) == 6 * len(frames)
+    assert_only_packets(chunks, frames)
+    if fmt == 'thesis':
+        assert sum(len(c[2]) for c in chunks) == 6 * len(frames)
     published = values_published(40.0)
     for _, _, r, w, pw in frames:
         assert (w, pw) in published[r] | {STOP}
@@ -314,7 +324,9 @@ def test_socket_exact_frames_paced_fresh_then_stop_frames(ros_context, ros_domai
     # couple of frames (the bridge's documented burst plus delivery jitter).
     busy = [c for c in chunks if t_first <= c[0] <= t_last_cmd]
     rate = sum(len(c[2]) for c in busy[:-1]) / (busy[-1][0] - busy[0][0])
-    assert 0.8 * BYTE_RATE <= rate <= 1.02 * BYTE_RATE, rate
+    # Thesis frames fill the link; packets leave it free between changes and refreshes.
+    low = 0.8 if fmt == 'thesis' else 0.35
+    assert low * BYTE_RATE <= rate <= 1.02 * BYTE_RATE, rate
     for w in (0.1, 0.5, 1.0, 2.0):
         assert max_bytes_in_window(busy, w) <= BYTE_RATE * w + 4 * 6, w
     # Freshness: every robot gets a frame at least every 100 ms (+ jitter slack) throughout.
@@ -324,7 +336,8 @@ def test_socket_exact_frames_paced_fresh_then_stop_frames(ros_context, ros_domai
         # Wall-clock gaps on a loaded machine: the bulk within the robot's 100 ms (+ jitter),
         # none near the point where a robot would sit still; the exact bound is tested on a
         # virtual clock.
-        assert g[len(g) // 2] <= 0.08, (r, g[len(g) // 2])  # the usual refresh: 1 slot in 3
+        # the usual refresh: thesis frames 1 slot in 3, packets at most ~90 ms
+        assert g[len(g) // 2] <= (0.08 if fmt == 'thesis' else 0.1), (r, g[len(g) // 2])
         assert g[int(0.95 * (len(g) - 1))] <= 0.1 + 0.03, (r, g[-10:])
         assert g[-1] <= 0.5, (r, g[-1])
     # Commands stopped: each robot gets exactly 3 stop frames, then the link is silent.
@@ -338,8 +351,16 @@ def test_socket_exact_frames_paced_fresh_then_stop_frames(ros_context, ros_domai
     assert cmd_status, 'no /rf/status'
     keys = {kv.key: kv.value for kv in cmd_status[-1].status[0].values}
     for k in ('bytes_per_s', 'link_use', 'rejects', 'reconnects', 'robot_0_refresh_max_ms',
-              'robot_2_age_median_ms', 'age_p95_ms'):
+              'robot_2_age_median_ms', 'age_p95_ms', 'triples_per_packet', 'packets_per_s'):
         assert k in keys, k
+    assert keys['frame_format'] == fmt
+    per_packet = [float({kv.key: kv.value for kv in s.status[0].values}['triples_per_packet'])
+                  for s in cmd_status if float({kv.key: kv.value for kv in s.status[0].values}
+                                               ['bytes_per_s']) > 100]
+    if fmt == 'thesis':
+        assert set(per_packet) == {1.0}
+    else:
+        assert per_packet and max(per_packet) > 1.5, per_packet
     busy_status = [s for s in cmd_status
                    if float({kv.key: kv.value for kv in s.status[0].values}['bytes_per_s']) > 200]
     assert busy_status, 'no status showed the link in use'
@@ -393,7 +414,7 @@ def test_invalid_commands_never_on_the_wire(ros_context, ros_domain, server):
     finally:
         err = assert_clean_exit(p)
         cmd.close()
-    assert sum(len(c[2]) for c in chunks) == 6 * len(frames)
+    assert_only_packets(chunks, frames)
     assert frames and {(f[2], f[3], f[4]) for f in frames} <= {(1, 6, 3), (1, 5, 0)}
     warnings = [ln for ln in err.splitlines() if 'rejected' in ln]
     assert warnings, err[-1000:]
@@ -454,7 +475,7 @@ def test_pty_exact_frames_and_adapter_pulled(ros_context, ros_domain):
         err = assert_clean_exit(p, signal.SIGTERM)
         cmd.close()
     raw = b''.join(c[2] for c in chunks)
-    assert len(raw) == 6 * len(frames)
+    assert_only_packets(chunks, frames)
     # (Stop frames too if this loaded test process paused publishing for over max_age.)
     got = {(f[2], f[3], f[4]) for f in frames}
     assert {(0, 4, 10), (1, 9, 10), (2, 2, 1)} <= got <= {(0, 4, 10), (1, 9, 10), (2, 2, 1),
@@ -462,7 +483,8 @@ def test_pty_exact_frames_and_adapter_pulled(ros_context, ros_domain):
     assert raw[:6] in {b'UUU' + bytes([40 + r]) + bytes(v) for r, v in plan(0).items()}
     busy = [c for c in chunks if t0 <= c[0] <= t1]
     rate = sum(len(c[2]) for c in busy[:-1]) / (busy[-1][0] - busy[0][0])
-    assert 0.8 * BYTE_RATE <= rate <= 1.02 * BYTE_RATE, rate
+    # packets (the default) of three unchanged commands: 12 bytes about every 90 ms
+    assert 0.35 * BYTE_RATE <= rate <= 1.02 * BYTE_RATE, rate
     # Read by a thread of this (busy) process: arrivals may bunch, so only a long window.
     assert max_bytes_in_window(busy, 2.0) <= 2 * BYTE_RATE + 8 * 6
     assert 'failed' in err
@@ -475,7 +497,8 @@ def test_pacing_follows_the_ros_clock(ros_context, ros_domain, server):
     from soccer_msgs_py.convert import sec_to_stamp
     cmd = Commander(ros_context)
     clock_pub = cmd.node.create_publisher(Clock, topics.CLOCK, 10)
-    p = start_bridge(ros_domain, f'socket://127.0.0.1:{server.port}', '-p', 'use_sim_time:=true')
+    p = start_bridge(ros_domain, f'socket://127.0.0.1:{server.port}', '-p', 'use_sim_time:=true',
+                     '-p', 'frame_format:=thesis')   # the link full: one frame per 25 ms
     sim = [100.0]
     run = {r: [8, 6] for r in range(3)}
 
@@ -513,7 +536,8 @@ def test_pacing_follows_the_ros_clock(ros_context, ros_domain, server):
 
 
 def test_bad_parameters_one_line_and_nonzero(ros_domain):
-    for args in (['-p', 'robot_ids:=[0, 5]'], ['-p', 'baud:=0'], ['-p', 'port:=']):
+    for args in (['-p', 'robot_ids:=[0, 5]'], ['-p', 'baud:=0'], ['-p', 'port:='],
+                 ['-p', 'robot_ids:=[]'], ['-p', 'frame_format:=bogus']):
         p = start_node(SCRIPT, ros_domain, *args)
         try:
             rc = p.wait(30)
@@ -526,7 +550,8 @@ def test_bad_parameters_one_line_and_nonzero(ros_domain):
         assert len([ln for ln in err.splitlines() if 'cannot start' in ln]) == 1, err
 
 
-def test_in_process_lockstep_steps_keep_every_robot_alive(ros_context, server):
+@pytest.mark.parametrize('fmt', ['thesis', 'packed'])
+def test_in_process_lockstep_steps_keep_every_robot_alive(ros_context, server, fmt):
     """As the in-process lockstep runner uses it: RfBridgeNode(context=, parameter_overrides=)
     on simulated time moving 40 ms a step; a frame takes effect when its step's bytes arrive.
     The link stays full and no robot goes 100 ms of simulated time without a frame."""
@@ -536,7 +561,7 @@ def test_in_process_lockstep_steps_keep_every_robot_alive(ros_context, server):
     from soccer_rf_bridge.node import RfBridgeNode
     bridge = RfBridgeNode(context=ros_context, parameter_overrides=[
         Parameter('port', value=f'socket://127.0.0.1:{server.port}'),
-        Parameter('use_sim_time', value=True)])
+        Parameter('use_sim_time', value=True), Parameter('frame_format', value=fmt)])
     cmd = Commander(ros_context)
     cmd.ex.add_node(bridge)
     clock_pub = cmd.node.create_publisher(Clock, topics.CLOCK, 10)
@@ -571,7 +596,10 @@ def test_in_process_lockstep_steps_keep_every_robot_alive(ros_context, server):
     steady = {r: [t for t in ts if t > 11.0] for r, ts in arrivals.items()}
     n = sum(len(ts) for ts in steady.values())
     span = sim - 11.0
-    assert n / span == pytest.approx(40.0, abs=1.5)
+    if fmt == 'thesis':
+        assert n / span == pytest.approx(40.0, abs=1.5)   # the link full
+    else:
+        assert 30.0 <= n / span <= 80.0 + 1.5            # at most 80 triples/s fit
     for r, ts in steady.items():
         assert max(gaps(ts)) <= 0.1 + 1e-6, (r, max(gaps(ts)))
 
@@ -604,3 +632,32 @@ def test_every_robot_fed_when_every_command_changes(ros_context, ros_domain, ser
         g = sorted(gaps(ts))
         # Wall-clock arrivals on a loaded machine: the bulk within the 100 ms the robots run.
         assert g[int(0.95 * (len(g) - 1))] <= 0.1, (r, g[-10:])
+
+
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
+def test_signal_stops_every_robot_before_exit(ros_context, ros_domain, server, sig):
+    """Killed while commands flow: every robot's last triple is a stop (5, 0), and no motion
+    follows a robot's first stop after the signal."""
+    cmd = Commander(ros_context)
+    p = start_bridge(ros_domain, f'socket://127.0.0.1:{server.port}')
+    go = {r: [8, 10] for r in range(3)}
+    try:
+        assert wait_for(lambda: server.connections == 1, 20.0), 'bridge never connected'
+        cmd.play(30.0, lambda t: go, until=lambda: len(server.rx.snapshot()[1]) > 10)
+        cmd.play(1.0, lambda t: go)
+        t_sig = time.monotonic()
+        p.send_signal(sig)
+        cmd.play(0.3, lambda t: go)
+    finally:
+        rc, out, err = stop_node(p, sig)
+        cmd.close()
+    assert rc == 0 and 'Traceback' not in err, err[-2000:]
+    assert wait_for(lambda: server.connections == 1 and server.rx.nbytes() > 0, 1.0)
+    time.sleep(0.2)
+    _, frames = server.rx.snapshot()
+    for r in range(3):
+        mine = [(t, (w, pw)) for t, _, rr, w, pw in frames if rr == r]
+        assert mine[-1][1] == STOP, (r, mine[-5:])
+        after = [v for t, v in mine if t >= t_sig]
+        first = after.index(STOP)
+        assert set(after[first:]) == {STOP}, (r, after)
