@@ -22,7 +22,7 @@ def load_selfplay():
 def test_rf_link_paces_frames_and_lands_them_when_their_last_byte_is_sent():
     sp = load_selfplay()
     w = SimWorld(SimConfig(seed=1, opponent='idle', kickoff_jitter=0.0))
-    link = sp.RfLink(w)
+    link = sp.RfLink(w, 'thesis')
     landed: list[tuple[int, int, int, int]] = []
     receive = w.receive_frame
     w.receive_frame = lambda r, way, p: (landed.append((w.time_ns, r, way, p)), receive(r, way, p))

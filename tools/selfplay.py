@@ -5,11 +5,11 @@ Every 40 ms of simulated time (25 Hz, the camera rate) the strategy gets the sim
 truth and the paths planned for the goals it asked for on the previous image (one image of
 planner latency, as in the running stack). Its commands reach the robots through a model of
 the radio (`--link`):
-- `rf` (default): the RF bridge's own scheduler core (`soccer_rf_bridge.scheduler`) on a
-  25 ms tick in simulated time, with the bridge's settings in `soccer-match`, and each frame
-  reaching its robot when its last byte is on the air (6 bytes at 2400 baud, 25 ms after its
-  first), as in the lockstep runner: three robots share 40 frames a second, so a robot's
-  command is 25 to 100 ms old when it runs;
+- `rf` (default): the RF bridge's own scheduler core (`soccer_rf_bridge.scheduler`) on its
+  tick in simulated time, with the bridge's settings in `soccer-match` and its `frame_format`
+  (`--frame-format`), and each triple reaching its robot when its last byte is on the air, as
+  in the lockstep runner (thesis frames: three robots share 40 frames a second, so a robot's
+  command is 25 to 100 ms old when it runs; packets: docs/rf_bridge.md);
 - `frames`: every robot gets every command `--latency-frames` images later (the older, simpler
   model).
 Vision errors are left out: this tunes the strategy, the full-stack table comes from
@@ -32,7 +32,8 @@ for pkg in ('soccer_msgs_py', 'soccer_sim', 'soccer_planner', 'soccer_strategy',
 
 from soccer_msgs_py import rf_protocol as rf  # noqa: E402
 from soccer_planner.automaton import Planner  # noqa: E402
-from soccer_rf_bridge.scheduler import LinkScheduler  # noqa: E402
+from soccer_rf_bridge.node import DEFAULT_FORMAT, DEFAULT_TICK  # noqa: E402
+from soccer_rf_bridge.scheduler import LinkScheduler, default_lead  # noqa: E402
 from soccer_sim.match_config import BRIDGE_MAX_AGE_S  # noqa: E402
 from soccer_sim.world import SimConfig, SimWorld  # noqa: E402
 from soccer_strategy.strategy import Strategy  # noqa: E402
@@ -46,14 +47,17 @@ LATENCY_FRAMES = 2
 
 
 class RfLink:
-    """The radio as soccer-match has it: the bridge's scheduler on its 25 ms tick, frames landing
+    """The radio as soccer-match has it: the bridge's scheduler on its tick, triples landing
     at the robots when their last byte is sent."""
 
-    def __init__(self, world: SimWorld) -> None:
+    def __init__(self, world: SimWorld, frame_format: str = DEFAULT_FORMAT.value) -> None:
         self.w = world
-        # The bridge node's settings: its tick is one frame, a frame may go half a tick early.
-        self.sched = LinkScheduler(max_age=BRIDGE_MAX_AGE_S, lead=rf.FRAME_TIME_S / 2.0)
-        self.frame_ns = int(round(rf.FRAME_TIME_S * 1e9))   # a frame on the wire, and a tick
+        # The bridge node's settings for this format: its tick and how early a write may go.
+        fmt = rf.FrameFormat(frame_format)
+        tick = DEFAULT_TICK[fmt]
+        self.sched = LinkScheduler(max_age=BRIDGE_MAX_AGE_S, lead=default_lead(fmt, tick),
+                                   frame_format=fmt, tick=tick)
+        self.frame_ns = int(round(tick * 1e9))   # the scheduler's tick
         self.next_tick = 0
         self.landing: list[tuple[int, int, int, int]] = []   # (time_ns, robot, way, power)
 
@@ -71,8 +75,9 @@ class RfLink:
                 self.w.receive_frame(f[1], f[2], f[3])
             if t_next == self.next_tick:
                 for sent in self.sched.poll(t_next / 1e9):
-                    start_ns = int(round(sent.start * 1e9))
-                    self.landing.append((start_ns + self.frame_ns, sent.robot, sent.way, sent.power))
+                    # a triple lands when its own last byte is on the air
+                    end_ns = int(round(sent.end * 1e9))
+                    self.landing.append((end_ns, sent.robot, sent.way, sent.power))
                 self.next_tick += self.frame_ns
             if t_next >= end:
                 break
@@ -80,14 +85,15 @@ class RfLink:
 
 def play(seed: int, opponent: str, duration: float, keeper_id: int = 0,
          trace: Counter | None = None, latency_frames: int = LATENCY_FRAMES,
-         link: str = 'rf', config: dict | None = None) -> dict:
+         link: str = 'rf', config: dict | None = None,
+         frame_format: str = DEFAULT_FORMAT.value) -> dict:
     """One match; returns score, goals and the time of the first home goal."""
     w = SimWorld(SimConfig(seed=seed, opponent=opponent, **(config or {})))
     planner = Planner()
     strategy = Strategy(keeper_id=keeper_id)
     paths: dict[int, list[tuple[float, float]]] = {}
     in_flight: deque = deque()
-    radio = RfLink(w) if link == 'rf' else None
+    radio = RfLink(w, frame_format) if link == 'rf' else None
     while w.time < duration - 1e-9:
         world = w.ground_truth()
         out = strategy.update(world, paths, w.time)
@@ -127,6 +133,8 @@ def main(argv: list[str] | None = None) -> int:
                    help="with --link frames: images between a snapshot and its commands reaching the robots")
     p.add_argument('--link', choices=('rf', 'frames'), default='rf',
                    help='radio model: the RF bridge scheduler at 2400 baud (rf) or a fixed delay (frames)')
+    p.add_argument('--frame-format', choices=[f.value for f in rf.FrameFormat],
+                   default=DEFAULT_FORMAT.value, help='with --link rf: the bridge\'s frame_format')
     p.add_argument('--json', help='write every match result here')
     p.add_argument('--trace', action='store_true', help='print how often each role/behaviour ran')
     a = p.parse_args(argv)
@@ -137,7 +145,8 @@ def main(argv: list[str] | None = None) -> int:
         trace: Counter | None = Counter() if a.trace else None
         for k in range(a.matches):
             t0 = time.perf_counter()
-            r = play(a.seed + k, opp, a.duration, a.keeper_id, trace, a.latency_frames, a.link)
+            r = play(a.seed + k, opp, a.duration, a.keeper_id, trace, a.latency_frames, a.link,
+                     frame_format=a.frame_format)
             r['wall_s'] = time.perf_counter() - t0
             results.append(r)
             fg = '-' if r['first_home_goal'] is None else f'{r["first_home_goal"]:.1f}'
