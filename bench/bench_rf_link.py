@@ -38,7 +38,7 @@ import random
 import sys
 import time
 from pathlib import Path
-from typing import Callable
+from collections.abc import Callable
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 for pkg in ('soccer_rf_bridge', 'soccer_msgs_py', 'soccer_sim'):
@@ -207,7 +207,7 @@ def scenario(policy: str, kind: str, seeds: int, duration: float, ticks: str = '
             rf.TRIPLE_TIME_S if policy == 'packed' else rf.FRAME_TIME_S)
         sched = make_scheduler(policy, tick, **kw)
         jr = random.Random(seed + 77)
-        late = (lambda: jr.uniform(0, 0.008)) if ticks == 'jitter' else (lambda: 0.0)
+        late = (lambda g=jr: g.uniform(0, 0.008)) if ticks == 'jitter' else (lambda: 0.0)
         m = measure(load, simulate(sched, load, duration + 0.5, tick, late))
         for k, v in m.items():
             pooled.setdefault(k, []).append(v)

@@ -493,12 +493,12 @@ def test_packets_link_free_when_nothing_changes():
 
 def test_packets_a_change_goes_in_the_next_triple():
     s = packed()
-    sent = run_packets(s, 0.0, 2.0, feed=lambda t: [s.command(r, [8, 5], t) for r in range(3)])
+    run_packets(s, 0.0, 2.0, feed=lambda t: [s.command(r, [8, 5], t) for r in range(3)])
     # robot 1 changes at a random moment; its triple ends within two triple times (plus a
     # preamble if a packet must open) and a tick
     for t_c in (2.0031, 2.3517, 2.6799):
         s.command(1, [2, 7], t_c)
-        got = run_packets(s, t_c + 1e-4, t_c + 0.2, feed=lambda t: [
+        got = run_packets(s, t_c + 1e-4, t_c + 0.2, feed=lambda t, s=s: [
             s.command(r, [8, 5] if r != 1 else [2, 7], t) for r in range(3)])
         f = next(f for _, p in got for f in p.frames if f.robot == 1 and f.kind == 'change')
         assert f.end - t_c <= TICK_P + 4 * TRIPLE + 1e-6
@@ -514,17 +514,20 @@ def test_packets_stop_every_robot_on_soccer_stop_in_one_packet():
     frames = [f for _, p in sent for f in p.frames]
     assert sorted(f.robot for f in frames[:3]) == [0, 1, 2]
     assert len(frames) == 6 and all((f.way, f.power) == (5, 0) for f in frames)
-    assert not sent[1][1].continues or sent[0][1].data.startswith(b'UUU')
+    # the first three in one packet: one preamble, then the others' triples follow it
+    assert [p.continues for _, p in sent[:3]] == [False, True, True]
 
 
-def test_stop_all_reaches_every_robot():
-    for fmt in ('thesis', 'packed'):
-        s = LinkScheduler(frame_format=fmt, stop_frames=3)
-        run(s, 0.0, 0.5, feed=lambda t: [s.command(r, [8, 9], t) for r in range(3)])
-        s.stop_all(0.5)
-        frames = [f for _, f in run(s, 0.5, 1.5)]
-        assert [(f.way, f.power) for f in frames] == [(5, 0)] * 9
-        assert sorted(f.robot for f in frames) == [0, 0, 0, 1, 1, 1, 2, 2, 2]
+@pytest.mark.parametrize('fmt', ['thesis', 'packed'])
+def test_stop_all_reaches_every_robot(fmt):
+    """The bridge shutting down: stop_frames stop triples to every robot, nothing else."""
+    s = LinkScheduler(frame_format=fmt, stop_frames=3)
+    run(s, 0.0, 0.5, feed=lambda t: [s.command(r, [8, 9], t) for r in range(3)])
+    s.stop_all(0.5)
+    frames = [f for _, f in run(s, 0.5, 1.5)]
+    assert [(f.way, f.power) for f in frames] == [(5, 0)] * 9
+    assert sorted(f.robot for f in frames) == [0, 0, 0, 1, 1, 1, 2, 2, 2]
+    assert not s.pending(1.5)
 
 
 @pytest.mark.parametrize('fmt', ['thesis', 'packed'])

@@ -37,7 +37,7 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass, field
-from typing import Iterable, Sequence
+from collections.abc import Iterable, Sequence
 
 from soccer_msgs_py import rf_protocol as rf
 from soccer_msgs_py.rf_protocol import FrameFormat
@@ -208,7 +208,7 @@ class LinkScheduler:
                  burst_frames: int = 2, lead: float = 0.0,
                  frame_format: FrameFormat | str = FrameFormat.THESIS,
                  tick: float | None = None) -> None:
-        ids = sorted(set(int(r) for r in robot_ids))
+        ids = sorted({int(r) for r in robot_ids})
         if not ids:
             raise ValueError('robot_ids must name at least one robot')
         for r in ids:
@@ -242,6 +242,8 @@ class LinkScheduler:
         self._late: deque[float] = deque(maxlen=LATE_WINDOW)  # write time - slot
         self._poll_dts: deque[float] = deque(maxlen=LATE_WINDOW)  # between polls
         self._last_poll: float | None = None
+        self._margin = MIN_MARGIN_S
+        self._tick_excess = 0.0
 
     def _bytes_time(self, nbytes: int) -> float:
         return nbytes * self.pacer.byte_time
@@ -253,14 +255,13 @@ class LinkScheduler:
     def tick_excess(self) -> float:
         """How much later than `tick` after the previous one the caller's polls have come
         (recent worst case): a late timer, a loaded machine, a clock moving in steps."""
-        return max(0.0, max(self._poll_dts) - self.tick) if self._poll_dts else 0.0
+        return self._tick_excess
 
     @property
     def margin(self) -> float:
         """How much later than planned a triple may reach a receiver: the spread of the
         writes' lateness against their slots (a receiver sees the writes, not the grid)."""
-        spread = max(self._late) - min(self._late) if self._late else 0.0
-        return max(MIN_MARGIN_S, spread)
+        return self._margin
 
     @property
     def plan_gap(self) -> float:
@@ -313,6 +314,7 @@ class LinkScheduler:
         """The port was reopened: nothing is known to be on the air; pacing starts afresh."""
         self.pacer.reset(now)
         self._late.clear()
+        self._margin = MIN_MARGIN_S
         self._open = 0
         for st in self.robots.values():
             st.on_air, st.t_start, st.t_end, st.t_slot, st.chain = None, None, None, None, False
@@ -332,6 +334,7 @@ class LinkScheduler:
         self._update(now)
         if self._last_poll is not None and now > self._last_poll:
             self._poll_dts.append(now - self._last_poll)
+            self._tick_excess = max(0.0, max(self._poll_dts) - self.tick)
         self._last_poll = now
         out: list[SentPacket] = []
         while self.pacer.ready(now):
@@ -494,6 +497,7 @@ class LinkScheduler:
             data = data[rf.PREAMBLE_MIN:]  # the packet on the air goes on with this triple
         start = self.pacer.consume(now, len(data))
         self._late.append(now - s0)
+        self._margin = max(MIN_MARGIN_S, max(self._late) - min(self._late))
         off = self._bytes_time(len(data))
         end, end_slot = start + off, s0 + off
         index = self._open if cont else 0
