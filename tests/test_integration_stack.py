@@ -234,7 +234,7 @@ def test_killed_node_stops_every_robot_within_150_ms_and_the_stack_recovers(ros_
 
 def test_bridge_ticks_on_its_own_grid_and_counts_match_the_messages(ros_context):
     """The runner drives the nodes' clocks and skips slices with nothing due: the bridge's
-    25 ms timer must still fire once per period, in the first 10 ms slice at or after each
+    timer (25 ms for thesis frames, 12.5 ms for packets) must still fire once per period, in the first 10 ms slice at or after each
     multiple of 25 ms (never twice, never late), and the frames the summary counts for the
     planner and the bridge must be the paths and commands actually on the topics."""
     from rclpy.node import Node
@@ -266,7 +266,7 @@ def test_bridge_ticks_on_its_own_grid_and_counts_match_the_messages(ros_context)
         for _ in range(50):
             assert m.step()
         t1 = m.sim_world().time_ns
-        slice_ns, period = 10_000_000, 25_000_000
+        slice_ns, period = 10_000_000, bridge.timer.timer_period_ns
         expected = sorted({-(-k * period // slice_ns) * slice_ns   # ceil to the slice grid
                            for k in range(t0 // period + 1, t1 // period + 1)})
         assert ticks == expected
