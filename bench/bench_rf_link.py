@@ -37,16 +37,15 @@ import os
 import random
 import sys
 import time
-from pathlib import Path
 from collections.abc import Callable
+from pathlib import Path
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 for pkg in ('soccer_rf_bridge', 'soccer_msgs_py', 'soccer_sim'):
     sys.path.insert(0, os.path.join(ROOT, 'src', pkg))
 
 from soccer_msgs_py import rf_protocol as rf  # noqa: E402
-from soccer_rf_bridge.scheduler import (  # noqa: E402
-    LinkScheduler, SentPacket, default_lead, percentile)
+from soccer_rf_bridge.scheduler import LinkScheduler, SentPacket, default_lead, percentile  # noqa: E402
 from soccer_sim.rf_receiver import VirtualLine  # noqa: E402
 
 IMAGE_S = 0.04        # thesis 1.3: 25 Hz camera
@@ -75,8 +74,8 @@ class RoundRobin(LinkScheduler):
 def make_load(kind: str, rng: random.Random, duration: float, hold: float = 0.3):
     """[(time, robot, (way, power))] of every command message."""
     phase = rng.uniform(0.0, IMAGE_S)
-    cur = {r: (8, 5) for r in ROBOTS}
-    until = {r: 0.0 for r in ROBOTS}
+    cur = dict.fromkeys(ROBOTS, (8, 5))
+    until = dict.fromkeys(ROBOTS, 0.0)
     out = []
     t = phase
     while t < duration:

@@ -8,7 +8,7 @@ sub-pixel centres, undistortion and height projection) against a plain OpenCV pi
 the same frames (the test renderer's, and the simulator's as a match sees them), timed
 interleaved frame by frame so both see the same machine load:
 cvtColor to HSV, inRange and connectedComponentsWithStats per colour, undistortPoints of
-the centroids. Accuracy: the test renderer's frames (tests/vision_render.py), scored against
+the centroids. Accuracy: the test renderer's frames (tests/support/vision_render.py), scored against
 its ground truth; the reference of an accuracy row is the issue's target.
 """
 from __future__ import annotations
@@ -29,11 +29,12 @@ import cv2
 import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(ROOT, 'tests'))
+sys.path.insert(0, os.path.join(ROOT, 'tests', 'support'))
 
-from soccer_vision.pipeline import VisionPipeline  # noqa: E402
 from vision_render import DISTURBANCES, VisionRenderer, make_camera, random_scene  # noqa: E402
 from vision_score import evaluate  # noqa: E402
+
+from soccer_vision.pipeline import VisionPipeline  # noqa: E402
 
 # HSV ranges (OpenCV hue 0..180) of the reference: red, blue, yellow, magenta.
 HSV_RANGES = [((0, 120, 60), (8, 255, 255)), ((105, 120, 60), (130, 255, 255)),
@@ -60,7 +61,7 @@ def opencv_reference(rgb: np.ndarray, k: np.ndarray, d: np.ndarray) -> list:
 def _sim_frames(size: tuple[int, int], frames: int) -> list[np.ndarray]:
     """The simulator's images (what the match's vision sees): seed 1, every 0.2 s of play."""
     from soccer_msgs_py.camera import CameraModel
-    from soccer_sim.render import Renderer
+    from soccer_sim.renderer import Renderer
     from soccer_sim.world import SimConfig, SimWorld
     w = SimWorld(SimConfig(seed=1, opponent='chasers'))
     ren = Renderer(CameraModel.default(*size), seed=1)
@@ -80,7 +81,8 @@ def speed(size: tuple[int, int], frames: int, repeats: int, source: str = 'bench
     else:
         ren = VisionRenderer(cam)
         rng = np.random.default_rng(7)
-        imgs = [ren.render(random_scene(rng, n_specks=20), noise=4.0, rng=rng) for _ in range(frames)]
+        imgs = [ren.render(random_scene(rng, n_specks=20), noise=4.0, rng=rng)
+                for _ in range(frames)]
     k, d = cam.k_matrix, np.asarray(cam.distortion)
     for im in imgs[:3]:  # warm up
         pipe.process(im)
@@ -127,10 +129,10 @@ def in_play(pipelines: dict, seeds=(1, 2, 3), frames: int = 1500) -> dict:
     """Robot-frames lost by each pipeline in closed-loop play against chasers at 320x240 (the
     last one's output drives the strategy): all, and those with the robot beyond 0.86 m
     (a keeper in or at its goal, patches beyond the line)."""
-    from soccer_msgs_py.camera import CameraModel
+    from soccer_msgs_py.camera import FRAME_PERIOD_S, CameraModel
     from soccer_msgs_py.types import WorldSnapshot
     from soccer_planner.automaton import Planner
-    from soccer_sim.render import Renderer
+    from soccer_sim.renderer import Renderer
     from soccer_sim.world import SimConfig, SimWorld
     from soccer_strategy.strategy import Strategy
     counts = {name: [0, 0] for name in pipelines}
@@ -142,7 +144,7 @@ def in_play(pipelines: dict, seeds=(1, 2, 3), frames: int = 1500) -> dict:
         pipes = {name: cls(cam) for name, cls in pipelines.items()}
         planner, strategy, paths = Planner(), Strategy(), {}
         for _ in range(frames):
-            w.step(0.04)
+            w.step(FRAME_PERIOD_S)
             img = ren.render(w)
             truth = w.ground_truth()
             for name, pipe in pipes.items():
@@ -168,6 +170,7 @@ def _core_loop_ab(rev: str, old_cls, frames: int = 300, rounds: int = 3) -> list
     """Vision's ms per frame inside bench_stack.core_loop (physics, render, vision, strategy,
     planner in turn), with the pipeline of rev and the current one swapped in, alternating."""
     import bench_stack
+
     import soccer_vision.pipeline as current
     times: dict[str, list[float]] = {rev: [], 'now': []}
     new_cls = current.VisionPipeline
@@ -281,7 +284,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--quick', action='store_true')
     ap.add_argument('--against', metavar='REV',
-                    help='only an A/B of speed and results against the pipeline of git revision REV')
+                    help='only an A/B of speed and results against the pipeline of git '
+                         'revision REV')
     args = ap.parse_args()
     rows = against(args.against) if args.against else run(args.quick)
     sys.path.insert(0, str(Path(__file__).resolve().parent))

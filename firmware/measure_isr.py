@@ -3,10 +3,11 @@
 
     make -C firmware && python3 firmware/measure_isr.py
 
-Sends a stream of packets (1..3 triples) for this robot and others, and garbage, stops at every entry to
-`isr` and at its `retfie`, and prints the longest and typical times. At 4 MHz a cycle is 1 us
-and a byte at 2400 baud is 4167 cycles, so the ratio says how much of the chip a busy link
-uses. Standard library only (plus the shared codec when it is importable, for the frames).
+Sends a stream of packets (1..3 triples) for this robot and others, and garbage, stops at
+every entry to `isr` and at its `retfie`, and prints the longest and typical times. At 4 MHz
+a cycle is 1 us and a byte at 2400 baud is 4167 cycles, so the ratio says how much of the chip
+a busy link uses. Standard library only (plus the shared codec when it is importable, for the
+frames).
 """
 from __future__ import annotations
 
@@ -52,8 +53,10 @@ def main() -> int:
                              capture_output=True, text=True, timeout=300, cwd=tmp).stdout
     # gpsim prints the break's address, then the last instruction executed with its cycle.
     stops = [(int(c, 16), int(a, 16)) for a, c in
-             re.findall(r'Execution at line_[0-9a-f]+\(0x([0-9a-f]+)\)\s+BREAK: #\d+\s+0x([0-9A-F]{16}) ', out)]
-    isr = int(re.search(r'^isr\s+([0-9A-F]{8})', cod.with_suffix('.lst').read_text(), re.M).group(1), 16)
+             re.findall(r'Execution at line_[0-9a-f]+\(0x([0-9a-f]+)\)\s+BREAK: #\d+\s+'
+                        r'0x([0-9A-F]{16}) ', out)]
+    lst = cod.with_suffix('.lst').read_text()
+    isr = int(re.search(r'^isr\s+([0-9A-F]{8})', lst, re.MULTILINE).group(1), 16)
     times, entry = [], None
     for cycle, addr in stops:
         if addr == isr:
@@ -69,7 +72,8 @@ def main() -> int:
     byte = gh.BYTE_CYCLES
     print(f'{len(times)} interrupts over {end / 1e6:.2f} s simulated ({len(data)} bytes)')
     print(f'{"figure":28s} {"cycles (us)":>12s} {"vs one byte (4167)":>20s}')
-    for name, v in (('shortest', times[0]), ('median', times[len(times) // 2]), ('longest', times[-1])):
+    for name, v in (('shortest', times[0]), ('median', times[len(times) // 2]),
+                    ('longest', times[-1])):
         print(f'{name:28s} {v:12d} {v / byte:19.2%}')
     return 0
 

@@ -9,7 +9,8 @@ import pathlib
 import random
 
 U = 0x55
-OUT = pathlib.Path(__file__).resolve().parent.parent / 'src/soccer_msgs_py/soccer_msgs_py/data/rf_vectors.json'
+OUT = (pathlib.Path(__file__).resolve().parent.parent
+       / 'src/soccer_msgs_py/soccer_msgs_py/data/rf_vectors.json')
 
 
 def expected_wheels(way: int, p: int) -> tuple[int, int]:

@@ -9,19 +9,18 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config', ['config/soccer_sim.yaml']),
     ],
     install_requires=['setuptools'],
     zip_safe=False,
     maintainer='Soccer stack maintainers',
     maintainer_email='maintainers@soccer-stack.org',
-    description='pymunk simulator replacing the camera and the radio; the one-command match.',
+    description='pymunk simulator replacing the camera and the radio.',
     license='Apache-2.0',
     python_requires='>=3.10',
     entry_points={
         'console_scripts': [
             'soccer-sim = soccer_sim.node:main',
-            'soccer-match = soccer_sim.match:main',
-            'soccer-tournament = soccer_sim.tournament:main',
         ],
     },
 )

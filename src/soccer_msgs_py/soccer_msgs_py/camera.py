@@ -16,6 +16,7 @@ DEFAULT_FLOOR_SPAN = 2.08
 DEFAULT_WIDTH = 320
 DEFAULT_HEIGHT_PX = 240
 DEFAULT_RATE_HZ = 25.0  # thesis 1.3
+FRAME_PERIOD_S = 1.0 / DEFAULT_RATE_HZ  # one camera frame: 40 ms
 # Optical frame looking straight down: x along field +x, y along field -y, z down.
 DEFAULT_QUATERNION = (1.0, 0.0, 0.0, 0.0)
 
@@ -55,12 +56,12 @@ class CameraModel:
     @classmethod
     def default(cls, width: int = DEFAULT_WIDTH, height: int = DEFAULT_HEIGHT_PX,
                 distortion: tuple[float, float, float, float, float] = (0.0,) * 5,
-                camera_height: float = DEFAULT_HEIGHT) -> 'CameraModel':
+                camera_height: float = DEFAULT_HEIGHT) -> CameraModel:
         f = width * DEFAULT_HEIGHT / DEFAULT_FLOOR_SPAN
         return cls(width, height, f, f, (width - 1) / 2.0, (height - 1) / 2.0,
                    tuple(float(d) for d in distortion), (0.0, 0.0, camera_height))
 
-    def with_pose(self, position, orientation) -> 'CameraModel':
+    def with_pose(self, position, orientation) -> CameraModel:
         return replace(self, position=tuple(map(float, position)),
                        orientation=tuple(map(float, orientation)))
 

@@ -8,7 +8,7 @@ Out: /robot_N/path (RELIABLE; cell centres from the robot's cell to the goal cel
      /planner/status (DiagnosticArray: per robot the plan's status, path length, time);
      these two only while someone listens (volatile, for people and recorders).
 Replans every robot that has a goal on every new image, and one robot on its new goal.
-Inputs are taken and outputs published serialized (soccer_msgs_py.cdr: the bytes rclpy would
+Inputs are taken and outputs published serialized (soccer_msgs_py.wire.cdr: the bytes rclpy would
 make from the same messages): a path's 30 PoseStamped objects cost more than its plan.
 """
 from __future__ import annotations
@@ -22,11 +22,12 @@ from geometry_msgs.msg import PointStamped, PoseArray
 from nav_msgs.msg import OccupancyGrid, Path
 from rclpy.node import Node
 
-from soccer_msgs_py import cdr, convert, qos, topics
+from soccer_msgs_py import convert, qos, topics
 from soccer_msgs_py.assembly import BALL, HOME, OPPONENTS, WorldAssembler
-from soccer_msgs_py.geometry import NUM_HOME_ROBOTS, FieldGeometry, GridGeometry
+from soccer_msgs_py.geometry import FieldGeometry, GridGeometry
 from soccer_msgs_py.node_runner import StartupError, declare, run_node
 from soccer_msgs_py.types import WorldSnapshot
+from soccer_msgs_py.wire import cdr
 
 from .automaton import Planner, PlanResult
 from .obstacles import THESIS_OBSTACLE_VALUES, default_band_widths
@@ -36,17 +37,18 @@ PLANNER_STATUS = '/planner/status'
 
 class PlannerNode(Node):
     def __init__(self, **kwargs) -> None:
-        super().__init__('soccer_planner', **kwargs)
+        super().__init__(topics.NodeName.PLANNER.value, **kwargs)
         cols = declare(self, 'columns', 40, 'grid columns along x (thesis 4.2: 40)')
         rows = declare(self, 'rows', 30, 'grid rows along y (thesis 4.2: 30)')
         if cols < 3 or rows < 3:
             raise StartupError(f'columns and rows must be >= 3, got {cols}x{rows}')
         self.grid = GridGeometry(columns=cols, rows=rows, field=FieldGeometry())
-        robots = list(declare(self, 'robots', list(range(NUM_HOME_ROBOTS)),
+        robots = list(declare(self, 'robots', list(topics.ROBOT_IDS),
                               'home robot ids to plan for'))
-        bad = [r for r in robots if not 0 <= r < NUM_HOME_ROBOTS]
+        bad = [r for r in robots if r not in topics.ROBOT_IDS]
         if bad or len(set(robots)) != len(robots):
-            raise StartupError(f'robots must be distinct ids 0..{NUM_HOME_ROBOTS - 1}, got {robots}')
+            raise StartupError(f'robots must be distinct ids of {list(topics.ROBOT_IDS)}, '
+                               f'got {robots}')
         values = list(declare(self, 'obstacle_values', list(THESIS_OBSTACLE_VALUES),
                               'obstacle centre value, then one value per protection band '
                               '(thesis 4.2.3: 60, 55, 50, 45)'))
@@ -63,7 +65,7 @@ class PlannerNode(Node):
         except ValueError as e:
             raise StartupError(str(e)) from e
         self.robots = robots
-        self.goals: dict[int, tuple[float, float] | None] = {r: None for r in robots}
+        self.goals: dict[int, tuple[float, float] | None] = dict.fromkeys(robots)
         self.world: WorldSnapshot | None = None
         self.world_ns = 0
         self.assembler = WorldAssembler()

@@ -11,7 +11,7 @@ value, so the bit-board wave (wave.py) can shift rows sideways without wrapping.
 from __future__ import annotations
 
 import math
-from typing import Iterable, Sequence
+from collections.abc import Iterable, Sequence
 
 import numpy as np
 
@@ -144,8 +144,3 @@ def obstacle_points(world: WorldSnapshot, robot: int,
         pts.append((world.ball.x, world.ball.y))
     return pts
 
-
-def obstacle_grid(base: np.ndarray, template: np.ndarray, grid: GridGeometry,
-                  points: Iterable[tuple[float, float]]) -> np.ndarray:
-    """Phases one and two in one call (rows x W, see Stamper for the fast repeated form)."""
-    return Stamper(base, template, grid).grid_with(points)

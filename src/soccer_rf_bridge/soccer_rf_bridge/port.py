@@ -7,9 +7,10 @@ retried with exponential backoff. Time for the backoff comes from the caller's c
 """
 from __future__ import annotations
 
+import contextlib
 import select
 import threading
-from typing import Callable
+from collections.abc import Callable
 
 import serial
 
@@ -101,10 +102,8 @@ class SerialLink:
         ser, self._ser = self._ser, None
         self._pending.clear()
         if ser is not None:
-            try:
+            with contextlib.suppress(Exception):
                 ser.close()
-            except Exception:
-                pass
 
     def close(self) -> None:
         self._close()

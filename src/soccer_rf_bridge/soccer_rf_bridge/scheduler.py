@@ -13,10 +13,11 @@ a robot stops 100 ms after its last good triple. Two formats (`rf_protocol.Frame
 
 Parts:
 - `Pacer`: a model of the wire. The next write's slot on an ideal grid is when the wire is
-  free; a write may go up to `lead` before its slot (`default_lead`). While busy the slot may lag the clock by `burst_frames - 1`
-  frames, so a late tick is made up (the long-run rate stays exactly 240 B/s) but a stall never
-  turns into a burst; after idle time the slot is now. Over any window of W seconds at most
-  240*(W + lead) bytes plus burst_frames frames are written.
+  free; a write may go up to `lead` before its slot (`default_lead`). While busy the slot may
+  lag the clock by `burst_frames - 1` frames, so a late tick is made up (the long-run rate
+  stays exactly 240 B/s) but a stall never turns into a burst; after idle time the slot is
+  now. Over any window of W seconds at most 240*(W + lead) bytes plus burst_frames frames are
+  written.
 - `LinkScheduler`: latest command wins per robot. Changed commands go first, oldest change
   first (so a robot whose command changes with every image cannot be passed over for good),
   unless that would make a live robot's next triple miss its deadline (an earliest-deadline-
@@ -36,8 +37,8 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import dataclass, field
 from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
 
 from soccer_msgs_py import rf_protocol as rf
 from soccer_msgs_py.rf_protocol import FrameFormat
@@ -543,10 +544,7 @@ def _mark(st: RobotState, t: float) -> None:
 
 def _feasible(deadlines: list[float], first: float, slot: float) -> bool:
     """Can every deadline be met by one frame each in slots starting at `first` (EDF)?"""
-    for i, d in enumerate(sorted(deadlines)):
-        if first + i * slot > d + _EPS:
-            return False
-    return True
+    return all(first + i * slot <= d + _EPS for i, d in enumerate(sorted(deadlines)))
 
 
 def percentile(values: Sequence[float], q: float) -> float:

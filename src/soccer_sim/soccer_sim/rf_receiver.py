@@ -18,6 +18,7 @@ started on the air by then is dropped with it.
 """
 from __future__ import annotations
 
+import contextlib
 import select
 import socket
 from collections import deque
@@ -139,10 +140,8 @@ class RfServer:
                 except (BlockingIOError, InterruptedError):
                     break
                 sock.setblocking(False)
-                try:
+                with contextlib.suppress(OSError):
                     sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-                except OSError:
-                    pass
                 client = _Client(sock, f'{addr[0]}:{addr[1]}',
                                  VirtualLine(self.byte_time, self.hold_s))
                 self._clients.append(client)

@@ -33,7 +33,7 @@ class Line:
     direction: Point  # unit vector
 
     @classmethod
-    def through(cls, p: Point, q: Point) -> 'Line':
+    def through(cls, p: Point, q: Point) -> Line:
         dx, dy = q[0] - p[0], q[1] - p[1]
         n = math.hypot(dx, dy)
         if n == 0.0:
@@ -42,7 +42,7 @@ class Line:
         return cls(a, b, a * p[0] + b * p[1], p, (dx / n, dy / n))
 
     @classmethod
-    def from_heading(cls, p: Point, heading: float) -> 'Line':
+    def from_heading(cls, p: Point, heading: float) -> Line:
         return cls.through(p, (p[0] + math.cos(heading), p[1] + math.sin(heading)))
 
     def distance(self, p: Point) -> float:
@@ -50,7 +50,9 @@ class Line:
 
     def along(self, p: Point) -> float:
         """Signed distance of p's projection from the origin, along the direction."""
-        return (p[0] - self.origin[0]) * self.direction[0] + (p[1] - self.origin[1]) * self.direction[1]
+        return (p[0] - self.origin[0]) * self.direction[0] + (
+            p[1] - self.origin[1]
+        ) * self.direction[1]
 
 
 def intersection(l1: Line, l2: Line) -> Point | None:
@@ -71,7 +73,7 @@ def angle_to(p: Point, q: Point) -> float:
 
 # --- structures ----------------------------------------------------------------------------
 @dataclass(frozen=True)
-class RobotState:
+class RobotModel:
     """Figure 5.28 for one home robot."""
     id: int
     active: bool
@@ -107,7 +109,7 @@ class BallState:
 @dataclass(frozen=True)
 class WorldModel:
     stamp: float
-    robots: tuple[RobotState, ...]
+    robots: tuple[RobotModel, ...]
     opponents: tuple[Point, ...]
     ball: BallState
 
@@ -184,10 +186,11 @@ class BallTracker:
                          angle, line, predicted, stuck)
 
 
-def robot_state(i: int, x: float, y: float, theta: float, active: bool, ball: BallState) -> RobotState:
+def robot_model(i: int, x: float, y: float, theta: float, active: bool,
+                ball: BallState) -> RobotModel:
     if not active:
         nan = (math.nan, math.nan)
-        return RobotState(i, False, nan, 0.0, None, None, 0.0, 0.0, 0.0)
+        return RobotModel(i, False, nan, 0.0, None, None, 0.0, 0.0, 0.0)
     c = (x, y)
     if ball.active:
         ba = normalize_angle(theta - angle_to(c, ball.centre))
@@ -195,7 +198,7 @@ def robot_state(i: int, x: float, y: float, theta: float, active: bool, ball: Ba
     else:
         ba = nba = 0.0
     ga = normalize_angle(theta - angle_to(c, ENEMY_GOAL))
-    return RobotState(i, True, c, theta, GRID.cell_of(x, y), region_of(x, y), ba, nba, ga)
+    return RobotModel(i, True, c, theta, GRID.cell_of(x, y), region_of(x, y), ba, nba, ga)
 
 
 class WorldTracker:
@@ -211,7 +214,9 @@ class WorldTracker:
         self.lead = lead
         self._last: dict[int, tuple[float, float, float, float]] = {}
 
-    def _lead_pose(self, i: int, t: float, x: float, y: float, th: float) -> tuple[float, float, float]:
+    def _lead_pose(self, i: int, t: float, x: float, y: float,
+                   th: float) -> tuple[float, float, float]:
+        """The pose extrapolated `lead` seconds ahead from this image and the previous one."""
         prev = self._last.get(i)
         self._last[i] = (t, x, y, th)
         if self.lead <= 0 or prev is None:
@@ -234,7 +239,7 @@ class WorldTracker:
             else:
                 self._last.pop(i, None)
                 x, y, th = r.x, r.y, r.theta
-            robots.append(robot_state(i, x, y, th, r.active, ball))
+            robots.append(robot_model(i, x, y, th, r.active, ball))
         robots = tuple(robots)
         opps = tuple((float(x), float(y)) for x, y in world.opponents
                      if math.isfinite(x) and math.isfinite(y))

@@ -13,7 +13,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-
 _BIG = np.iinfo(np.int64).max
 
 
@@ -48,7 +47,7 @@ class Blobs:
     def __len__(self) -> int:
         return int(self.area.size)
 
-    def take(self, idx) -> 'Blobs':
+    def take(self, idx) -> Blobs:
         index = np.arange(len(self))[idx] if self._index is None else self._index[idx]
         return Blobs(self.color[idx], self.area[idx], self.cx[idx], self.cy[idx], self._runs,
                      self.run_blob, index)
@@ -171,7 +170,9 @@ def find_blobs(labels: np.ndarray, connectivity: int = 8) -> tuple[Runs, Blobs]:
     return runs, blob_stats(runs, join_runs(len(runs), a, b))
 
 
-def split_pair(runs: Runs, object_index: int, run_blob: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def split_pair(
+    runs: Runs, object_index: int, run_blob: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Two equal discs merged into one blob (e.g. blurred twin patches): their two centres.
 
     From the blob's second moments: along the major axis the variance is r^2/4 + (d/2)^2, across

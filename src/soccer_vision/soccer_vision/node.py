@@ -7,7 +7,7 @@ or the default camera of its size, is used). Every image gets all four outputs.
 Images and infos are taken serialized (`raw`): the pipeline reads the pixels straight from
 the received bytes (no message object, no copy), and an info is deserialized only when it
 differs from the last one in more than its stamp. The outputs go out serialized as well
-(soccer_msgs_py.cdr: the bytes rclpy would make from the same messages). /vision/status and
+(soccer_msgs_py.wire.cdr: the bytes rclpy would make from the same messages). /vision/status and
 /vision/debug_image are built only while someone listens.
 """
 from __future__ import annotations
@@ -20,11 +20,12 @@ from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import CameraInfo, Image
 
-from soccer_msgs_py import cdr, convert, qos, topics
+from soccer_msgs_py import convert, qos, topics
 from soccer_msgs_py.camera import CameraModel
-from soccer_msgs_py.geometry import BALL, NUM_HOME_ROBOTS
+from soccer_msgs_py.geometry import BALL
 from soccer_msgs_py.node_runner import StartupError, declare, run_node
 from soccer_msgs_py.types import Ball, RobotPose
+from soccer_msgs_py.wire import cdr
 
 from .config import VisionConfig
 from .params import config_to_params, params_to_config
@@ -33,7 +34,7 @@ from .pipeline import VisionPipeline, VisionResult
 
 class VisionNode(Node):
     def __init__(self, **kwargs) -> None:
-        super().__init__('soccer_vision', **kwargs)
+        super().__init__(topics.NodeName.VISION.value, **kwargs)
         values = {k: declare(self, k, v) for k, v in config_to_params(VisionConfig()).items()}
         try:
             self.config = params_to_config(values)
@@ -50,7 +51,9 @@ class VisionNode(Node):
         self.pub_home = self.create_publisher(PoseArray, topics.VISION_HOME, qos.SENSOR_PUB)
         self.pub_opp = self.create_publisher(PoseArray, topics.VISION_OPPONENTS, qos.SENSOR_PUB)
         self.pub_ball = self.create_publisher(PointStamped, topics.VISION_BALL, qos.SENSOR_PUB)
-        self.pub_status = self.create_publisher(DiagnosticArray, topics.VISION_STATUS, qos.SENSOR_PUB)
+        self.pub_status = self.create_publisher(
+            DiagnosticArray, topics.VISION_STATUS, qos.SENSOR_PUB
+        )
         self.pub_debug = self.create_publisher(Image, topics.VISION_DEBUG_IMAGE, qos.SENSOR_PUB)
         self.create_subscription(Image, topics.CAMERA_IMAGE, self._on_image, qos.SENSOR_SUB,
                                  raw=True)
@@ -117,7 +120,8 @@ class VisionNode(Node):
         except ValueError as e:
             self.get_logger().warning(str(e), throttle_duration_sec=5.0)
             # still one answer per image: nothing seen
-            self.pub_home.publish(convert.home_to_cdr([RobotPose.lost()] * NUM_HOME_ROBOTS, ns))
+            lost = [RobotPose.lost() for _ in topics.ROBOT_IDS]
+            self.pub_home.publish(convert.home_to_cdr(lost, ns))
             self.pub_opp.publish(convert.opponents_to_cdr([], ns))
             self.pub_ball.publish(convert.ball_to_cdr(Ball(), ns))
             self._publish_status(ns, None, [str(e)])
