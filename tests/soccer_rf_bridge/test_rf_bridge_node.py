@@ -294,8 +294,10 @@ def assert_clean_exit(p, sig=signal.SIGINT) -> str:
 @pytest.mark.parametrize('fmt', ['thesis', 'packed'])
 def test_socket_exact_frames_paced_fresh_then_stop_frames(ros_context, ros_domain, server, fmt):
     cmd = Commander(ros_context)
+    # max_age above this test process's publishing jitter on a loaded machine, so that its
+    # late messages do not turn into stop frames in the middle (stale commands: other tests)
     p = start_bridge(ros_domain, f'socket://127.0.0.1:{server.port}', '-p',
-                     f'frame_format:={fmt}')
+                     f'frame_format:={fmt}', '-p', 'max_age:=0.15')
     try:
         assert wait_for(lambda: server.connections == 1, 20.0), 'bridge never connected'
         # Commands at 25 Hz until frames flow (DDS discovery), then 4 s more.
@@ -613,8 +615,9 @@ def test_every_robot_fed_when_every_command_changes(ros_context, ros_domain, ser
     """Commands for robots 0, 1, 2 at 25 Hz, a new value every time (issue 17: robot 2 got one
     frame in 4 s). Every robot must get its triples at the refresh cadence throughout."""
     cmd = Commander(ros_context)
+    # (max_age above this process's publishing jitter: late messages are not stale here)
     p = start_bridge(ros_domain, f'socket://127.0.0.1:{server.port}', '-p',
-                     f'frame_format:={fmt}')
+                     f'frame_format:={fmt}', '-p', 'max_age:=0.15')
     try:
         assert wait_for(lambda: server.connections == 1, 20.0), 'bridge never connected'
         cmd.play(30.0, _new_every_time, until=lambda: len(server.rx.snapshot()[1]) > 0)
