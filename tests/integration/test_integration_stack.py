@@ -242,8 +242,9 @@ def test_killed_node_stops_every_robot_within_150_ms_and_the_stack_recovers(ros_
 def test_bridge_ticks_on_its_own_grid_and_counts_match_the_messages(ros_context):
     """The runner drives the nodes' clocks and skips slices with nothing due: the bridge's
     timer (25 ms for thesis frames, 12.5 ms for packets) must still fire once per period, in
-    the first 10 ms slice at or after each multiple of it (never twice, never late), and the frames the summary counts for the
-    planner and the bridge must be the paths and commands actually on the topics."""
+    the first 10 ms slice at or after each multiple of it (never twice, never late), and the
+    frames the summary counts for the planner and the bridge must be the paths and commands
+    actually on the topics."""
     from nav_msgs.msg import Path
     from rclpy.node import Node
     from std_msgs.msg import UInt8MultiArray
