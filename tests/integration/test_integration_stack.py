@@ -153,10 +153,8 @@ def test_robot_goes_around_an_obstacle_to_its_goal(ros_context):
             p = w.home_poses()[1]
             track.append((p.x, p.y))
             g = goals.get(1)
-            # Within 7.5 cm at a frame's end: 6 cm plus half of the 2.4 cm a robot at top speed
-            # covers between two samples (it drives on to the ball, not to a stop).
             if g is not None and math.hypot(g[0] - 0.25, g[1]) < 0.15 and \
-                    math.hypot(p.x - g[0], p.y - g[1]) < 0.075:
+                    math.hypot(p.x - g[0], p.y - g[1]) < 0.06:
                 reached = k
                 break
         assert reached is not None, \
