@@ -170,9 +170,7 @@ GOAL_JUMP = 0.40              # ours: a ball that jumps this far to the centre s
 
 # --- safety (thesis 3.3.3 and INTERFACES.md) ------------------------------------------------
 # Ours: our robots' poses are extrapolated this far before choosing their commands (node
-# parameter `lead`): the stack's image-to-air latency plus the motors' response (0.1 s time
-# constant in the simulator); tuned in self-play. 0.12 s was tuned with thesis frames; the
-# bridge's packets bring commands ~30 ms sooner (self-play, chasers, seeds 61-87: packets
-# 26:6 with 0.09 s, 18:14 with 0.12 s; docs/rf_bridge.md).
-CONTROL_LEAD = 0.09
+# parameter `lead`): the stack's image-to-air latency (soccer-match: ~75 ms at the median)
+# plus the motors' response (0.1 s time constant in the simulator); tuned in self-play.
+CONTROL_LEAD = 0.12
 MAX_AGE = 0.5                 # ours: nothing older than this is acted on (node parameter)
