@@ -73,6 +73,7 @@ def render(table: dict) -> str:
         f'RF_PREAMBLE_MIN  EQU  D\'{table["preamble_min"]}\'',
         f'RF_ADDRESS_BASE  EQU  D\'{table["address_base"]}\'',
         f'RF_MAX_ROBOTS    EQU  D\'{table["max_robots"]}\'',
+        f'RF_PACKET_MAX    EQU  D\'{table["packet_max_triples"]}\'',
         f'RF_WAY_MIN       EQU  D\'{min(ways)}\'',
         f'RF_WAY_MAX       EQU  D\'{max(ways)}\'',
         f'RF_MAX_POWER     EQU  D\'{max_power}\'',
@@ -98,7 +99,8 @@ def render(table: dict) -> str:
     for way in range(1, 10):
         e = ways[way]
         lines.append(f'        retlw   0x{way_entry(e):02X}            ; way {way}: {e["name"]}: '
-                     f'left {e["left"][0]:+d} {e["left"][1]}, right {e["right"][0]:+d} {e["right"][1]}')
+                     f'left {e["left"][0]:+d} {e["left"][1]}, '
+                     f'right {e["right"][0]:+d} {e["right"][1]}')
     lines += [
         'way_lookup_end',
         '',
@@ -108,11 +110,13 @@ def render(table: dict) -> str:
     ]
     for p in range(max_power + 1):
         d = duty_counts(p, max_power)
-        lines.append(f'        retlw   D\'{d >> 2}\'          ; power {p}: duty {d}/{4 * (PWM_PR2 + 1)}')
+        lines.append(f'        retlw   D\'{d >> 2}\'          '
+                     f'; power {p}: duty {d}/{4 * (PWM_PR2 + 1)}')
     lines += [
         'duty_high_end',
         '',
-        f'; duty_ccpcon: W = power (0..{max_power}) -> CCPxCON (PWM mode 0x0C, duty bits 1..0 in 5..4)',
+        f'; duty_ccpcon: W = power (0..{max_power}) -> CCPxCON '
+        '(PWM mode 0x0C, duty bits 1..0 in 5..4)',
         'duty_ccpcon',
         '        addwf   PCL, F',
     ]

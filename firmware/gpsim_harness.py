@@ -179,7 +179,8 @@ class Session:
                       'node rfline', 'attach rfline portc7 rfdata']
         else:   # an idle line: the receiver's output rests high
             lines += ['stimulus asynchronous_stimulus', 'initial_state 1', 'start_cycle 0',
-                      '{ 1, 1 }', 'name rfdata', 'end', 'node rfline', 'attach rfline portc7 rfdata']
+                      '{ 1, 1 }', 'name rfdata', 'end', 'node rfline',
+                      'attach rfline portc7 rfdata']
         for i in range(2):
             level = (self.robot >> i) & 1
             data = f'1, {level}'
@@ -237,7 +238,7 @@ _VALUE = re.compile(r'(\w+) = 0x([0-9a-fA-F]+)\s*$')
 
 def _error_context(out: str) -> str:
     lines = out.splitlines()
-    i = next(k for k, l in enumerate(lines) if 'ERROR' in l)
+    i = next(k for k, line in enumerate(lines) if 'ERROR' in line)
     return '\n'.join(lines[max(0, i - 5):i + 5])
 
 
@@ -331,8 +332,10 @@ def motors(regs: dict[str, int]) -> tuple[Wheel, Wheel]:
     """(left, right) from sampled or replayed portd, ccpr1l, ccp1con, ccpr2l, ccp2con, pr2."""
     full = 4 * (regs['pr2'] + 1)
     d = regs['portd']
-    left = Wheel((regs['ccpr1l'] << 2) | ((regs['ccp1con'] >> 4) & 3), bool(d & 1), bool(d & 2), full)
-    right = Wheel((regs['ccpr2l'] << 2) | ((regs['ccp2con'] >> 4) & 3), bool(d & 4), bool(d & 8), full)
+    left = Wheel((regs['ccpr1l'] << 2) | ((regs['ccp1con'] >> 4) & 3), bool(d & 1), bool(d & 2),
+                 full)
+    right = Wheel((regs['ccpr2l'] << 2) | ((regs['ccp2con'] >> 4) & 3), bool(d & 4), bool(d & 8),
+                  full)
     return left, right
 
 
@@ -345,7 +348,8 @@ def motors_stopped(regs: dict[str, int]) -> bool:
 def check_motors(regs: dict[str, int], left: int, right: int,
                  directions: tuple[int, int] = (0, 0)) -> str | None:
     lw, rw = motors(regs)
-    for name, wheel, want, dirn in (('left', lw, left, directions[0]), ('right', rw, right, directions[1])):
+    for name, wheel, want, dirn in (('left', lw, left, directions[0]),
+                                    ('right', rw, right, directions[1])):
         why = wheel.check(want, dirn)
         if why:
             return f'{name} wheel: {why}'
@@ -355,7 +359,8 @@ def check_motors(regs: dict[str, int], left: int, right: int,
 MOTOR_REGS = ('portd', 'ccpr1l', 'ccp1con', 'ccpr2l', 'ccp2con')
 
 
-def replay(writes: list[Write], pr2: int, on: str = 'frames_ok') -> list[tuple[int, dict[str, int]]]:
+def replay(writes: list[Write], pr2: int,
+           on: str = 'frames_ok') -> list[tuple[int, dict[str, int]]]:
     """Replays logged writes to the motor registers and returns (cycle, registers) at every
     write to `on` (the firmware's good-frame counter; its first write is the reset clear)."""
     state = {'portd': 0, 'ccpr1l': 0, 'ccp1con': 0, 'ccpr2l': 0, 'ccp2con': 0, 'pr2': pr2}

@@ -21,7 +21,8 @@ sys.path.insert(0, str(ROOT / 'firmware'))
 import gpsim_harness as gh  # noqa: E402
 from gpsim_harness import ms  # noqa: E402
 
-VECTORS = json.loads(resources.files('soccer_msgs_py').joinpath('data/rf_vectors.json').read_text())['vectors']
+VECTORS = json.loads(resources.files('soccer_msgs_py').joinpath('data/rf_vectors.json')
+                     .read_text())['vectors']
 START = ms(20)           # the firmware is listening well before this (init takes ~1 ms)
 QUIET = ms(115)          # longer than the 100 ms run time: motors stopped again
 
@@ -75,7 +76,8 @@ def test_every_shared_vector(cod, robot):
     assert not failures, '\n'.join(failures)
     # the run must have covered every way at several powers for this robot number
     if robot < 3:
-        covered = {(f['way'], f['power']) for v, _, _ in checks for f in v['frames'] if f['robot'] == robot}
+        covered = {(f['way'], f['power']) for v, _, _ in checks for f in v['frames']
+                   if f['robot'] == robot}
         assert {w for w, _ in covered} == set(range(1, 10)) and len({p for _, p in covered}) >= 3
 
 
@@ -109,7 +111,7 @@ def test_frames_every_25_ms_keep_the_motors_running(cod):
     r = s.run()
     states = gh.replay(r.writes, r.samples[0]['pr2'])[1:]
     assert len(states) == len(cmds)
-    for (cycle, regs), (way, power) in zip(states, cmds):
+    for (_, regs), (way, power) in zip(states, cmds):
         assert gh.check_motors(regs, *rf.wheels(way, power), moving_dirs(way)) is None
     first, last = states[0][0], states[-1][0]
     # from the first frame to the last, nothing stopped the motors (no way here is a stop)
@@ -151,10 +153,69 @@ def test_frames_for_other_robots_change_nothing(cod):
     assert gh.motors_stopped(r.samples[1])            # they did not restart the 100 ms
     accepted = [w.cycle for w in r.writes_to('frames_ok')][1:]
     assert len(accepted) == 1
-    motor_writes = [w for w in r.writes if w.reg in ('portd', 'ccpr1l', 'ccpr2l') and w.cycle > START]
+    motor_writes = [w for w in r.writes
+                    if w.reg in ('portd', 'ccpr1l', 'ccpr2l') and w.cycle > START]
     # only the frame itself and the one stop 100 ms later touched the motors
-    assert all(abs(w.cycle - accepted[0]) < ms(0.5) or abs(w.cycle - accepted[0] - ms(100)) < ms(0.5)
+    assert all(abs(w.cycle - accepted[0]) < ms(0.5)
+               or abs(w.cycle - accepted[0] - ms(100)) < ms(0.5)
                for w in motor_writes), [(w.reg, w.cycle - accepted[0]) for w in motor_writes]
+
+
+@pytest.mark.parametrize('robot', [0, 1, 2])
+def test_packets_of_three_keep_the_robot_running_from_any_place(cod, robot):
+    """Back-to-back packets of three triples (12 bytes = 50 ms), this robot's triple in every
+    place in turn: each one applied, no stop in between, the stop 100 ms after the last."""
+    rnd = random.Random(19 + robot)
+    s = gh.Session(cod, robot=robot)
+    packets, mine = [], []
+    for k in range(30):
+        order = [r for r in range(3) if r != robot]
+        order.insert(k % 3, robot)
+        ts = [(r, rnd.choice([1, 2, 3, 4, 6, 7, 8, 9]), rnd.randrange(1, 11)) for r in order]
+        packets.append(rf.encode_packet(ts))
+        mine += [(w, p) for r, w, p in ts if r == robot]
+    end = s.send(b''.join(packets), at=START)
+    s.sample(end + ms(110))
+    s.log_writes('frames_ok', *gh.MOTOR_REGS)
+    r = s.run()
+    states = gh.replay(r.writes, r.samples[0]['pr2'])[1:]
+    assert len(states) == len(mine)
+    for (_, regs), (way, power) in zip(states, mine):
+        assert gh.check_motors(regs, *rf.wheels(way, power), moving_dirs(way)) is None
+    first, last = states[0][0], states[-1][0]
+    assert not [c for c in stop_writes(r) if first < c < last + ms(100) - ms(1)]
+    stops = [c for c in stop_writes(r) if c > last]
+    assert abs(stops[0] - last - ms(100)) < ms(0.5)
+    assert gh.motors_stopped(r.samples[0])
+
+
+def test_packets_without_a_good_own_triple_do_not_restart_the_run_time(cod):
+    """After this robot's good triple: packets for the others only, packets where its triple
+    is damaged, cut short or a fourth one. None of them restarts the 100 ms or moves it."""
+    s = gh.Session(cod, robot=0)
+    end = s.send(rf.encode_packet([(1, 8, 3), (0, 4, 6), (2, 8, 3)]), at=START)
+    U = 0x55
+    junk = [
+        rf.encode_packet([(1, 5, 0), (2, 8, 10)]),
+        bytes([U, U, U, 41, 8, 8, 40, 8, 11]),            # own power 11
+        bytes([U, U, U, 42, 8, 8, 40, 0, 5]),             # own way 0
+        bytes([U, U, U, 41, 8, 0, 42, 12, 1, 40, 8, 8]),  # a bad triple before it
+        bytes([U, U, U, 41, 1, 1, 42, 1, 1, 41, 1, 1, 40, 8, 8]),  # a fourth triple
+        bytes([U, U, U, 42, 6, 6, 40, 9]),                # cut short
+        bytes([U, U, 40, 8, 8]),                           # short preamble
+    ]
+    s.send(b''.join(junk * 2), at=end + ms(10))
+    own = end - 3 * gh.BYTE_CYCLES            # robot 0's triple is the second of three
+    s.sample(own + ms(95))
+    s.sample(own + ms(105))
+    s.log_writes('frames_ok', 'portd', 'ccpr1l', 'ccpr2l')
+    r = s.run()
+    assert gh.check_motors(r.samples[0], -6, 6) is None
+    assert gh.motors_stopped(r.samples[1])
+    accepted = [w.cycle for w in r.writes_to('frames_ok')][1:]
+    assert len(accepted) == 1
+    stops = [c for c in stop_writes(r) if c > accepted[0]]
+    assert len(stops) == 1 and abs(stops[0] - accepted[0] - ms(100)) < ms(0.5)
 
 
 @pytest.mark.parametrize('bad', [
@@ -203,7 +264,8 @@ def test_long_garbage_bursts_then_a_good_frame(cod):
     s = gh.Session(cod, robot=1)
     t, expect_frames = START, 0
     for _ in range(3):
-        junk = bytes(rnd.choice(pool) if rnd.random() < 0.85 else rnd.randrange(256) for _ in range(650))
+        junk = bytes(rnd.choice(pool) if rnd.random() < 0.85 else rnd.randrange(256)
+                     for _ in range(650))
         # the firmware must accept exactly what the codec finds in the junk, then the frame
         expect_frames += sum(1 for f in rf.StreamDecoder().feed(junk + b'\xff') if f.robot == 1)
         t = s.send(junk + b'\xff' + rf.encode(1, 6, 8), at=t)

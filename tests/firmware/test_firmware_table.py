@@ -44,7 +44,8 @@ def _retlw_table(label: str) -> list[int]:
 def test_committed_table_is_in_sync_with_rf_table_json():
     assert INC.read_text() == gen_way_table.render(gen_way_table.load_table()), \
         'firmware/way_table.inc is stale: run python3 firmware/gen_way_table.py'
-    assert subprocess.run([sys.executable, str(FIRMWARE / 'gen_way_table.py'), '--check']).returncode == 0
+    check = [sys.executable, str(FIRMWARE / 'gen_way_table.py'), '--check']
+    assert subprocess.run(check).returncode == 0
 
 
 def test_generator_check_notices_a_stale_file(tmp_path, monkeypatch):
@@ -84,7 +85,7 @@ def test_inc_tables_give_the_codec_wheels_for_every_way_and_power():
         for power in range(11):
             e = ways[way]
             regs = {'portd': e & 0x0F, 'pr2': pr2}
-            for side, dirs, full_bit, lo, con in (('left', 0x03, 4, 'ccpr1l', 'ccp1con'),
+            for _side, dirs, full_bit, lo, con in (('left', 0x03, 4, 'ccpr1l', 'ccp1con'),
                                                   ('right', 0x0C, 5, 'ccpr2l', 'ccp2con')):
                 p = 10 if e & (1 << full_bit) else power
                 if not e & dirs:
@@ -134,9 +135,11 @@ def clean_build(tmp_path_factory):
             dst.parent.mkdir(parents=True, exist_ok=True)
             shutil.copy(ROOT / rel, dst)
     else:                                    # not a git checkout: the sources without build/
-        shutil.copytree(FIRMWARE, tmp / 'firmware', ignore=shutil.ignore_patterns('build', '__pycache__'))
+        shutil.copytree(FIRMWARE, tmp / 'firmware',
+                        ignore=shutil.ignore_patterns('build', '__pycache__'))
     assert (tmp / 'firmware/robot.asm').exists()
-    p = subprocess.run(['make', '-C', str(tmp / 'firmware')], capture_output=True, text=True, timeout=120)
+    p = subprocess.run(['make', '-C', str(tmp / 'firmware')], capture_output=True, text=True,
+                       timeout=120)
     return tmp / 'firmware', p
 
 

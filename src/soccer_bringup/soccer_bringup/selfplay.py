@@ -4,11 +4,11 @@ Every 40 ms of simulated time (25 Hz, the camera rate) the strategy gets the sim
 truth and the paths planned for the goals it asked for on the previous image (one image of
 planner latency, as in the running stack). Its commands reach the robots through a model of
 the radio (`--link`):
-- `rf` (default): the RF bridge's own scheduler core (`soccer_rf_bridge.scheduler`) on a
-  25 ms tick in simulated time, with the bridge's settings in `soccer-match`, and each frame
-  reaching its robot when its last byte is on the air (6 bytes at 2400 baud, 25 ms after its
-  first), as in the lockstep runner: three robots share 40 frames a second, so a robot's
-  command is 25 to 100 ms old when it runs;
+- `rf` (default): the RF bridge's own scheduler core (`soccer_rf_bridge.scheduler`) on its
+  tick in simulated time, with the bridge's settings in `soccer-match` and its `frame_format`
+  (`--frame-format`), and each triple reaching its robot when its last byte is on the air, as
+  in the lockstep runner (thesis frames: three robots share 40 frames a second, so a robot's
+  command is 25 to 100 ms old when it runs; packets: docs/rf_bridge.md);
 - `frames`: every robot gets every command `--latency-frames` images later (a simpler
   model).
 Vision errors are left out: this tunes the strategy, the full-stack table comes from
@@ -37,7 +37,8 @@ from pathlib import Path
 from soccer_msgs_py import rf_protocol as rf
 from soccer_msgs_py.camera import FRAME_PERIOD_S
 from soccer_planner.automaton import Planner
-from soccer_rf_bridge.scheduler import LinkScheduler
+from soccer_rf_bridge.node import DEFAULT_FORMAT, DEFAULT_TICK
+from soccer_rf_bridge.scheduler import LinkScheduler, default_lead
 from soccer_sim.policies import load_policy
 from soccer_sim.world import SimConfig, SimWorld
 from soccer_strategy import constants
@@ -65,18 +66,24 @@ class Link(StrEnum):
 
 
 class RfLink:
-    """The radio as soccer-match has it: the bridge's scheduler on its 25 ms tick, frames landing
+    """The radio as soccer-match has it: the bridge's scheduler on its tick, triples landing
     at the robots when their last byte is sent. `yellow` (robot, way, power) gives the yellow
     team a link of its own, with its own scheduler (as two teams on two radios)."""
 
-    def __init__(self, world: SimWorld, yellow: Deliver | None = None) -> None:
+    def __init__(self, world: SimWorld, yellow: Deliver | None = None,
+                 frame_format: str = DEFAULT_FORMAT.value) -> None:
         self.w = world
         self.yellow = yellow
-        # The bridge node's settings: its tick is one frame, a frame may go half a tick early.
-        self.sched = LinkScheduler(max_age=BRIDGE_MAX_AGE_S, lead=rf.FRAME_TIME_S / 2.0)
-        self.yellow_sched = (LinkScheduler(max_age=BRIDGE_MAX_AGE_S, lead=rf.FRAME_TIME_S / 2.0)
-                             if yellow is not None else None)
-        self.frame_ns = int(round(rf.FRAME_TIME_S * 1e9))   # a frame on the wire, and a tick
+        # The bridge node's settings for this format: its tick and how early a write may go.
+        fmt = rf.FrameFormat(frame_format)
+        tick = DEFAULT_TICK[fmt]
+
+        def make() -> LinkScheduler:
+            return LinkScheduler(max_age=BRIDGE_MAX_AGE_S, lead=default_lead(fmt, tick),
+                                 frame_format=fmt, tick=tick)
+        self.sched = make()
+        self.yellow_sched = make() if yellow is not None else None
+        self.frame_ns = int(round(tick * 1e9))   # the scheduler's tick
         self.next_tick = 0
         self.landing: list[tuple[int, int, int, int, int]] = []   # (ns, team, robot, way, power)
 
@@ -101,9 +108,9 @@ class RfLink:
                 scheds = [self.sched] + ([self.yellow_sched] if self.yellow_sched else [])
                 for team, sched in enumerate(scheds):
                     for sent in sched.poll(t_next / 1e9):
-                        start_ns = int(round(sent.start * 1e9))
-                        self.landing.append((start_ns + self.frame_ns, team, sent.robot,
-                                             sent.way, sent.power))
+                        # a triple lands when its own last byte is on the air
+                        end_ns = int(round(sent.end * 1e9))
+                        self.landing.append((end_ns, team, sent.robot, sent.way, sent.power))
                 self.next_tick += self.frame_ns
             if t_next >= end:
                 break
@@ -139,7 +146,7 @@ class StuckMeter:
 
 def play(cfg: MatchConfig, keeper_id: int = 0, trace: Counter | None = None,
          latency_frames: int = LATENCY_FRAMES, link: Link = Link.RF,
-         config: dict | None = None) -> dict:
+         config: dict | None = None, frame_format: str = DEFAULT_FORMAT.value) -> dict:
     """One match of cfg's seed, opponent and duration (the rest of MatchConfig is the ROS
     stack's); returns score, goals, the time of the first home goal and the time the ball was
     stuck. `config`: SimConfig fields. `release:DIR` as the opponent: that checkout's strategy
@@ -152,14 +159,16 @@ def play(cfg: MatchConfig, keeper_id: int = 0, trace: Counter | None = None,
                            **(config or {})))
     worker = ReleaseWorker(opponent[len(PREFIX):]) if release else None
     try:
-        return _play(w, worker, seed, opponent, duration, keeper_id, trace, latency_frames, link)
+        return _play(w, worker, seed, opponent, duration, keeper_id, trace, latency_frames, link,
+                     frame_format)
     finally:
         if worker is not None:
             worker.close()
 
 
 def _play(w: SimWorld, worker: ReleaseWorker | None, seed: int, opponent: str, duration: float,
-          keeper_id: int, trace: Counter | None, latency_frames: int, link: Link) -> dict:
+          keeper_id: int, trace: Counter | None, latency_frames: int, link: Link,
+          frame_format: str) -> dict:
     planner = Planner()
     strategy = Strategy(keeper_id=keeper_id)
     paths: dict[int, list[tuple[float, float]]] = {}
@@ -168,7 +177,7 @@ def _play(w: SimWorld, worker: ReleaseWorker | None, seed: int, opponent: str, d
     if worker is not None:
         team = w.opponent_policy
         yellow = lambda r, way, p: team.receive_frame(r, way, p, w.time_ns)  # noqa: E731
-    radio = RfLink(w, yellow) if Link(link) == Link.RF else None
+    radio = RfLink(w, yellow, frame_format) if Link(link) == Link.RF else None
     stuck = StuckMeter()
     while w.time < duration - 1e-9:
         world = w.ground_truth()
@@ -231,12 +240,12 @@ def set_constants(pairs: list[str]) -> None:
 
 
 def _run(job: tuple) -> dict:
-    sets, seed, opp, duration, keeper_id, with_trace, latency_frames, link = job
+    sets, seed, opp, duration, keeper_id, with_trace, latency_frames, link, fmt = job
     set_constants(sets)
     trace: Counter | None = Counter() if with_trace else None
     t0 = time.perf_counter()
     cfg = MatchConfig(seed=seed, opponent=opp, duration=duration)
-    r = play(cfg, keeper_id, trace, latency_frames, Link(link))
+    r = play(cfg, keeper_id, trace, latency_frames, Link(link), frame_format=fmt)
     r['wall_s'] = time.perf_counter() - t0
     r['trace'] = dict(trace) if trace is not None else None
     return r
@@ -269,6 +278,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument('--jobs', type=int, default=1, help='matches played at once (processes)')
     p.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
                    help='override a soccer_strategy.constants value (tuning)')
+    p.add_argument('--frame-format', choices=[f.value for f in rf.FrameFormat],
+                   default=DEFAULT_FORMAT.value, help="with --link rf: the bridge's frame_format")
     p.add_argument('--json', help='write every match result here')
     p.add_argument('--trace', action='store_true', help='print how often each role/behaviour ran')
     a = p.parse_args(argv)
@@ -277,8 +288,8 @@ def main(argv: list[str] | None = None) -> int:
         set_constants(a.set)
     except ValueError as e:
         p.error(str(e))
-    jobs = [(a.set, a.seed + k, opp, a.duration, a.keeper_id, a.trace, a.latency_frames, a.link)
-            for opp in opponents for k in range(a.matches)]
+    jobs = [(a.set, a.seed + k, opp, a.duration, a.keeper_id, a.trace, a.latency_frames, a.link,
+             a.frame_format) for opp in opponents for k in range(a.matches)]
     width = max(8, *(len(o) for o in opponents))
     print(f'{"opponent":<{width}} {"seed":>4} {"for":>4} {"against":>7} {"first goal (s)":>14} '
           f'{"stuck %":>7} {"wall (s)":>8}')
