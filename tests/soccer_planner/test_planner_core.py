@@ -366,14 +366,14 @@ def test_issue_17_line_of_robots_is_gone_round_not_through(planner):
     pts = obstacle_points_of(w)
     # no cell of the path within 5 cm of a centre (the old path passed 2.5 cm from one)
     assert min(math.dist(c, p) for c in r.points for p in pts) >= CLEAR
-    # approached from free space: free cells, then only climbing into the goal's band
+    # the goal's band is approached climbing only (the old path did too, between two robots)
     g = brute_obstacles(obstacle_cells_of(w))
     vals = [g[j, i] for i, j in r.cells[1:]]
-    first = next(k for k, v in enumerate(vals) if v)
-    assert all(v == 0 for v in vals[:first]) and vals[first:] == sorted(set(vals[first:]))
-    # and as short as that allows: BFS through free cells to the foot of the climb
-    foot = r.cells[1 + first - 1]
-    assert first == bfs(lambda c: g[c[1], c[0]] == 0, r.cells[1], foot) + 1
+    assert vals == sorted(vals)
+    # and it is the issue's way round: 13 steps, as short as BFS through the clear cells
+    near = near_of(pts)
+    clear = lambda c: c == r.goal_cell or (g[c[1], c[0]] < 100 and c not in near)
+    assert len(r.cells) - 1 == bfs(clear, r.cells[0], r.goal_cell) == 13
 
 
 def crowded_world(rng):
@@ -399,11 +399,9 @@ def crowded_world(rng):
 
 def test_path_keeps_5_cm_clear_whenever_a_clear_way_exists(planner):
     """Oracle: BFS through cells off the wall ring and 5 cm clear of every centre (the robot's
-    and the goal's own cells excepted). When it finds a way, the plan's inner cells are clear;
-    when the robot starts in free space and the goal is in a band, the plan is free cells then
-    a straight climb, whenever BFS finds such a way."""
+    and the goal's own cells excepted). When it finds a way, the plan's inner cells are clear."""
     rng = random.Random(17)
-    clear_cases = forced = climbs = 0
+    clear_cases = forced = 0
     for _ in range(300):
         w, goal = crowded_world(rng)
         r = planner.plan(w, 0, goal)
@@ -419,27 +417,4 @@ def test_path_keeps_5_cm_clear_whenever_a_clear_way_exists(planner):
             assert not inner_near, (w, goal, r.cells)
         elif inner_near:
             forced += 1
-        if g[rc[1], rc[0]] == 0 and g[gc[1], gc[0]] > 0:
-            # the cells from which the goal is reached by a strict climb through clear cells
-            foot = {gc}
-            grew = True
-            while grew:
-                grew = False
-                for i in range(COLS):
-                    for j in range(ROWS):
-                        c = (i, j)
-                        if c in foot or c in near or g[j, i] >= 100:
-                            continue
-                        if any((i + a, j + b) in foot and g[j + b, i + a] > g[j, i]
-                               for a, b in MOORE):
-                            foot.add(c)
-                            grew = True
-            starts = {c for c in foot if g[c[1], c[0]] == 0}
-            free = lambda c, g=g, rc=rc: g[c[1], c[0]] == 0 or c == rc
-            if any(bfs(free, rc, s) is not None for s in starts):
-                climbs += 1
-                vals = [g[j, i] for i, j in r.cells[1:]]
-                first = next(k for k, v in enumerate(vals) if v)
-                assert all(v == 0 for v in vals[:first]), (w, goal, r.cells)
-                assert vals[first:] == sorted(set(vals[first:])), (w, goal, r.cells)
-    assert clear_cases > 200 and forced > 0 and climbs > 30, (clear_cases, forced, climbs)
+    assert clear_cases > 200 and forced > 0, (clear_cases, forced)

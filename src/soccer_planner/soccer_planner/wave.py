@@ -14,9 +14,8 @@ Cases the thesis leaves open (documented in docs/planner.md). `near` cells are t
 than obstacles.CLEARANCE (0.05 m) to another robot's or the ball's centre; the robot's and the
 goal's own cells never count as near.
 - Approach: when the goal cell lies in an obstacle band, the wave may leave it only "downhill"
-  (into cells of lower obstacle value, then free cells) and never through a near cell, so the
-  robot
-  comes through free space and climbs into the band only at the end, straight towards the
+  (into cells of equal or lower obstacle value) and never through a near cell, so the robot
+  comes through free space (or from its own band) and only climbs, never descends, towards the
   goal. With the goal on a free cell this is exactly the thesis's wave through the 0 cells.
 - Escape: when the wave did not reach the robot (it starts inside a band, or a band wall shuts
   it in), further waves run from every reached cell through cells of obstacle value <= 45,
@@ -151,12 +150,13 @@ def spread(board: BitBoard, levels: np.ndarray, goal: int, robot: int,
         free = board.pack(levels == 0) & ~near
         reached = (free & ~free_wave(w, free, goal, layers)[0]) | gbit
     else:
-        # Approach: from a band cell of obstacle value L the wave enters cells of value < L
-        # only, and free cells from anywhere: it runs down out of the band into free space
-        # (followed backwards, the robot climbs straight in at the end), never along a band.
+        # Approach: from a cell of obstacle value L the wave enters cells of value <= L only,
+        # never a near one. (Strictly lower only, out into free space at once, made the robots
+        # go the long way round the crowd at the ball: self-play against chasers, 4 seeds,
+        # 1:2 in goals against 6:2 with <=.)
         stage = 'approach'
         classes = sorted(int(v) for v in np.unique(levels) if v <= goal_level and v < wall)
-        eq = [(board.pack(levels > c) if c else -1, board.pack(levels == c)) for c in classes]
+        eq = [(board.pack(levels >= c), board.pack(levels == c)) for c in classes]
         unreached = board.pack((levels <= goal_level) & (levels < wall)) & ~gbit & ~near
         grow = board.grow
         while True:
