@@ -12,13 +12,20 @@ VISION_STATUS = '/vision/status'
 VISION_DEBUG_IMAGE = '/vision/debug_image'
 
 PLANNER_POTENTIAL = '/planner/potential'
+PLANNER_STATUS = '/planner/status'
 STRATEGY_STATUS = '/strategy/status'
 RF_STATUS = '/rf/status'
+RECORD_STATUS = '/record/status'
 STOP = '/soccer/stop'
 
 CLOCK = '/clock'
 SIM_GROUND_TRUTH = '/sim/ground_truth'
 GAME_SCORE = '/game/score'
+# The simulator's controls (a console's buttons): pause (Bool, latched), kick-off (Empty),
+# put the ball somewhere (PointStamped in field).
+SIM_PAUSE = '/sim/pause'
+SIM_RESET = '/sim/reset'
+SIM_PLACE_BALL = '/sim/place_ball'
 
 FIELD_FRAME = 'field'
 CAMERA_FRAME = 'camera_optical'

@@ -3,7 +3,9 @@
 Publishes /clock (while someone listens), /camera/image_raw + /camera/camera_info (25 Hz of
 sim time, same stamp), /camera/pose (latched), /sim/ground_truth (with every image, its stamp)
 and /game/score, the per-frame ones serialized (soccer_msgs_py.cdr); listens for the RF byte
-stream on a TCP port (`rf_port`, for pyserial `socket://` URLs).
+stream on a TCP port (`rf_port`, for pyserial `socket://` URLs). A console's controls:
+/sim/pause (Bool: true holds sim time), /sim/reset (Empty: kick-off formation),
+/sim/place_ball (PointStamped in field: the ball put there at rest).
 
 Time: the simulator is the clock. Without `lockstep` a steady (wall) timer advances the
 world at `real_time_factor`; with `lockstep:=true` nothing moves until `step_frame()` is called
@@ -16,13 +18,13 @@ import math
 import sys
 import time
 
-from geometry_msgs.msg import PoseArray, PoseStamped
+from geometry_msgs.msg import PointStamped, PoseArray, PoseStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import CameraInfo, Image
-from std_msgs.msg import UInt8MultiArray
+from std_msgs.msg import Bool, Empty, UInt8MultiArray
 
 from rclpy.serialization import serialize_message
 
@@ -31,7 +33,7 @@ from soccer_msgs_py.camera import DEFAULT_HEIGHT, DEFAULT_RATE_HZ, CameraModel
 from soccer_msgs_py.convert import (camera_pose_msg, camera_to_info, image_to_cdr, ns_to_stamp,
                                     poses_to_cdr)
 from soccer_msgs_py.node_runner import StartupError, declare, run_node
-from soccer_msgs_py.qos import LATCHED, SENSOR_PUB
+from soccer_msgs_py.qos import LATCHED, RELIABLE, SENSOR_PUB
 
 from .render import Renderer
 from .rf_receiver import RfServer
@@ -135,6 +137,13 @@ class SimNode(Node):
         self._info_cdr = serialize_message(camera_to_info(self.camera, ns_to_stamp(0)))
         self._publish_clock()
         self._publish_score()
+        # Controls: latched pause (a late simulator still gets it), as the bridge takes stop.
+        self.paused = False
+        for profile in (LATCHED, RELIABLE):
+            self.create_subscription(Bool, topics.SIM_PAUSE, self._on_pause, profile)
+        self.create_subscription(Empty, topics.SIM_RESET, self._on_reset, RELIABLE)
+        self.create_subscription(PointStamped, topics.SIM_PLACE_BALL, self._on_place_ball,
+                                 RELIABLE)
 
         self.lockstep = bool(p['lockstep'])
         self._rtf = float(p['real_time_factor'])
@@ -154,6 +163,21 @@ class SimNode(Node):
             f'simulating {p["width"]}x{p["height"]} at {p["camera_rate"]:g} Hz, opponent '
             f'{p["opponent"]}, seed {p["seed"]}, RF on {self.rf.host}:{self.rf_port}, '
             + ('lockstep' if self.lockstep else f'real_time_factor {self._rtf:g}'))
+
+    # --- controls --------------------------------------------------------------------------
+    def _on_pause(self, msg: Bool) -> None:
+        if bool(msg.data) != self.paused:
+            self.get_logger().info('paused' if msg.data else 'resumed')
+        self.paused = bool(msg.data)
+
+    def _on_reset(self, _msg: Empty) -> None:
+        self.world.kickoff()
+        self.get_logger().info('kick-off formation (reset)')
+
+    def _on_place_ball(self, msg: PointStamped) -> None:
+        if not (math.isfinite(msg.point.x) and math.isfinite(msg.point.y)):
+            return
+        self.world.put_ball(msg.point.x, msg.point.y)
 
     # --- time ------------------------------------------------------------------------------
     def step_frame(self) -> None:
@@ -178,6 +202,9 @@ class SimNode(Node):
             if not self._readers_matched(now):
                 return
             self._wall0, self._sim0_ns = now, self.world.time_ns
+        if self.paused:   # time held: wall time spent paused is not lag
+            self._wall0, self._sim0_ns = now, self.world.time_ns
+            return
         target = self._sim0_ns + int((now - self._wall0) * self._rtf * 1e9)
         max_lag_ns = int(MAX_LAG_WALL_S * self._rtf * 1e9)
         if target - self.world.time_ns > max_lag_ns:

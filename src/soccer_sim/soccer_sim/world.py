@@ -200,6 +200,18 @@ class SimWorld:
             self.place_robot(OPPONENT, i, -mx + dx, -my + dy, math.pi)
         self.place_ball(0.0, 0.0)
         self._still_since = None
+        self._restart_at = None
+
+    def put_ball(self, x: float, y: float) -> tuple[float, float]:
+        """A person puts the ball at rest at (x, y), moved onto the field if outside it; a
+        pending restart is cancelled and the free-ball count starts again. Returns the spot."""
+        f, r = self.config.field, self.config.ball.radius
+        x = max(-f.half_length + r, min(f.half_length - r, float(x)))
+        y = max(-f.half_width + r, min(f.half_width - r, float(y)))
+        self.place_ball(x, y)
+        self._restart_at = None
+        self._still_since = None
+        return (x, y)
 
     def _team(self, team: str) -> list[_Robot]:
         if team == HOME:
