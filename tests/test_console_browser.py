@@ -1,0 +1,199 @@
+"""The console in a real browser: Debian's headless Chromium, driven by Playwright, against a
+short simulated match (the in-process lockstep runner, paced to real time at most), with
+soccer-console as its own process. Saves docs/img/console.png."""
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import socket
+import tempfile
+import time
+from pathlib import Path
+
+import pytest
+
+from rosutil import ROOT, start_node, stop_node
+
+CHROMIUM = '/usr/bin/chromium'
+CHROMIUM_ARGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic',
+                 '--no-first-run', '--disable-background-networking',
+                 '--disable-component-update', '--disable-sync']
+SCREENSHOT = ROOT / 'docs' / 'img' / 'console.png'
+FRAME_S = 0.04
+
+pytestmark = [
+    pytest.mark.slow,
+    pytest.mark.skipif(not os.access(CHROMIUM, os.X_OK),
+                       reason='no /usr/bin/chromium: tools/setup installs it only as root'),
+]
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(('127.0.0.1', 0))
+        return s.getsockname()[1]
+
+
+class Match:
+    """The lockstep stack plus a probe on /soccer/stop; frames paced to real time at most, and
+    none played while the simulator is paused (the runner owns time in lockstep)."""
+
+    def __init__(self, domain: int) -> None:
+        from rclpy.node import Node
+        from std_msgs.msg import Bool
+
+        from soccer_msgs_py import topics
+        from soccer_msgs_py.qos import LATCHED, RELIABLE
+        from soccer_sim.runner import LockstepMatch, RunConfig
+        self.m = LockstepMatch(RunConfig(duration=60.0, seed=2, opponent='chasers',
+                                         domain=domain, log_level='warn'))
+        self.stops: list[bool] = []
+        self.probe = Node('stop_probe', context=self.m.context)
+        for q in (LATCHED, RELIABLE):
+            self.probe.create_subscription(Bool, topics.STOP,
+                                           lambda msg: self.stops.append(bool(msg.data)), q)
+        self.m.executor.add_node(self.probe)
+        self.truth: dict[int, list[tuple[float, float, float]]] = {}
+
+    def play(self, frames: int = 1) -> None:
+        for _ in range(frames):
+            t0 = time.monotonic()
+            if self.m.sim.paused:
+                self.m.spin_for(FRAME_S)
+                continue
+            self.m.step()
+            w = self.m.sim_world()
+            self.truth[w.time_ns] = [(p.x, p.y, p.theta) for p in w.home_poses()]
+            time.sleep(max(0.0, FRAME_S - (time.monotonic() - t0)))
+
+    def play_until(self, cond, frames: int) -> bool:
+        for _ in range(frames):
+            if cond():
+                return True
+            self.play()
+        return cond()
+
+    def close(self) -> None:
+        self.m.executor.remove_node(self.probe)
+        self.probe.destroy_node()
+        self.m.close()
+
+
+@pytest.fixture
+def console(ros_domain):
+    pytest.importorskip('playwright')
+    from playwright.sync_api import sync_playwright
+    match = Match(ros_domain)
+    port = _free_port()
+    proc = start_node('soccer-console', ros_domain, '-p', f'port:={port}')
+    profile = tempfile.mkdtemp(prefix='console-chromium-')
+    try:
+        with sync_playwright() as pw:
+            browser = pw.chromium.launch_persistent_context(
+                profile, executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS,
+                viewport={'width': 1400, 'height': 760})
+            page = browser.new_page()
+            errors: list[str] = []
+            page.on('pageerror', lambda e: errors.append(str(e)))
+            loaded = False
+            for _ in range(100):    # the console process starting up
+                match.play()
+                try:
+                    page.goto(f'http://127.0.0.1:{port}/', timeout=2000)
+                    loaded = True
+                    break
+                except Exception:
+                    continue
+            assert loaded, 'the console never served its page'
+            yield match, page, errors
+            browser.close()
+    finally:
+        rc, _out, err = stop_node(proc)
+        match.close()
+        shutil.rmtree(profile, ignore_errors=True)
+    assert rc == 0, err[-2000:]
+
+
+def _drawn(page) -> dict | None:
+    return page.evaluate('window.consoleView.drawn')
+
+
+def _view(page, expr: str):
+    return page.evaluate(f'window.consoleView.{expr}')
+
+
+def test_page_draws_the_match_with_the_ground_truth_and_stop_stops_the_robots(console):
+    match, page, errors = console
+    # Discovery between the processes: until the page draws our three robots.
+    assert match.play_until(lambda: len((_drawn(page) or {}).get('home', [])) == 3, 500)
+    tr = _view(page, 'transform')
+    samples = []
+    for _ in range(6):
+        match.play(8)
+        d = _drawn(page)
+        samples.append(d)
+        truth = match.truth[d['stamp_ns']]
+        for r in d['home']:
+            tx, ty, _ = truth[r['id']]
+            assert math.hypot(r['x'] - tx, r['y'] - ty) < 0.02    # vision's error, drawn
+            # Drawn to scale where the field says ...
+            assert r['px'] == pytest.approx(tr['ox'] + r['x'] * tr['scale'], abs=0.01)
+            assert r['py'] == pytest.approx(tr['oy'] - r['y'] * tr['scale'], abs=0.01)
+            # ... and the canvas has the robot's blue there (behind its heading line).
+            k = 0.6 * _view(page, 'geometry.cover_radius') * tr['scale']
+            cx = round(r['px'] - k * math.cos(r['th']))
+            cy = round(r['py'] + k * math.sin(r['th']))
+            rgb = page.evaluate(f"Array.from(document.getElementById('field').getContext('2d')"
+                                f".getImageData({cx}, {cy}, 1, 1).data)")
+            assert rgb[2] > 180 and rgb[0] < 100, rgb
+    # The robots drawn moved, as the ground truth did.
+    first, last = samples[0], samples[-1]
+    moved = [math.hypot(a['x'] - b['x'], a['y'] - b['y'])
+             for a, b in zip(first['home'], last['home'])]
+    t0, t1 = match.truth[first['stamp_ns']], match.truth[last['stamp_ns']]
+    truth_moved = [math.hypot(a[0] - b[0], a[1] - b[1]) for a, b in zip(t0, t1)]
+    assert max(moved) > 0.05
+    for m, t in zip(moved, truth_moved):
+        assert abs(m - t) < 0.03
+    assert _view(page, 'images') > 0        # the camera image reached the page
+
+    # STOP: the button publishes /soccer/stop true, the robots stop and stay stopped.
+    page.click('#stop')
+    assert match.play_until(lambda: True in match.stops, 100)
+    assert match.play_until(match.m.robots_stopped, 25)
+    match.play(3)
+    held = list(match.truth[max(match.truth)])
+    match.play(10)
+    now = match.truth[max(match.truth)]
+    assert all(math.hypot(a[0] - b[0], a[1] - b[1]) < 0.005 for a, b in zip(held, now))
+    assert match.play_until(lambda: page.inner_text('#stop') == 'RELEASE', 50)
+    # The space bar releases it: false on /soccer/stop, and they play again.
+    page.keyboard.press('Space')
+    assert match.play_until(lambda: match.stops[-1] is False, 100)
+    assert match.play_until(lambda: not match.m.robots_stopped(), 50)
+
+    # The simulator's controls: pause, place the ball by clicking, resume.
+    assert match.play_until(lambda: page.is_enabled('#pause'), 100)
+    page.click('#pause')
+    assert match.play_until(lambda: match.m.sim.paused, 100)
+    page.check('#place')
+    box = page.locator('#field').bounding_box()
+    x, y = 0.3, 0.2
+    page.mouse.click(box['x'] + (tr['ox'] + x * tr['scale']) * box['width'] / 880,
+                     box['y'] + (tr['oy'] - y * tr['scale']) * box['height'] / 660)
+    w = match.m.sim_world()
+    assert match.play_until(lambda: math.dist(w.ball_position, (x, y)) < 0.01, 100)
+    page.click('#pause')
+    assert match.play_until(lambda: not match.m.sim.paused, 100)
+
+    # The debug image and the potentials on demand, then the picture for the README.
+    page.uncheck('#place')
+    page.check('#s-debug')
+    page.check('#s-potential')
+    assert match.play_until(lambda: _view(page, 'potential') is not None, 200)
+    match.play(40)
+    SCREENSHOT.parent.mkdir(parents=True, exist_ok=True)
+    page.screenshot(path=str(SCREENSHOT))
+    assert SCREENSHOT.stat().st_size > 10_000
+    assert errors == []
