@@ -9,10 +9,8 @@ import shutil
 import socket
 import tempfile
 import time
-from pathlib import Path
 
 import pytest
-
 from rosutil import ROOT, start_node, stop_node
 
 CHROMIUM = '/usr/bin/chromium'
@@ -36,17 +34,17 @@ def _free_port() -> int:
 
 
 class Match:
-    """The lockstep stack plus a probe on /soccer/stop; frames paced to real time at most, and
+    """The lockstep stack (idle opponents: nothing pushes a stopped robot) plus a probe on /soccer/stop; frames paced to real time at most, and
     none played while the simulator is paused (the runner owns time in lockstep)."""
 
     def __init__(self, domain: int) -> None:
         from rclpy.node import Node
+        from soccer_msgs_py.qos import LATCHED, RELIABLE
+        from soccer_sim.runner import LockstepMatch, RunConfig
         from std_msgs.msg import Bool
 
         from soccer_msgs_py import topics
-        from soccer_msgs_py.qos import LATCHED, RELIABLE
-        from soccer_sim.runner import LockstepMatch, RunConfig
-        self.m = LockstepMatch(RunConfig(duration=60.0, seed=2, opponent='chasers',
+        self.m = LockstepMatch(RunConfig(duration=60.0, seed=2, opponent='idle',
                                          domain=domain, log_level='warn'))
         self.stops: list[bool] = []
         self.probe = Node('stop_probe', context=self.m.context)
@@ -83,6 +81,7 @@ class Match:
 @pytest.fixture
 def console(ros_domain):
     pytest.importorskip('playwright')
+    from playwright.sync_api import Error as PlaywrightError
     from playwright.sync_api import sync_playwright
     match = Match(ros_domain)
     port = _free_port()
@@ -103,7 +102,7 @@ def console(ros_domain):
                     page.goto(f'http://127.0.0.1:{port}/', timeout=2000)
                     loaded = True
                     break
-                except Exception:
+                except PlaywrightError:   # not listening yet
                     continue
             assert loaded, 'the console never served its page'
             yield match, page, errors
@@ -133,25 +132,28 @@ def test_page_draws_the_match_with_the_ground_truth_and_stop_stops_the_robots(co
         match.play(8)
         d = _drawn(page)
         samples.append(d)
-        truth = match.truth[d['stamp_ns']]
+        truth = match.truth[d['vision_stamp_ns']]   # what vision saw in that image
         for r in d['home']:
             tx, ty, _ = truth[r['id']]
             assert math.hypot(r['x'] - tx, r['y'] - ty) < 0.02    # vision's error, drawn
             # Drawn to scale where the field says ...
             assert r['px'] == pytest.approx(tr['ox'] + r['x'] * tr['scale'], abs=0.01)
             assert r['py'] == pytest.approx(tr['oy'] - r['y'] * tr['scale'], abs=0.01)
-            # ... and the canvas has the robot's blue there (behind its heading line).
-            k = 0.6 * _view(page, 'geometry.cover_radius') * tr['scale']
-            cx = round(r['px'] - k * math.cos(r['th']))
-            cy = round(r['py'] + k * math.sin(r['th']))
-            rgb = page.evaluate(f"Array.from(document.getElementById('field').getContext('2d')"
-                                f".getImageData({cx}, {cy}, 1, 1).data)")
-            assert rgb[2] > 180 and rgb[0] < 100, rgb
+            # ... and the canvas has the robot's blue there: most of a ring inside its cover
+            # on the side away from its labels (one point may lie under its heading line).
+            k = 0.5 * _view(page, 'geometry.cover_radius') * tr['scale']
+            ring = [(round(r['px'] + k * math.cos(a)), round(r['py'] + k * math.sin(a)))
+                    for a in (math.radians(d) for d in (120, 150, 180, 210, 240))]
+            blue = page.evaluate(
+                "(pts) => { const c = document.getElementById('field').getContext('2d');"
+                " return pts.map(([x, y]) => Array.from(c.getImageData(x, y, 1, 1).data)); }",
+                ring)
+            assert sum(b > 180 and r_ < 100 for r_, _g, b, _a in blue) >= 3, blue
     # The robots drawn moved, as the ground truth did.
     first, last = samples[0], samples[-1]
     moved = [math.hypot(a['x'] - b['x'], a['y'] - b['y'])
              for a, b in zip(first['home'], last['home'])]
-    t0, t1 = match.truth[first['stamp_ns']], match.truth[last['stamp_ns']]
+    t0, t1 = match.truth[first['vision_stamp_ns']], match.truth[last['vision_stamp_ns']]
     truth_moved = [math.hypot(a[0] - b[0], a[1] - b[1]) for a, b in zip(t0, t1)]
     assert max(moved) > 0.05
     for m, t in zip(moved, truth_moved):
@@ -162,11 +164,14 @@ def test_page_draws_the_match_with_the_ground_truth_and_stop_stops_the_robots(co
     page.click('#stop')
     assert match.play_until(lambda: True in match.stops, 100)
     assert match.play_until(match.m.robots_stopped, 25)
-    match.play(3)
+    match.play(12)     # the motors run down (motor_tau 0.1 s)
     held = list(match.truth[max(match.truth)])
-    match.play(10)
+    for _ in range(10):
+        match.play()
+        assert match.m.robots_stopped()
     now = match.truth[max(match.truth)]
-    assert all(math.hypot(a[0] - b[0], a[1] - b[1]) < 0.005 for a, b in zip(held, now))
+    drift = [math.hypot(a[0] - b[0], a[1] - b[1]) for a, b in zip(held, now)]
+    assert max(drift) < 0.005, drift
     assert match.play_until(lambda: page.inner_text('#stop') == 'RELEASE', 50)
     # The space bar releases it: false on /soccer/stop, and they play again.
     page.keyboard.press('Space')
@@ -192,7 +197,8 @@ def test_page_draws_the_match_with_the_ground_truth_and_stop_stops_the_robots(co
     page.check('#s-debug')
     page.check('#s-potential')
     assert match.play_until(lambda: _view(page, 'potential') is not None, 200)
-    match.play(40)
+    assert match.play_until(lambda: _view(page, "imagesByKind['debug']"), 200)
+    match.play(10)
     SCREENSHOT.parent.mkdir(parents=True, exist_ok=True)
     page.screenshot(path=str(SCREENSHOT))
     assert SCREENSHOT.stat().st_size > 10_000

@@ -7,11 +7,18 @@ import math
 import cv2
 import numpy as np
 import pytest
-
-from soccer_console.state import (STATUS_TOPICS, ConsoleState, ImageThrottle, Stream,
-                                  encode_jpeg, free_ball_spots, pack_binary)
-from soccer_msgs_py import cdr, convert, topics
+from soccer_console.state import (
+    STATUS_TOPICS,
+    ConsoleState,
+    ImageThrottle,
+    Stream,
+    encode_jpeg,
+    free_ball_spots,
+    pack_binary,
+)
 from soccer_msgs_py.types import Ball, Command, RobotPose
+
+from soccer_msgs_py import cdr, convert, topics
 
 S = 1_000_000_000
 

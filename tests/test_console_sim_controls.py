@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import pytest
-
 from rosutil import spin_until
 
 
@@ -10,13 +9,13 @@ from rosutil import spin_until
 def sim(ros_context):
     from geometry_msgs.msg import PointStamped
     from rclpy.parameter import Parameter
-    from std_msgs.msg import Bool, Empty
-
     from soccer_console.node import LATCHED
-    from soccer_msgs_py import topics
     from soccer_msgs_py.node_runner import make_executor
     from soccer_msgs_py.qos import RELIABLE
     from soccer_sim.node import SimNode
+    from std_msgs.msg import Bool, Empty
+
+    from soccer_msgs_py import topics
     node = SimNode(context=ros_context, parameter_overrides=[
         Parameter('rf_port', value=0), Parameter('noise', value=0.0),
         Parameter('real_time_factor', value=1.0)])
@@ -49,9 +48,10 @@ def test_pause_holds_sim_time_and_resume_goes_on(sim):
 
 
 def test_place_ball_puts_it_at_rest_on_the_field_and_reset_is_the_kickoff(sim):
-    from soccer_msgs_py import convert
     from soccer_sim.world import KICKOFF_HOME
     from std_msgs.msg import Bool, Empty
+
+    from soccer_msgs_py import convert
     node, pubs, ex = sim
     pubs['pause'].publish(Bool(data=True))   # nothing moves it while we look
     assert spin_until(ex, lambda: node.paused, timeout=10.0)

@@ -4,7 +4,7 @@ It runs its own asyncio loop in a thread beside the node's executor. Per page fr
 (`rate`) it asks the ConsoleState for the state and sends it as JSON text to every page;
 camera and debug images go as binary messages (state.pack_binary: a JSON header, then the
 JPEG) at `image_rate`, only to pages that show them. A page that cannot keep up loses frames
-(each page has a queue of two), it never holds the others or the stack back.
+(only the newest of each kind waits for a page), it never holds the others or the stack back.
 
 What a page sends (JSON text), and the Controls method it calls:
     {"op": "stop", "value": true|false}          -> set_stop
@@ -31,8 +31,6 @@ from aiohttp import WSMsgType, web
 
 from .state import IMAGE_TOPICS, ConsoleState, ImageThrottle, Stream, geometry_message, pack_binary
 
-QUEUE_DEPTH = 2          # messages waiting per page before frames are dropped
-
 
 class Controls(Protocol):
     def set_stop(self, value: bool) -> None: ...
@@ -48,18 +46,22 @@ def static_dir() -> Path:
 
 @dataclass
 class _Page:
+    """One connected page. What waits for it is the newest message of each kind (state,
+    camera, debug, potential): a newer one replaces one not yet sent, so a slow page gets
+    fewer frames, never late ones, and one kind cannot crowd out another."""
     ws: web.WebSocketResponse
-    queue: asyncio.Queue
     streams: set[Stream] = field(default_factory=lambda: {Stream.CAMERA})
+    waiting: dict[str, str | bytes] = field(default_factory=dict)
+    ready: asyncio.Event = field(default_factory=asyncio.Event)
     sent: int = 0
     dropped: int = 0
     stats: dict = field(default_factory=dict)
 
-    def offer(self, msg: str | bytes) -> None:
-        if self.queue.full():
+    def offer(self, kind: str, msg: str | bytes) -> None:
+        if kind in self.waiting:
             self.dropped += 1
-            return
-        self.queue.put_nowait(msg)
+        self.waiting[kind] = msg
+        self.ready.set()
 
 
 class ConsoleServer:
@@ -172,7 +174,7 @@ class ConsoleServer:
         frame['pages'] = len(self.pages)
         text = json.dumps(frame, separators=(',', ':'), allow_nan=False)
         for p in self.pages:
-            p.offer(text)
+            p.offer('state', text)
         self.frames_sent += 1
         for stream, throttle in self.images.items():
             if not any(stream in p.streams for p in self.pages):
@@ -185,7 +187,7 @@ class ConsoleServer:
             msg = pack_binary(stream.value, header, jpeg)
             for p in self.pages:
                 if stream in p.streams:
-                    p.offer(msg)
+                    p.offer(stream.value, msg)
 
     def _send_potential(self) -> None:
         if not any(Stream.POTENTIAL in p.streams for p in self.pages):
@@ -196,7 +198,7 @@ class ConsoleServer:
         text = json.dumps(pot, separators=(',', ':'))
         for p in self.pages:
             if Stream.POTENTIAL in p.streams:
-                p.offer(text)
+                p.offer(Stream.POTENTIAL.value, text)
 
     # --- HTTP -----------------------------------------------------------------------------
     async def _index(self, _request: web.Request) -> web.StreamResponse:
@@ -214,7 +216,7 @@ class ConsoleServer:
     async def _websocket(self, request: web.Request) -> web.WebSocketResponse:
         ws = web.WebSocketResponse(heartbeat=10.0, max_msg_size=1 << 16)
         await ws.prepare(request)
-        page = _Page(ws, asyncio.Queue(QUEUE_DEPTH))
+        page = _Page(ws)
         await ws.send_str(json.dumps(geometry_message()))
         self.pages.append(page)
         self._streams_changed()
@@ -234,12 +236,15 @@ class ConsoleServer:
     async def _sender(self, page: _Page) -> None:
         try:
             while True:
-                msg = await page.queue.get()
-                if isinstance(msg, bytes):
-                    await page.ws.send_bytes(msg)
-                else:
-                    await page.ws.send_str(msg)
-                page.sent += 1
+                await page.ready.wait()
+                page.ready.clear()
+                while page.waiting:
+                    msg = page.waiting.pop(next(iter(page.waiting)))
+                    if isinstance(msg, bytes):
+                        await page.ws.send_bytes(msg)
+                    else:
+                        await page.ws.send_str(msg)
+                    page.sent += 1
         except (ConnectionError, RuntimeError):
             pass   # the page went away; its handler cleans up
 

@@ -152,6 +152,7 @@ class ConsoleState:
         stamp_ns = max((s for s in stamps if s is not None), default=None)
         t = self._match_time(stamp_ns)
         out['stamp_ns'] = stamp_ns
+        out['vision_stamp_ns'] = home[0] if home else None   # may lag the ground truth a frame
         out['time'] = None if t is None else _r(t, 2)
 
         # Field.

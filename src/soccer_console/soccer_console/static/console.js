@@ -9,7 +9,7 @@ const field = $('field');
 const ctx = field.getContext('2d');
 const view = window.consoleView = {
   geometry: null, transform: null, state: null, drawn: null, framesDrawn: 0,
-  fps: 0, imageDelays: [], images: 0, potential: null, connected: false,
+  fps: 0, imageDelays: [], images: 0, imagesByKind: {}, potential: null, connected: false,
 };
 let ws = null;
 let pending = null;        // newest state not drawn yet
@@ -55,6 +55,7 @@ function onImage(buf) {
     if (c.width !== bmp.width || c.height !== bmp.height) { c.width = bmp.width; c.height = bmp.height; }
     c.getContext('2d').drawImage(bmp, 0, 0);
     bmp.close();
+    view.imagesByKind[head.kind] = (view.imagesByKind[head.kind] || 0) + 1;
     if (head.kind === 'camera') {
       const delay = Date.now() - head.received * 1000;   // console received it -> drawn here
       view.imageDelays.push(delay);
@@ -132,7 +133,7 @@ function drawPotential(g, p) {
       if (v <= 0) continue;
       const [a, b] = px(-g.length / 2 + i * cw, -g.width / 2 + (j + 1) * ch);
       const hue = 240 - 2.4 * Math.min(100, v);
-      ctx.fillStyle = `hsla(${hue},90%,50%,0.45)`;
+      ctx.fillStyle = `hsla(${hue},90%,50%,0.3)`;
       ctx.fillRect(a, b, cw * view.transform.scale + 0.5, ch * view.transform.scale + 0.5);
     }
   }
@@ -143,7 +144,7 @@ function draw(st) {
   if (!g || !view.transform) return;
   drawField(g);
   if (view.potential) drawPotential(g, view.potential);
-  const drawn = {stamp_ns: st.stamp_ns, time: st.time, home: [], opponents: [], ball: null, truth: null};
+  const drawn = {stamp_ns: st.stamp_ns, vision_stamp_ns: st.vision_stamp_ns, time: st.time, home: [], opponents: [], ball: null, truth: null};
   // Ground truth first, faint, so vision's errors show against it.
   if (st.truth && $('s-truth').checked) {
     for (const [x, y, th] of st.truth.home) {
