@@ -187,3 +187,27 @@ def test_wide_images_are_halved_and_binary_messages_carry_a_json_header():
     n = int.from_bytes(msg[:4], 'big')
     assert json.loads(msg[4:4 + n]) == {'kind': 'camera', 'stamp_ns': 3}
     assert msg[4 + n:] == jpeg
+
+
+def test_the_foxglove_layout_names_only_the_stacks_topics():
+    from importlib import resources
+
+    from soccer_msgs_py.geometry import NUM_HOME_ROBOTS
+    layout = json.loads((resources.files('soccer_console') / 'foxglove_layout.json').read_text())
+    known = {v for k, v in vars(topics).items() if k.isupper() and v.startswith('/')}
+    for i in range(NUM_HOME_ROBOTS):
+        known |= {topics.robot_goal(i), topics.robot_path(i), topics.robot_command(i)}
+    named = set(layout['configById']['3D!field']['topics'])
+    for cfg in layout['configById'].values():
+        for key in ('topicPath', 'topicName'):
+            if key in cfg:
+                named.add(cfg[key].split('.')[0])
+        named |= {p['value'].split('.')[0] for p in cfg.get('paths', [])}
+        if 'imageMode' in cfg:
+            named.add(cfg['imageMode']['imageTopic'])
+    assert named <= known, named - known
+    assert topics.STOP in named and topics.CAMERA_IMAGE in named
+
+    def panels(node) -> set[str]:
+        return {node} if isinstance(node, str) else panels(node['first']) | panels(node['second'])
+    assert panels(layout['layout']) == set(layout['configById'])

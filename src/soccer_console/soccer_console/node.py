@@ -11,6 +11,7 @@ comes from the stamps, so the console is the same on sim time, on a replay and o
 """
 from __future__ import annotations
 
+import os
 import sys
 import threading
 import time
@@ -45,10 +46,14 @@ class ConsoleNode(Node):
         port = int(declare(self, 'port', DEFAULT_PORT, 'TCP port of the page (0: any free one)'))
         rate = float(declare(self, 'rate', 25.0, 'page frames per second'))
         image_rate = float(declare(self, 'image_rate', 10.0, 'images per second to a page'))
+        nice = int(declare(self, 'nice', 10, 'CPU niceness added to this process: the console '
+                           'yields the CPU to the stack on a busy machine (0: none)'))
         if not 0 <= port <= 65535:
             raise StartupError(f'port must be 0..65535, got {port}')
         if not (rate > 0 and image_rate > 0):
             raise StartupError('rate and image_rate must be positive')
+        if nice > 0:
+            os.nice(nice)
         self.state = ConsoleState()
         self._put = self.state.put
         n = NUM_HOME_ROBOTS

@@ -6,14 +6,18 @@
 const PATH_COLOURS = ['#50c8ff', '#ffa03c', '#96ff78'];
 const $ = (id) => document.getElementById(id);
 const field = $('field');
-const ctx = field.getContext('2d');
+let ctx = field.getContext('2d', {alpha: false});   // opaque: cheaper to composite
 const view = window.consoleView = {
   geometry: null, transform: null, state: null, drawn: null, framesDrawn: 0,
-  fps: 0, imageDelays: [], images: 0, imagesByKind: {}, potential: null, connected: false,
+  fps: 0, imageDelays: [], allDelays: [], images: 0, imagesByKind: {}, potential: null, connected: false, drawMs: 0,
 };
 let ws = null;
 let pending = null;        // newest state not drawn yet
 let frameTimes = [];
+let background = null;     // the field, drawn once per layout
+let panelAt = 0;           // the side panel is text: a few updates a second are plenty
+const PANEL_PERIOD_MS = 200;
+const shown = {};          // the side panel's last contents, to write only what changed
 
 // --- connection --------------------------------------------------------------------------
 function connect() {
@@ -26,7 +30,7 @@ function connect() {
   ws.onmessage = (ev) => {
     if (typeof ev.data === 'string') {
       const m = JSON.parse(ev.data);
-      if (m.type === 'state') pending = m;
+      if (m.type === 'state') { pending = m; schedule(); }
       else if (m.type === 'geometry') { view.geometry = m; layout(); }
       else if (m.type === 'potential') view.potential = m;
     } else {
@@ -59,8 +63,9 @@ function onImage(buf) {
     if (head.kind === 'camera') {
       const delay = Date.now() - head.received * 1000;   // console received it -> drawn here
       view.imageDelays.push(delay);
+      view.allDelays.push(delay);
+      if (view.allDelays.length > 10000) view.allDelays.shift();
       view.images += 1;
-      $('camera-delay').textContent = `${delay.toFixed(0)} ms`;
     }
   });
 }
@@ -71,6 +76,7 @@ function layout() {
   const spanX = g.length + 2 * g.goal_depth + 0.12, spanY = g.width + 0.12;
   const s = Math.min(field.width / spanX, field.height / spanY);
   view.transform = {scale: s, ox: field.width / 2, oy: field.height / 2};
+  background = null;
 }
 
 function px(x, y) {
@@ -108,6 +114,18 @@ function label(text, cx, cy, colour) {
 }
 
 function drawField(g) {
+  if (!background) {
+    background = document.createElement('canvas');
+    background.width = field.width; background.height = field.height;
+    const keep = ctx;
+    ctx = background.getContext('2d');
+    drawFieldOnce(g);
+    ctx = keep;
+  }
+  ctx.drawImage(background, 0, 0);
+}
+
+function drawFieldOnce(g) {
   const hl = g.length / 2, hw = g.width / 2, gw = g.goal_width / 2, gd = g.goal_depth;
   ctx.fillStyle = '#111'; ctx.fillRect(0, 0, field.width, field.height);
   const [x0, y0] = px(-hl, hw), [x1, y1] = px(hl, -hw);
@@ -198,34 +216,41 @@ function draw(st) {
   view.drawn = drawn;
   view.state = st;
   view.framesDrawn += 1;
-  frameTimes.push(performance.now());
-  panel(st);
+  const now = performance.now();
+  frameTimes.push(now);
+  if (now - panelAt >= PANEL_PERIOD_MS) { panelAt = now; panel(st); }
 }
 
 // --- the side panel ----------------------------------------------------------------------
 function fmt(v, d = 0, unit = '') { return v === null || v === undefined ? '-' : `${Number(v).toFixed(d)}${unit}`; }
 
+function put(id, prop, value) {
+  const key = id + '.' + prop;
+  if (shown[key] === value) return;
+  shown[key] = value;
+  $(id)[prop] = value;
+}
+
 function panel(st) {
-  $('score').textContent = st.score ? `${st.score[0]}:${st.score[1]}` : '-:-';
-  $('time').textContent = st.time === null ? 't -' : `t ${st.time.toFixed(1)} s`;
-  const stop = $('stop');
-  stop.textContent = st.stop ? 'RELEASE' : 'STOP';
-  stop.classList.toggle('on', st.stop);
-  for (const id of ['pause', 'reset', 'place']) $(id).disabled = !st.sim;
-  $('pause').textContent = st.paused ? 'resume' : 'pause';
-  $('robots').tBodies[0].innerHTML = st.robots.map((r) =>
+  put('score', 'textContent', st.score ? `${st.score[0]}:${st.score[1]}` : '-:-');
+  put('time', 'textContent', st.time === null ? 't -' : `t ${st.time.toFixed(1)} s`);
+  put('stop', 'textContent', st.stop ? 'RELEASE' : 'STOP');
+  put('stop', 'className', st.stop ? 'stop on' : 'stop');
+  for (const id of ['pause', 'reset', 'place']) put(id, 'disabled', !st.sim);
+  put('pause', 'textContent', st.paused ? 'resume' : 'pause');
+  put('robot-rows', 'innerHTML', st.robots.map((r) =>
     `<tr><td>${r.id}</td><td>${r.label}</td><td>${r.role}</td><td>${r.behaviour}</td>` +
     `<td>${r.command ? r.command.join(',') : '-'}</td><td>${fmt(r.command_age === null ? null : r.command_age * 1000, 0, ' ms')}</td>` +
-    `<td>${fmt(r.air_age_ms, 0, ' ms')}</td></tr>`).join('');
+    `<td>${fmt(r.air_age_ms, 0, ' ms')}</td></tr>`).join(''));
   const rf = st.rf;
-  $('link').textContent = `RF link use ${fmt(rf.link_use === null ? null : rf.link_use * 100, 0, ' %')}, ` +
-    `longest refresh ${fmt(rf.refresh_max_ms, 0, ' ms')}, connected ${rf.connected || '-'}`;
-  $('nodes').innerHTML = st.nodes.map((n) =>
+  put('link', 'textContent', `RF link use ${fmt(rf.link_use === null ? null : rf.link_use * 100, 0, ' %')}, ` +
+    `longest refresh ${fmt(rf.refresh_max_ms, 0, ' ms')}, connected ${rf.connected || '-'}`);
+  put('nodes', 'innerHTML', st.nodes.map((n) =>
     `<li class="${n.level || ''}" title="${n.message}">${n.topic} ${n.level || ''} ` +
-    `${n.age === null ? '' : fmt(n.age, 1, ' s ago')} ${n.message}</li>`).join('');
-  $('events').innerHTML = st.events.slice().reverse().map((e) => e.kind === 'goal'
+    `${n.age === null ? '' : fmt(n.age, 1, ' s ago')} ${n.message}</li>`).join(''));
+  put('events', 'innerHTML', st.events.slice().reverse().map((e) => e.kind === 'goal'
     ? `<li>goal ${e.team} at ${fmt(e.time, 1, ' s')}</li>`
-    : `<li>free ball at ${fmt(e.time, 1, ' s')}: (${e.from}) to (${e.to})</li>`).join('');
+    : `<li>free ball at ${fmt(e.time, 1, ' s')}: (${e.from}) to (${e.to})</li>`).join(''));
 }
 
 // --- controls ----------------------------------------------------------------------------
@@ -246,11 +271,18 @@ field.addEventListener('click', (ev) => {
 for (const id of ['s-camera', 's-debug', 's-potential']) $(id).onchange = sendStreams;
 
 // --- the draw loop and the page's own figures --------------------------------------------
+// A frame is asked for only when a new state came (no idle 60 Hz animation loop).
+let scheduled = false;
+function schedule() { if (!scheduled) { scheduled = true; requestAnimationFrame(tick); } }
 function tick() {
-  if (pending) { const st = pending; pending = null; draw(st); }
-  requestAnimationFrame(tick);
+  scheduled = false;
+  if (pending) {
+    const st = pending; pending = null;
+    const t0 = performance.now();
+    draw(st);
+    view.drawMs += performance.now() - t0;   // the page's own cost, for anyone tuning it
+  }
 }
-requestAnimationFrame(tick);
 
 setInterval(() => {
   const now = performance.now();
@@ -259,6 +291,7 @@ setInterval(() => {
   const d = view.imageDelays.splice(0).sort((a, b) => a - b);
   const med = d.length ? d[Math.floor(d.length / 2)] : null;
   $('fps').textContent = `${view.fps} frames/s`;
+  if (med !== null) $('camera-delay').textContent = `${med.toFixed(0)} ms`;
   send({op: 'stats', fps: view.fps, frames: view.framesDrawn, images: view.images,
         image_delay_ms_median: med, image_delay_ms_max: d.length ? d[d.length - 1] : null});
 }, 1000);
