@@ -13,6 +13,7 @@ shared.
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import socket
@@ -104,10 +105,8 @@ def _renice_tree(root: int, exclude: set[int], nice: int) -> None:
         pid = todo.pop()
         if pid in exclude:
             continue
-        try:
+        with contextlib.suppress(OSError):   # gone already
             os.setpriority(os.PRIO_PROCESS, pid, nice)
-        except OSError:
-            pass
         todo += kids.get(pid, [])
 
 
@@ -142,8 +141,8 @@ def match_with_console(duration: float, domain: int, tmp: Path, tag: str,
             t0 = time.monotonic()
             while match.poll() is None:
                 page.wait_for_timeout(1000)
-                got = page.evaluate('({fps: window.consoleView.fps,'
-                                    ' t: window.consoleView.state && window.consoleView.state.time})')
+                got = page.evaluate('({fps: window.consoleView.fps, t: window.consoleView.state'
+                                    ' && window.consoleView.state.time})')
                 page_figures.append(got)
             wall = time.monotonic() - t0
             cpu1 = (_cpu_of(console.pid), _tree_cpu(os.getpid(), {match.pid, console.pid}))
@@ -169,7 +168,7 @@ def _stack_cores(s: dict) -> float:
 
 def run(quick: bool = False, duration: float | None = None, pairs: int | None = None,
         browser_nice: int = 0) -> list[dict]:
-    from soccer_sim.match_config import free_domain
+    from soccer_bringup.config import free_domain
     duration = duration or (10.0 if quick else 30.0)
     pairs = pairs or (1 if quick else 2)
     off, on = [], []
@@ -205,8 +204,8 @@ def _rows(off: list[dict], on: list[dict], how: str) -> list[dict]:
     for k in ('console_cores', 'browser_cores'):
         v = mean(on, lambda s, k=k: s['console'][k])
         rows.append({'benchmark': b_name,
-                     'figure': f'{k.split("_")[0]} CPU (its own process{"es" if "browser" in k else ""})'
-                               ' vs the stack\'s',
+                     'figure': f'{k.split("_")[0]} CPU (its own process'
+                               f'{"es" if "browser" in k else ""}) vs the stack\'s',
                      'value': v, 'unit': 'cores', 'reference': b, 'ratio': v / b})
     fps = [f for s in on for f in s['console']['fps']]
     if fps:

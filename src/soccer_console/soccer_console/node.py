@@ -23,17 +23,16 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
-from soccer_msgs_py.geometry import NUM_HOME_ROBOTS
-from soccer_msgs_py.node_runner import StartupError, declare, run_node
-from soccer_msgs_py.qos import LATCHED, RELIABLE
 from std_msgs.msg import Bool, Empty, UInt8MultiArray
 
 from soccer_msgs_py import convert, topics
+from soccer_msgs_py.geometry import NUM_HOME_ROBOTS
+from soccer_msgs_py.node_runner import StartupError, declare, run_node
+from soccer_msgs_py.qos import LATCHED, RELIABLE
 
 from .server import ConsoleServer
 from .state import IMAGE_TOPICS, STATUS_TOPICS, ConsoleState, Stream
 
-DEFAULT_PORT = 8080
 # Best effort matches every publisher; depth 1: only the newest message is ever shown.
 LATEST = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
                     reliability=ReliabilityPolicy.BEST_EFFORT)
@@ -41,9 +40,10 @@ LATEST = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
 
 class ConsoleNode(Node):
     def __init__(self, **kwargs) -> None:
-        super().__init__('soccer_console', **kwargs)
-        host = str(declare(self, 'host', '127.0.0.1', 'address to serve on (0.0.0.0: all)'))
-        port = int(declare(self, 'port', DEFAULT_PORT, 'TCP port of the page (0: any free one)'))
+        super().__init__(topics.NodeName.CONSOLE, **kwargs)
+        host = str(declare(self, 'host', topics.CONSOLE_HOST, 'address to serve on (0.0.0.0: all)'))
+        port = int(declare(self, 'port', topics.CONSOLE_PORT,
+                           'TCP port of the page (0: any free one)'))
         rate = float(declare(self, 'rate', 25.0, 'page frames per second'))
         image_rate = float(declare(self, 'image_rate', 10.0, 'images per second to a page'))
         nice = int(declare(self, 'nice', 10, 'CPU niceness added to this process: the console '

@@ -18,6 +18,7 @@ GET /stats gives the server's and the pages' figures as JSON (benchmarks and tes
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import json
 import threading
 import time
@@ -28,6 +29,8 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from aiohttp import WSMsgType, web
+
+from soccer_msgs_py import topics
 
 from .state import IMAGE_TOPICS, ConsoleState, ImageThrottle, Stream, geometry_message, pack_binary
 
@@ -68,8 +71,8 @@ class ConsoleServer:
     """Serves on host:port from a thread; `start()` returns once it listens (or raises
     OSError, e.g. the port is taken); `stop()` ends it."""
 
-    def __init__(self, state: ConsoleState, controls: Controls, host: str = '127.0.0.1',
-                 port: int = 8080, rate: float = 25.0, image_rate: float = 10.0,
+    def __init__(self, state: ConsoleState, controls: Controls, host: str = topics.CONSOLE_HOST,
+                 port: int = topics.CONSOLE_PORT, rate: float = 25.0, image_rate: float = 10.0,
                  potential_rate: float = 5.0, clock: Callable[[], float] = time.time) -> None:
         self.state = state
         self.controls = controls
@@ -163,10 +166,8 @@ class ConsoleServer:
                     last_potential = now_m
                     self._send_potential()
                 self.frame_seconds += time.perf_counter() - t0
-            try:
+            with contextlib.suppress(TimeoutError):   # the next frame is due
                 await asyncio.wait_for(self._stopping.wait(), max(0.0, next_t - time.monotonic()))
-            except TimeoutError:
-                pass
 
     def _send_frame(self) -> None:
         now = self.clock()

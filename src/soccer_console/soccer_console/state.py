@@ -22,9 +22,10 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from soccer_msgs_py.geometry import FIELD, NUM_HOME_ROBOTS
 
-from soccer_msgs_py import cdr, convert, topics
+from soccer_msgs_py import convert, topics
+from soccer_msgs_py.geometry import FIELD, NUM_HOME_ROBOTS
+from soccer_msgs_py.wire import cdr
 
 TRAIL_LENGTH = 25            # ball positions kept for its trail (one a page frame: 1 s)
 STALE_AFTER_S = 2.5          # a */status older than this is drawn red (/rf/status comes at 1 Hz)
@@ -38,7 +39,7 @@ STATUS_TOPICS = (topics.VISION_STATUS, topics.PLANNER_STATUS, topics.STRATEGY_ST
                  topics.RF_STATUS, topics.RECORD_STATUS)
 
 
-class Stream(str, enum.Enum):
+class Stream(enum.StrEnum):
     """What a page may ask for besides the field (each costs the stack or the console)."""
     CAMERA = 'camera'
     DEBUG = 'debug'
