@@ -13,7 +13,7 @@ PACKAGES = sorted(p.parent.name for p in (ROOT / 'src').glob('*/package.xml'))
 # INTERFACES.md, "Commands a user runs" (plus the calibration command of the vision issue).
 SCRIPTS = ['soccer-sim', 'soccer-vision', 'soccer-planner', 'soccer-strategy', 'soccer-rf-bridge',
            'soccer-record', 'soccer-replay', 'soccer-render', 'soccer-match', 'soccer-vision-calibrate',
-           'soccer-tournament', 'soccer-selfplay']
+           'soccer-tournament', 'soccer-selfplay', 'soccer-console']
 
 
 @pytest.mark.parametrize('pkg', PACKAGES)

@@ -195,7 +195,8 @@ def test_the_foxglove_layout_names_only_the_stacks_topics():
 
     from soccer_msgs_py.geometry import NUM_HOME_ROBOTS
     layout = json.loads((resources.files('soccer_console') / 'foxglove_layout.json').read_text())
-    known = {v for k, v in vars(topics).items() if k.isupper() and v.startswith('/')}
+    known = {v for k, v in vars(topics).items()
+             if k.isupper() and isinstance(v, str) and v.startswith('/')}
     for i in range(NUM_HOME_ROBOTS):
         known |= {topics.robot_goal(i), topics.robot_path(i), topics.robot_command(i)}
     named = set(layout['configById']['3D!field']['topics'])
