@@ -71,6 +71,8 @@ class MatchConfig:
     params_files: dict[str, str] = field(default_factory=dict)  # node name -> YAML file
     log_dir: str | None = None
     progress: bool = True
+    console: bool = False           # also start soccer-console (docs/console.md)
+    console_port: int | None = None
 
 
 def ros_value(v: Any) -> str:
@@ -141,13 +143,27 @@ def recorder_argv(out_dir: str, use_sim_time: bool) -> list[str]:
 CAMERA_SOURCES = ('sim', 'capture')
 
 
-def child_specs(cfg: MatchConfig, rf_port: int) -> list[ChildSpec]:
+def console_argv(port: int) -> list[str]:
+    return [str(BIN / 'soccer-console'), '--ros-args', '-p', f'port:={port}']
+
+
+def choose_console_port(requested: int | None) -> int:
+    from soccer_msgs_py.topics import CONSOLE_PORT
+    if requested is not None:
+        return requested
+    return CONSOLE_PORT if tcp_port_free(CONSOLE_PORT) else free_tcp_port()
+
+
+def child_specs(cfg: MatchConfig, rf_port: int, console_port: int | None = None
+                ) -> list[ChildSpec]:
     """The match's processes in start order: the recorder first, so it misses nothing; the
     camera source (simulator or capture) last, once the others listen, so that no frame of
     the match goes unanswered while a node is still starting."""
     specs = []
     if cfg.record:
         specs.append(ChildSpec('recorder', recorder_argv(cfg.record, not cfg.hardware)))
+    if console_port is not None:
+        specs.append(ChildSpec('console', console_argv(console_port)))
     params = node_parameters(cfg, rf_port)
     for name in sorted(params, key=lambda n: n in CAMERA_SOURCES):
         specs.append(ChildSpec(name, node_argv(name, params[name], cfg.params_files.get(name))))

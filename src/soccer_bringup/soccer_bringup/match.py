@@ -26,6 +26,7 @@ from .config import (
     Disturbances,
     MatchConfig,
     child_specs,
+    choose_console_port,
     choose_rf_port,
     default_domain,
     match_env,
@@ -67,6 +68,10 @@ def build_parser() -> argparse.ArgumentParser:
     h.add_argument('--serial-port', default='/dev/ttyUSB0', help="the radio's serial port")
     p.add_argument('--params', action='append', default=[], metavar='NODE=FILE',
                    help='a --params-file for one node (sim, vision, planner, strategy, rf_bridge, capture)')
+    p.add_argument('--console', action='store_true',
+                   help='also start soccer-console and print its address (docs/console.md)')
+    p.add_argument('--console-port', type=int,
+                   help='its port (default 8080, or a free one when that is taken)')
     p.add_argument('--log-dir', help="where the children's output goes (default: a temp dir)")
     p.add_argument('--no-progress', action='store_true', help='no progress line')
     return p
@@ -95,7 +100,8 @@ def config_from_args(a: argparse.Namespace) -> MatchConfig:
                        disturbances=Disturbances(a.noise, a.gain, cast, a.blur, a.distortion),
                        hardware=a.hardware, camera_device=a.camera_device,
                        serial_port=a.serial_port, params_files=params, log_dir=a.log_dir,
-                       progress=not a.no_progress)
+                       progress=not a.no_progress, console=a.console or a.console_port is not None,
+                       console_port=a.console_port)
 
 
 def recorded_messages(record: str | None) -> int | None:
@@ -181,6 +187,7 @@ class Match:
         cfg = self.cfg
         domain = cfg.domain if cfg.domain is not None else default_domain()
         rf_port = choose_rf_port(cfg.rf_port)
+        console_port = choose_console_port(cfg.console_port) if cfg.console else None
         if cfg.record and Path(cfg.record).exists():
             self.say(f'cannot start: recording directory {cfg.record} exists already')
             return 2
@@ -205,8 +212,10 @@ class Match:
         rc = 0
         try:
             try:
-                specs = child_specs(cfg, rf_port)
+                specs = child_specs(cfg, rf_port, console_port)
                 self.say('starting ' + ', '.join(sp.name for sp in specs))
+                if console_port is not None:
+                    self.say(f'console at http://127.0.0.1:{console_port}/')
                 for spec in specs[:-1]:
                     sup.start(spec)
                 rc = self._wait_ready(sup, monitor, executor, len(specs) - 1)
@@ -247,7 +256,7 @@ class Match:
         wall = t_end - start
         cpu = {n: round(v - (self.cpu_start.get(n) or 0.0), 3) for n, v in cpu_final.items()
                if v is not None}
-        stack_cpu = sum(v for n, v in cpu.items() if n != 'recorder')
+        stack_cpu = sum(v for n, v in cpu.items() if n not in ('recorder', 'console'))
         if self.play_start is not None:
             self.startup_s = self.play_start - wall0
         self.summary = self._summary(monitor, wall, cpu, stack_cpu, codes, domain, log_dir,
