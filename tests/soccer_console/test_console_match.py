@@ -9,7 +9,6 @@ import threading
 import urllib.request
 
 import pytest
-
 from rosutil import BIN, node_env
 
 

@@ -265,6 +265,8 @@ def test_select_topics():
 
 # --- rendering ----------------------------------------------------------------------------
 def red_centroid(rgb: np.ndarray) -> tuple[float, float]:
+    from soccer_recording.topdown import LEGEND_PX
+    rgb = rgb[:-LEGEND_PX]   # the legend's red ball is not the ball
     mask = (rgb[..., 0] > 180) & (rgb[..., 1] < 80) & (rgb[..., 2] < 80)
     ys, xs = np.nonzero(mask)
     assert len(xs) > 5
@@ -343,3 +345,41 @@ def test_regression_compare_finds_differences_and_missing(tmp_path):
     assert d.different == [pytest.approx(6 * 0.04)] and not d.ok
     (same,) = compare(str(tmp_path / 'old'), str(tmp_path / 'same'), ['/vision/ball'])
     assert same.ok and same.compared == 10  # NaN equals NaN
+
+
+def test_render_h264_with_trail_goal_mark_and_legend(tmp_path):
+    import av
+
+    from soccer_msgs_py.colors import PAINT
+    from soccer_recording.topdown import HEADER_PX, LEGEND_PX, TRAIL_COLOUR
+    from soccer_recording.video import render
+    bag = tmp_path / 'match'
+    msgs = match_messages(2.0)    # its score goes 1:0 at 1 s; the simulator sends 0:0 first
+    write_bag(bag, [('/game/score', msgs[0][1] + 10, UInt8MultiArray(data=bytes([0, 0])))]
+              + msgs)
+    render(bag, tmp_path / 'm.mp4', fps=10, progress=False)
+    with av.open(str(tmp_path / 'm.mp4')) as c:      # what browsers play
+        assert c.streams.video[0].codec_context.name == 'h264'
+        assert c.streams.video[0].codec_context.pix_fmt == 'yuv420p'
+
+    def frame(t: float) -> np.ndarray:
+        out = tmp_path / f'f{t}.png'
+        render(bag, out, start=t, progress=False)
+        return cv2.imread(str(out))[..., ::-1].astype(int)
+
+    def near(img: np.ndarray, colour, tol: int = 20) -> np.ndarray:
+        return (np.abs(img - np.array(colour)).max(axis=2) <= tol)
+
+    first, before, after = frame(0.0), frame(0.5), frame(1.2)
+    red_centroid(first)                               # the first frame has the ball already
+    # The ball's last second trails behind it (it moves along +x: to its left).
+    bx, by = red_centroid(after)
+    ys, xs = np.nonzero(near(after[:-LEGEND_PX], TRAIL_COLOUR))
+    assert len(xs) > 20 and xs.max() < bx and abs(ys.mean() - by) < 3
+    # The home goal at 1.0 s is captioned in the home colour for a while, not before it.
+    band = (slice(HEADER_PX, HEADER_PX + 30), slice(first.shape[1] // 3, 2 * first.shape[1] // 3))
+    assert near(after[band], PAINT['blue'], 40).sum() > 30
+    assert near(before[band], PAINT['blue'], 40).sum() == 0
+    # The legend band says whose colour is whose.
+    assert near(first[-LEGEND_PX:], PAINT['blue'], 10).sum() > 20
+    assert near(first[-LEGEND_PX:], PAINT['yellow'], 10).sum() > 20

@@ -1,4 +1,4 @@
-"""soccer-render: a recording to a video (MP4 through OpenCV), a GIF or one PNG frame.
+"""soccer-render: a recording to a video (H.264 MP4 through PyAV), a GIF or one PNG frame.
 
     soccer-render DIR -o match.mp4 [--fps 25] [--start S] [--duration S]
     soccer-render DIR -o match.gif            (10 fps, half size by default)
@@ -6,8 +6,10 @@
     soccer-render DIR -o debug.mp4 --source /vision/debug_image
 
 The default source is a top-down drawing (topdown.py) of /sim/ground_truth (or, without it,
-the /vision/* topics) with /robot_N/path, the roles from /strategy/status, /game/score and the
-time, sampled at --fps over the recording. With --source TOPIC every image of that topic is
+the /vision/* topics) with /robot_N/path, the labels, roles and behaviours from
+/strategy/status, each robot's last /robot_N/command, the ball's trail, /game/score with each
+goal marked, the time and a legend, sampled at --fps over the recording from its first pose
+(no empty first frame). With --source TOPIC every image of that topic is
 one frame. No rclpy: messages are decoded with rosbags' typestore.
 """
 from __future__ import annotations
@@ -29,6 +31,8 @@ from .topdown import MatchState, TopDown
 TRUTH = '/sim/ground_truth'
 VISION = ('/vision/home_robots', '/vision/opponents', '/vision/ball')
 PATH_RE = re.compile(r'^/robot_(\d+)/path$')
+COMMAND_RE = re.compile(r'^/robot_(\d+)/command$')
+TRAIL_S = 1.0           # the ball's trail: where it was over the last second
 ROBOT_RE = re.compile(r'robot_(\d+)')
 STATE_TOPICS = (TRUTH, *VISION, '/strategy/status', '/game/score', '/clock')
 
@@ -58,10 +62,11 @@ class Timeline:
         self.truth = TRUTH in bag.topics
         self.state = MatchState(source='ground truth' if self.truth else 'vision')
         self.has_sim_time = self.truth or '/clock' in bag.topics
+        self._trail: list[tuple[float, tuple[float, float]]] = []   # (time, ball)
 
     def topics(self) -> list[str]:
         wanted = [t for t in self.bag.topics
-                  if t in STATE_TOPICS or PATH_RE.match(t)]
+                  if t in STATE_TOPICS or PATH_RE.match(t) or COMMAND_RE.match(t)]
         if self.truth:
             wanted = [t for t in wanted if t not in VISION]
         return wanted
@@ -88,7 +93,13 @@ class Timeline:
         elif topic == '/game/score':
             d = list(msg.data)
             if len(d) >= 2:
-                s.score = (int(d[0]), int(d[1]))
+                new = (int(d[0]), int(d[1]))
+                if s.score is not None and s.time is not None:
+                    for team, k in (('home', 0), ('opponent', 1)):
+                        for _ in range(max(0, new[k] - s.score[k])):
+                            at = self._trail[-1][1] if self._trail else None
+                            s.goals.append({'team': team, 'time': s.time, 'at': at})
+                s.score = new
         elif topic == '/strategy/status':
             for st in msg.status:
                 m = ROBOT_RE.search(st.hardware_id) or ROBOT_RE.search(st.name)
@@ -96,8 +107,18 @@ class Timeline:
                     kv = {v.key.lower(): v.value for v in st.values}
                     s.roles[int(m.group(1))] = ' '.join(
                         x for x in (kv.get('label', ''), kv.get('role', '')) if x)
+                    s.behaviours[int(m.group(1))] = kv.get('behaviour', '')
         elif (m := PATH_RE.match(topic)):
             s.paths[int(m.group(1))] = [(p.pose.position.x, p.pose.position.y) for p in msg.poses]
+        elif (m := COMMAND_RE.match(topic)):
+            d = list(msg.data)
+            if len(d) == 2:
+                s.commands[int(m.group(1))] = (int(d[0]), int(d[1]))
+        if topic in (TRUTH, VISION[2]) and s.ball is not None and s.time is not None:
+            self._trail.append((s.time, s.ball))
+            while self._trail and self._trail[0][0] < s.time - TRAIL_S:
+                self._trail.pop(0)
+            s.trail = [xy for _, xy in self._trail[:-1]]
 
 
 def topdown_frames(bag: BagReader, fps: float, start: float = 0.0,
@@ -108,7 +129,9 @@ def topdown_frames(bag: BagReader, fps: float, start: float = 0.0,
     topics = tl.topics()
     if not topics:
         raise RecordingError(f'{bag.path} has nothing to draw (no {TRUTH}, /vision/* or paths)')
-    first = next(iter(bag.messages(topics)))
+    # From the first pose: a frame before it would show an empty field.
+    poses = [t for t in topics if t in (TRUTH, VISION[0])] or topics
+    first = next(iter(bag.messages(poses)))
     t0 = first.t_ns + int(start * 1e9)
     last = max(bag.end_ns, t0)
     if duration is not None:
@@ -151,7 +174,8 @@ def image_frames(bag: BagReader, topic: str, start: float = 0.0,
 
 
 class VideoOut:
-    """MP4 (OpenCV's mp4v), GIF (OpenCV's animation writer, frames kept in memory) or PNG."""
+    """MP4 (H.264 by PyAV's libx264, yuv420p, moov atom first: browsers play it), GIF
+    (OpenCV's animation writer, frames kept in memory) or PNG."""
 
     def __init__(self, path: Path, fps: float, scale: float = 1.0) -> None:
         self.path, self.fps, self.scale = path, fps, scale
@@ -169,25 +193,44 @@ class VideoOut:
             h, w = rgb.shape[:2]
             size = (max(2, int(w * self.scale) // 2 * 2), max(2, int(h * self.scale) // 2 * 2))
             rgb = cv2.resize(rgb, size, interpolation=cv2.INTER_AREA)
-        bgr = np.ascontiguousarray(rgb[..., ::-1])
         if self.kind == 'mp4':
-            if self._vw is None:
-                h, w = bgr.shape[:2]
-                self._vw = cv2.VideoWriter(str(self.path), cv2.VideoWriter_fourcc(*'mp4v'),
-                                           self.fps, (w, h))
-                if not self._vw.isOpened():
-                    raise RecordingError(f'OpenCV cannot write {self.path}')
-            self._vw.write(bgr)
-        elif self.kind == 'gif':
+            self._write_h264(rgb)
+            self.count += 1
+            return
+        bgr = np.ascontiguousarray(rgb[..., ::-1])
+        if self.kind == 'gif':
             self._frames.append(bgr)
-        elif self.count == 0:
-            if not cv2.imwrite(str(self.path), bgr):
-                raise RecordingError(f'OpenCV cannot write {self.path}')
+        elif self.count == 0 and not cv2.imwrite(str(self.path), bgr):
+            raise RecordingError(f'OpenCV cannot write {self.path}')
         self.count += 1
+
+    def _write_h264(self, rgb: np.ndarray) -> None:
+        from fractions import Fraction
+
+        import av
+        if self._vw is None:
+            h, w = rgb.shape[:2]
+            try:
+                self._vw = av.open(str(self.path), 'w', options={'movflags': 'faststart'})
+            except OSError as e:
+                raise RecordingError(f'cannot write {self.path}: {e}') from e
+            rate = Fraction(self.fps).limit_denominator(1000)
+            self._stream = self._vw.add_stream('libx264', rate=rate)
+            self._stream.width, self._stream.height = w + w % 2, h + h % 2
+            self._stream.pix_fmt = 'yuv420p'
+            self._stream.options = {'crf': '23', 'preset': 'veryfast'}
+        h, w = rgb.shape[:2]
+        if (w % 2, h % 2) != (0, 0):   # yuv420p wants even sides
+            rgb = np.pad(rgb, ((0, h % 2), (0, w % 2), (0, 0)), mode='edge')
+        frame = av.VideoFrame.from_ndarray(np.ascontiguousarray(rgb), format='rgb24')
+        for packet in self._stream.encode(frame):
+            self._vw.mux(packet)
 
     def close(self) -> None:
         if self._vw is not None:
-            self._vw.release()
+            for packet in self._stream.encode():   # the encoder's last frames
+                self._vw.mux(packet)
+            self._vw.close()
         if self.kind == 'gif' and self._frames:
             anim = cv2.Animation()
             anim.frames = self._frames
