@@ -9,12 +9,16 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
+        # every parameter of each node with its default (--params-file)
+        ('share/' + package_name + '/config',
+         ['config/soccer_vision.yaml', 'config/soccer_camera_capture.yaml']),
     ],
     install_requires=['setuptools'],
     zip_safe=False,
     maintainer='Soccer stack maintainers',
     maintainer_email='maintainers@soccer-stack.org',
-    description='Global vision of chapter 3: colour classification, run-length encoding, blob analysis, robot identification.',
+    description=('Global vision of chapter 3: colour classification, run-length encoding, '
+                 'blob analysis, robot identification.'),
     license='Apache-2.0',
     python_requires='>=3.10',
     entry_points={

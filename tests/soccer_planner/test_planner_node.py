@@ -14,9 +14,12 @@ from rclpy.node import Node
 from rosutil import start_node, stop_node
 
 from soccer_msgs_py import convert, qos, topics
+from soccer_msgs_py.camera import DEFAULT_RATE_HZ
 from soccer_msgs_py.types import Ball, RobotPose, WorldSnapshot
 
 DX, DY = 1.80 / 40, 1.40 / 30
+
+FRAME_NS = round(1e9 / DEFAULT_RATE_HZ)  # one camera frame
 
 
 def cell(x, y):
@@ -38,9 +41,9 @@ class Harness:
         self.opp = n.create_publisher(PoseArray, topics.VISION_OPPONENTS, qos.SENSOR_PUB)
         self.ball = n.create_publisher(PointStamped, topics.VISION_BALL, qos.SENSOR_PUB)
         self.goal = {r: n.create_publisher(PointStamped, topics.robot_goal(r), qos.RELIABLE)
-                     for r in range(3)}
-        self.paths = {r: [] for r in range(3)}
-        for r in range(3):
+                     for r in topics.ROBOT_IDS}
+        self.paths = {r: [] for r in topics.ROBOT_IDS}
+        for r in topics.ROBOT_IDS:
             n.create_subscription(Path, topics.robot_path(r),
                                   lambda m, r=r: self.paths[r].append(m), qos.RELIABLE)
         self.potentials = []
@@ -91,18 +94,22 @@ def test_goals_and_images_give_paths(ros_domain, harness):
     proc = start_node('soccer-planner', ros_domain)
     try:
         opp = (0.0, 0.05)
-        w = WorldSnapshot(0.0, home=(RobotPose(-0.6, 0.0, 0.0), RobotPose(), RobotPose(0.4, 0.5, 1.0)),
-                          opponents=(opp,), ball=Ball(0.5, -0.4))
+        w = WorldSnapshot(
+            0.0,
+            home=(RobotPose(-0.6, 0.0, 0.0), RobotPose(), RobotPose(0.4, 0.5, 1.0)),
+            opponents=(opp,),
+            ball=Ball(0.5, -0.4),
+        )
         goal = (0.6, 0.0)
         stamp = [1_000_000_123]
 
         def resend():
-            stamp[0] += 40_000_000
+            stamp[0] += FRAME_NS
             harness.goal[0].publish(convert.point_to_msg(goal, convert.ns_to_stamp(stamp[0])))
             harness.send_world(w, stamp[0])
 
         def got_image_path():
-            sent = set(range(1_000_000_123, stamp[0] + 1, 40_000_000))
+            sent = set(range(1_000_000_123, stamp[0] + 1, FRAME_NS))
             return any(convert.stamp_to_ns(m.header.stamp) in sent and m.poses
                        for m in harness.paths[0]) and harness.potentials
 
@@ -162,7 +169,11 @@ def test_new_goal_replans_on_the_last_image(ros_domain, harness):
                        for m in harness.paths[1])
 
         assert harness.until(has_goal2, new_goal)
-        m = next(m for m in harness.paths[1] if m.poses and cell(*convert.msg_to_path(m)[-1]) == cell(*goal2))
+        m = next(
+            m
+            for m in harness.paths[1]
+            if m.poses and cell(*convert.msg_to_path(m)[-1]) == cell(*goal2)
+        )
         # planned on the last image: its stamp, the robot's cell first, Chebyshev-many steps
         assert convert.stamp_to_ns(m.header.stamp) == stamp_ns
         cells = [cell(x, y) for x, y in convert.msg_to_path(m)]

@@ -5,12 +5,12 @@ strings or numbers.
 """
 from __future__ import annotations
 
-from enum import Enum
+from enum import StrEnum
 
 from .geometry import NUM_HOME_ROBOTS
 
 
-class NodeName(str, Enum):
+class NodeName(StrEnum):
     """Node names: also the keys of parameter files and of `soccer-match --params NAME=FILE`."""
     SIM = 'soccer_sim'
     VISION = 'soccer_vision'

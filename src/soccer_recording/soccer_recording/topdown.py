@@ -152,7 +152,8 @@ class TopDown:
         cv2.circle(img, centre, self._r(COVER.centre_patch_diameter / 2), PAINT['blue'], -1,
                    cv2.LINE_AA)
         left, right = ID_PATTERN.get(i, (ColorId.YELLOW, ColorId.YELLOW))
-        for (px, py), colour in ((COVER.left_front, _PATCH[left]), (COVER.right_front, _PATCH[right])):
+        fronts = ((COVER.left_front, _PATCH[left]), (COVER.right_front, _PATCH[right]))
+        for (px, py), colour in fronts:
             p = self.to_px(x + c * px - s * py, y + s * px + c * py)
             cv2.circle(img, p, self._r(COVER.front_patch_diameter / 2), colour, -1, cv2.LINE_AA)
         tip = self.to_px(x + c * COVER.cover_diameter * 0.8, y + s * COVER.cover_diameter * 0.8)

@@ -3,12 +3,29 @@ from __future__ import annotations
 
 from typing import Any
 
+from soccer_msgs_py.topics import NodeName
+
 from .config import COLOR_NAMES, VisionConfig
 
 # Scalar parameters of VisionConfig exposed as ROS parameters (name -> field).
-SCALARS = ('mode', 'min_value', 'min_saturation', 'area_lo', 'area_hi', 'min_blob_area',
-           'window_m', 'lonely_m', 'opp_area_lo', 'companion_m', 'layout_tol_m', 'ring_ratio', 'connectivity', 'subpixel', 'mask_outside_field',
-           'refine_margin_px')
+SCALARS = (
+    'mode',
+    'min_value',
+    'min_saturation',
+    'area_lo',
+    'area_hi',
+    'min_blob_area',
+    'window_m',
+    'lonely_m',
+    'opp_area_lo',
+    'companion_m',
+    'layout_tol_m',
+    'ring_ratio',
+    'connectivity',
+    'subpixel',
+    'mask_outside_field',
+    'refine_margin_px',
+)
 
 
 def config_to_params(cfg: VisionConfig) -> dict[str, Any]:
@@ -20,8 +37,7 @@ def config_to_params(cfg: VisionConfig) -> dict[str, Any]:
         p[f'{n}_paint'] = [int(v) for v in cfg.patch_rgb[n]]
     p['cover_rgb'] = [int(v) for v in cfg.cover_rgb]
     for k in ('min_saturation', 'area_lo', 'area_hi', 'window_m', 'lonely_m', 'opp_area_lo',
-              'companion_m', 'opp_area_lo', 'companion_m', 'layout_tol_m',
-              'ring_ratio', 'refine_margin_px'):
+              'companion_m', 'layout_tol_m', 'ring_ratio', 'refine_margin_px'):
         p[k] = float(p[k])
     for k in ('min_value', 'min_blob_area', 'connectivity'):
         p[k] = int(p[k])
@@ -49,7 +65,7 @@ def params_to_config(p: dict[str, Any]) -> VisionConfig:
     return VisionConfig(references=refs, radii=radii, patch_rgb=paint, **kw)
 
 
-def write_params_file(path: str, cfg: VisionConfig, node_name: str = 'soccer_vision',
+def write_params_file(path: str, cfg: VisionConfig, node_name: str = NodeName.VISION.value,
                       comment: str = '') -> None:
     """A ROS 2 parameter file (`--params-file`) for the vision node."""
     lines = [f'# {line}' for line in comment.splitlines()] if comment else []
