@@ -42,10 +42,11 @@ class Match:
         from rclpy.node import Node
         from std_msgs.msg import Bool
 
-        from soccer_bringup.lockstep import LockstepMatch, RunConfig
+        from soccer_bringup.config import MatchConfig
+        from soccer_bringup.lockstep import LockstepMatch
         from soccer_msgs_py import topics
         from soccer_msgs_py.qos import LATCHED, RELIABLE
-        self.m = LockstepMatch(RunConfig(duration=60.0, seed=2, opponent='idle',
+        self.m = LockstepMatch(MatchConfig(duration=60.0, seed=2, opponent='idle',
                                          domain=domain, log_level='warn'))
         self.stops: list[bool] = []
         self.probe = Node('stop_probe', context=self.m.context)
@@ -115,6 +116,21 @@ def console(ros_domain):
     assert rc == 0, err[-2000:]
 
 
+# consoleView.drawn, each home robot with the canvas's colours on a ring inside its cover.
+DRAWN_WITH_PIXELS = """() => {
+  const v = window.consoleView, c = document.getElementById('field').getContext('2d');
+  const d = structuredClone(v.drawn), k = 0.5 * v.geometry.cover_radius * v.transform.scale;
+  for (const r of d.home) {
+    r.ring = [120, 150, 180, 210, 240].map((deg) => {
+      const a = deg * Math.PI / 180;
+      return Array.from(c.getImageData(Math.round(r.px + k * Math.cos(a)),
+                                       Math.round(r.py + k * Math.sin(a)), 1, 1).data);
+    });
+  }
+  return d;
+}"""
+
+
 def _drawn(page) -> dict | None:
     return page.evaluate('window.consoleView.drawn')
 
@@ -131,7 +147,8 @@ def test_page_draws_the_match_with_the_ground_truth_and_stop_stops_the_robots(co
     samples = []
     for _ in range(6):
         match.play(8)
-        d = _drawn(page)
+        # What was drawn last and the canvas's pixels, read in one go (the page draws on).
+        d = page.evaluate(DRAWN_WITH_PIXELS)
         samples.append(d)
         truth = match.truth[d['vision_stamp_ns']]   # what vision saw in that image
         for r in d['home']:
@@ -142,14 +159,8 @@ def test_page_draws_the_match_with_the_ground_truth_and_stop_stops_the_robots(co
             assert r['py'] == pytest.approx(tr['oy'] - r['y'] * tr['scale'], abs=0.01)
             # ... and the canvas has the robot's blue there: most of a ring inside its cover
             # on the side away from its labels (one point may lie under its heading line).
-            k = 0.5 * _view(page, 'geometry.cover_radius') * tr['scale']
-            ring = [(round(r['px'] + k * math.cos(a)), round(r['py'] + k * math.sin(a)))
-                    for a in (math.radians(d) for d in (120, 150, 180, 210, 240))]
-            blue = page.evaluate(
-                "(pts) => { const c = document.getElementById('field').getContext('2d');"
-                " return pts.map(([x, y]) => Array.from(c.getImageData(x, y, 1, 1).data)); }",
-                ring)
-            assert sum(b > 180 and r_ < 100 for r_, _g, b, _a in blue) >= 3, blue
+            blue = sum(c[2] > 180 and c[0] < 100 for c in r['ring'])
+            assert blue >= 3, r
     # The robots drawn moved, as the ground truth did.
     first, last = samples[0], samples[-1]
     moved = [math.hypot(a['x'] - b['x'], a['y'] - b['y'])

@@ -213,3 +213,27 @@ def test_the_foxglove_layout_names_only_the_stacks_topics():
     def panels(node) -> set[str]:
         return {node} if isinstance(node, str) else panels(node['first']) | panels(node['second'])
     assert panels(layout['layout']) == set(layout['configById'])
+
+
+def test_status_and_grid_decoders_read_what_rclpy_writes():
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+    from nav_msgs.msg import OccupancyGrid
+    from rclpy.serialization import serialize_message
+    msg = DiagnosticArray()
+    msg.header.stamp.sec, msg.header.frame_id = 7, 'field'
+    msg.status = [DiagnosticStatus(level=DiagnosticStatus.WARN, name='planner/robot_1',
+                                   message='no path', hardware_id='robot_1',
+                                   values=[KeyValue(key='cells', value='0')]),
+                  DiagnosticStatus(level=DiagnosticStatus.OK, name='x', message='')]
+    stamp, frame, st = cdr.decode_diagnostic_array(serialize_message(msg))
+    assert (stamp, frame) == ((7, 0), 'field')
+    assert st == [cdr.StatusFields(1, 'planner/robot_1', 'no path', 'robot_1', [('cells', '0')]),
+                  cdr.StatusFields(0, 'x', '', '', [])]
+    g = OccupancyGrid()
+    g.info.resolution, g.info.width, g.info.height = 0.045, 3, 2
+    g.info.origin.position.x = -0.9
+    g.data = [0, 5, 100, -1, 7, 60]
+    _, _, info, cells = cdr.decode_occupancy_grid(serialize_message(g))
+    assert (info.width, info.height, info.origin[0]) == (3, 2, -0.9)
+    assert info.resolution == pytest.approx(0.045)
+    assert cells.tolist() == [0, 5, 100, -1, 7, 60]

@@ -457,6 +457,19 @@ def encode_diagnostic_array(stamp: Stamp, frame_id: str,
     return bytes(buf)
 
 
+
+def decode_diagnostic_array(data: bytes) -> tuple[Stamp, str, list[StatusFields]]:
+    """(stamp, frame_id, statuses): what soccer-console reads of every */status."""
+    r = Reader(data)
+    stamp, frame = r.header()
+    out = []
+    for _ in range(r.u32()):
+        level = r.u8()
+        name, message, hw = r.string(), r.string(), r.string()
+        values = [(r.string(), r.string()) for _ in range(r.u32())]
+        out.append(StatusFields(level, name, message, hw, values))
+    return stamp, frame, out
+
 # --- std_msgs/UInt8MultiArray --------------------------------------------------------------------
 def encode_uint8_multi_array(data, dims: Sequence[tuple[str, int, int]] = (),
                              data_offset: int = 0) -> bytes:
@@ -518,3 +531,15 @@ def encode_occupancy_grid(stamp: Stamp, frame_id: str, info: GridInfo, data) -> 
 
 
 _F32 = struct.Struct('<f')
+
+
+def decode_occupancy_grid(data: bytes) -> tuple[Stamp, str, GridInfo, np.ndarray]:
+    """(stamp, frame_id, info, cells as int8, row by row): soccer-console's potentials."""
+    r = Reader(data)
+    stamp, frame = r.header()
+    t = r.stamp()
+    res = r.unpack('f', 4, 4)[0]
+    width, height = r.u32(), r.u32()
+    origin = r.pose()
+    cells = np.frombuffer(r.octets(), dtype=np.int8)
+    return stamp, frame, GridInfo(t, res, width, height, origin), cells
