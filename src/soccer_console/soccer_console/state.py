@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from soccer_msgs_py import convert, topics
-from soccer_msgs_py.geometry import FIELD, NUM_HOME_ROBOTS
+from soccer_msgs_py.geometry import FIELD, NUM_HOME_ROBOTS, quaternion_to_yaw
 from soccer_msgs_py.wire import cdr
 
 TRAIL_LENGTH = 25            # ball positions kept for its trail (one a page frame: 1 s)
@@ -65,7 +65,6 @@ def _r(v: float, nd: int = 3) -> float:
 
 
 def _yaw(p: tuple[float, ...]) -> float:
-    from soccer_msgs_py.geometry import quaternion_to_yaw
     return quaternion_to_yaw(p[3], p[4], p[5], p[6])
 
 
@@ -118,7 +117,6 @@ class ConsoleState:
         self._first_stamp_s: float | None = None
         self.command_walls: dict[int, float] = {}
         self.sim_controls = False                # the node sets it: a simulator takes them
-        self.extra: dict[str, Any] = {}          # anything the node adds (its stats)
         self._command_topics = {topics.robot_command(i): i for i in range(robots)}
 
     # --- in (any thread) ---------------------------------------------------------------------
@@ -239,7 +237,6 @@ class ConsoleState:
         out['stop'] = bool(stop) if stop is not None else False
         out['paused'] = bool(pause) if pause is not None else False
         out['sim'] = self.sim_controls
-        out.update(self.extra)
         return out
 
     def potential(self) -> dict | None:
