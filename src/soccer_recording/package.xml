@@ -14,6 +14,7 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-opencv</exec_depend>
+  <exec_depend>python3-av</exec_depend>
   <exec_depend>python3-lz4</exec_depend>
   <exec_depend>python3-mcap</exec_depend>
   <exec_depend>python3-rosbags</exec_depend>

@@ -24,7 +24,8 @@ ROS_PACKAGES = {'rclpy', 'std_msgs', 'geometry_msgs', 'sensor_msgs', 'nav_msgs',
 PYTHON_KEYS = {'numpy': 'python3-numpy', 'cv2': 'python3-opencv', 'pymunk': 'python3-pymunk',
                'serial': 'python3-serial', 'mcap': 'python3-mcap', 'rosbags': 'python3-rosbags',
                'zstandard': 'python3-zstandard', 'lz4': 'python3-lz4', 'yaml': 'python3-yaml',
-               'networkx': 'python3-networkx', 'scipy': 'python3-scipy', 'PIL': 'python3-pil'}
+               'networkx': 'python3-networkx', 'scipy': 'python3-scipy', 'PIL': 'python3-pil',
+               'aiohttp': 'python3-aiohttp', 'av': 'python3-av'}
 
 MSGS = 'soccer_msgs_py'
 MIDDLE = {'soccer_vision', 'soccer_planner', 'soccer_strategy', 'soccer_rf_bridge', 'soccer_sim',
