@@ -26,7 +26,7 @@ def test_match_starts_the_console_prints_its_address_and_stops_it(tmp_path, ros_
                           '--console-port', str(port), '--domain', str(ros_domain),
                           '--summary', str(summary), '--no-progress',
                           '--log-dir', str(tmp_path / 'logs')],
-                         env=node_env(ros_domain), stdout=subprocess.PIPE,
+                         env=node_env(ros_domain), stdout=subprocess.DEVNULL,
                          stderr=subprocess.PIPE, text=True)
     lines: list[str] = []
     got_page = threading.Event()
@@ -46,8 +46,8 @@ def test_match_starts_the_console_prints_its_address_and_stops_it(tmp_path, ros_
                 got_page.set()
     t = threading.Thread(target=read_err, daemon=True)
     t.start()
-    out, _ = p.communicate(timeout=240)
-    t.join(timeout=5)
+    t.join(timeout=240)    # stderr closes when soccer-match ends
+    p.wait(timeout=30)
     assert p.returncode == 0, ''.join(lines)[-3000:]
     assert any(f'console at http://127.0.0.1:{port}/' in line for line in lines)
     assert pages and 'console.js' in pages[0]
