@@ -96,6 +96,7 @@ class MatchConfig:
     progress: bool = True
     console: bool = False           # soccer-match also starts soccer-console (docs/console.md)
     console_port: int | None = None
+    max_restarts: int = 3           # soccer-match: restarts of each child before the match ends
     # The lockstep runner only.
     frame_timeout: float = 10.0     # wall seconds the stack may take to answer one frame
     executor: ExecutorKind = ExecutorKind.EVENTS   # seeded runs repeat exactly with either

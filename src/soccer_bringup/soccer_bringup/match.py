@@ -4,7 +4,10 @@ Starts the recorder, simulator, vision, planner, strategy and RF bridge as separ
 on simulated time, in one DDS domain, the bridge wired to the simulator's `socket://` receiver
 as it would be to a serial port. Shows time and score while it runs; at the end (or Ctrl-C)
 stops every child cleanly, the recorder last, and prints the summary (also written as JSON).
-A child that dies stops the match: it says which and why, and exits non-zero.
+A node that dies during the match is started again (one line says so; the robots stop
+meanwhile: the bridge stops stale commands, the robots their own 100 ms timeout), at most
+`--max-restarts` times each; then, or when the simulator or the recorder dies, or a node dies
+while starting, the match ends: it says which and why, and exits non-zero.
 """
 from __future__ import annotations
 
@@ -46,6 +49,9 @@ PROG = 'soccer-match'
 STALL_TIMEOUT_S = 60.0
 # Nodes starting on a loaded 2-core machine may take a while (imports, discovery).
 READY_TIMEOUT_S = 60.0
+# Children not restarted when they die: a new simulator would start its world, score and
+# clock over, and a new recorder cannot write into the recording the dead one left.
+NOT_RESTARTED = ('sim', 'recorder')
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -83,6 +89,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help='its port (default 8080, or a free one when that is taken)')
     p.add_argument('--log-dir', help="where the children's output goes (default: a temp dir)")
     p.add_argument('--no-progress', action='store_true', help='no progress line')
+    p.add_argument('--max-restarts', type=int, default=3, metavar='N',
+                   help='restart a node that dies at most N times, then end the match '
+                        '(default 3; the simulator and the recorder are never restarted)')
     return p
 
 
@@ -111,13 +120,15 @@ def config_from_args(a: argparse.Namespace) -> MatchConfig:
         raise ValueError('--duration must be positive')
     if a.real_time_factor <= 0:
         raise ValueError('--real-time-factor must be positive')
+    if a.max_restarts < 0:
+        raise ValueError('--max-restarts must be 0 or more')
     return MatchConfig(duration=a.duration, seed=a.seed, opponent=a.opponent, width=w, height=h,
                        real_time_factor=a.real_time_factor, record=a.record, summary=a.summary,
                        domain=a.domain, rf_port=a.rf_port,
                        disturbances=Disturbances(a.noise, a.gain, cast, a.blur, a.distortion),
                        hardware=a.hardware, camera_device=a.camera_device,
                        serial_port=a.serial_port, params_files=params, log_dir=a.log_dir,
-                       progress=not a.no_progress,
+                       progress=not a.no_progress, max_restarts=a.max_restarts,
                        console=a.console or a.console_port is not None,
                        console_port=a.console_port)
 
@@ -151,6 +162,7 @@ class Match:
         self.cpu_start: dict[str, float | None] = {}
         self.startup_s: float | None = None
         self.clock_start: float | None = None   # wall time at which simulated time first moved
+        self.restarts: dict[str, int] = {}      # child name -> times restarted
 
     def say(self, text: str) -> None:
         print(f'{PROG}: {text}', file=self.out, flush=True)
@@ -250,6 +262,15 @@ class Match:
         self._report()
         return rc
 
+    def _restart(self, sup: Supervisor, dead) -> None:
+        t = self.played
+        new = sup.restart(dead)
+        self.restarts[dead.name] = new.restarts
+        # The new process's CPU counts from its own start (the dead one's is gone with it).
+        self.cpu_start[dead.name] = 0.0
+        self.say(f'{dead.name} died ({dead.why()}) at {t:.1f} s; restarted '
+                 f'({new.restarts} of {self.cfg.max_restarts})')
+
     def _report_dead(self, dead) -> int:
         self.failed_child = dead.name
         self.end_reason = f'{dead.name} died ({dead.why()})'
@@ -316,7 +337,15 @@ class Match:
             if dead is not None:
                 if cfg.progress and tty:
                     print(file=self.out)
-                return self._report_dead(dead)
+                if dead.name in NOT_RESTARTED or dead.restarts >= cfg.max_restarts:
+                    rc = self._report_dead(dead)
+                    if dead.name not in NOT_RESTARTED:
+                        self.end_reason += (f' after {dead.restarts} restarts '
+                                            f'(--max-restarts {cfg.max_restarts})')
+                        self.say(f'ending the match: {self.end_reason}')
+                    return rc
+                self._restart(sup, dead)
+                continue
             if self.stop_requested.is_set():
                 self.end_reason = 'interrupted'
                 return 0
@@ -390,6 +419,7 @@ class Match:
                 'startup_s': round(self.startup_s, 3) if self.startup_s is not None else None,
                 'clock_wait_s': round(clock_wait, 3) if clock_wait is not None else None,
                 'failed': self.failed_child,
+                'restarts': dict(self.restarts),
                 'exit_codes': codes,
                 'rf_port': rf_port,
                 'logs': str(log_dir),
