@@ -195,10 +195,12 @@ def test_the_foxglove_layout_names_only_the_stacks_topics():
 
     from soccer_msgs_py.geometry import NUM_HOME_ROBOTS
     layout = json.loads((resources.files('soccer_console') / 'foxglove_layout.json').read_text())
-    known = {v for k, v in vars(topics).items()
-             if k.isupper() and isinstance(v, str) and v.startswith('/')}
+    # A layout names topics as recorded: fully qualified, in the root namespace.
+    names = [v for k, v in vars(topics).items()
+             if k.isupper() and isinstance(v, str) and '/' in v]
     for i in range(NUM_HOME_ROBOTS):
-        known |= {topics.robot_goal(i), topics.robot_path(i), topics.robot_command(i)}
+        names += [topics.robot_goal(i), topics.robot_path(i), topics.robot_command(i)]
+    known = {topics.absolute(n) for n in names}
     named = set(layout['configById']['3D!field']['topics'])
     for cfg in layout['configById'].values():
         for key in ('topicPath', 'topicName'):
@@ -208,7 +210,7 @@ def test_the_foxglove_layout_names_only_the_stacks_topics():
         if 'imageMode' in cfg:
             named.add(cfg['imageMode']['imageTopic'])
     assert named <= known, named - known
-    assert topics.STOP in named and topics.CAMERA_IMAGE in named
+    assert {topics.absolute(topics.STOP), topics.absolute(topics.CAMERA_IMAGE)} <= named
 
     def panels(node) -> set[str]:
         return {node} if isinstance(node, str) else panels(node['first']) | panels(node['second'])
