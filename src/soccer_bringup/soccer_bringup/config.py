@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from soccer_msgs_py.dds import use_project_profile
-from soccer_msgs_py.topics import RF_HOST, RF_PORT, RF_PORT_OPPONENT, NodeName
+from soccer_msgs_py.topics import CONSOLE_PORT, RF_HOST, RF_PORT, RF_PORT_OPPONENT, NodeName
 from soccer_msgs_py.types import Team
 
 from .supervisor import ChildSpec
@@ -51,6 +51,7 @@ SUMMARY_LABELS: dict[NodeName, str] = {
     NodeName.SIM: 'sim', NodeName.VISION: 'vision', NodeName.PLANNER: 'planner',
     NodeName.STRATEGY: 'strategy', NodeName.RF_BRIDGE: 'rf_bridge',
     NodeName.RECORD: 'recorder', NodeName.CAMERA_CAPTURE: 'capture',
+    NodeName.CONSOLE: 'console',
 }
 
 
@@ -108,6 +109,8 @@ class MatchConfig:
     params_files: dict[str, str] = field(default_factory=dict)  # NodeName value -> YAML file
     log_dir: str | None = None
     progress: bool = True
+    console: bool = False           # soccer-match also starts soccer-console (docs/console.md)
+    console_port: int | None = None
     max_restarts: int = 3           # soccer-match: restarts of each child before the match ends
     # The lockstep runner only.
     frame_timeout: float = 10.0     # wall seconds the stack may take to answer one frame
@@ -253,8 +256,18 @@ def recorder_argv(out_dir: str, use_sim_time: bool) -> list[str]:
     return cmd
 
 
-def child_specs(cfg: MatchConfig, rf_port: int, rf_port_opponent: int | None = None
-                ) -> list[ChildSpec]:
+def console_argv(port: int) -> list[str]:
+    return [str(BIN / 'soccer-console'), '--ros-args', '-p', f'port:={port}']
+
+
+def choose_console_port(requested: int | None) -> int:
+    if requested is not None:
+        return requested
+    return CONSOLE_PORT if tcp_port_free(CONSOLE_PORT) else free_tcp_port()
+
+
+def child_specs(cfg: MatchConfig, rf_port: int, rf_port_opponent: int | None = None,
+                console_port: int | None = None) -> list[ChildSpec]:
     """The match's processes in start order: the recorder first, so it misses nothing; the
     camera source (simulator or capture) last, once the others listen, so that no frame of
     the match goes unanswered while a node is still starting."""
@@ -262,6 +275,8 @@ def child_specs(cfg: MatchConfig, rf_port: int, rf_port_opponent: int | None = N
     if cfg.record:
         specs.append(ChildSpec(SUMMARY_LABELS[NodeName.RECORD],
                                recorder_argv(cfg.record, not cfg.hardware)))
+    if console_port is not None:
+        specs.append(ChildSpec(SUMMARY_LABELS[NodeName.CONSOLE], console_argv(console_port)))
     params = node_parameters(cfg, rf_port, rf_port_opponent)
     stacks = cfg.stacks()
     for name in cfg.node_names():

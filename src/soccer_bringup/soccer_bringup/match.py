@@ -33,6 +33,7 @@ from .config import (
     Disturbances,
     MatchConfig,
     child_specs,
+    choose_console_port,
     choose_rf_port,
     default_domain,
     free_tcp_port,
@@ -98,6 +99,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--params', action='append', default=[], metavar='NODE=FILE',
                    help='a --params-file for one node: '
                         + ', '.join(n.value for n in dict.fromkeys(SIM_NODES + HARDWARE_NODES)))
+    p.add_argument('--console', action='store_true',
+                   help='also start soccer-console and print its address (docs/console.md)')
+    p.add_argument('--console-port', type=int,
+                   help='its port (default 8080, or a free one when that is taken)')
     p.add_argument('--log-dir', help="where the children's output goes (default: a temp dir)")
     p.add_argument('--no-progress', action='store_true', help='no progress line')
     p.add_argument('--max-restarts', type=int, default=3, metavar='N',
@@ -143,7 +148,9 @@ def config_from_args(a: argparse.Namespace) -> MatchConfig:
                        disturbances=Disturbances(a.noise, a.gain, cast, a.blur, a.distortion),
                        hardware=a.hardware, camera_device=a.camera_device,
                        serial_port=a.serial_port, params_files=params, log_dir=a.log_dir,
-                       progress=not a.no_progress, max_restarts=a.max_restarts)
+                       progress=not a.no_progress, max_restarts=a.max_restarts,
+                       console=a.console or a.console_port is not None,
+                       console_port=a.console_port)
 
 
 def recorded_messages(record: str | None) -> int | None:
@@ -198,6 +205,7 @@ class Match:
             return 2
         if cfg.rival.kind == OpponentKind.RADIO:
             self.radio_port = rf_port_opponent
+        console_port = choose_console_port(cfg.console_port) if cfg.console else None
         if cfg.record and Path(cfg.record).exists():
             self.say(f'cannot start: recording directory {cfg.record} exists already')
             return 2
@@ -230,12 +238,14 @@ class Match:
         rc = 0
         try:
             try:
-                specs = child_specs(cfg, rf_port, rf_port_opponent)
+                specs = child_specs(cfg, rf_port, rf_port_opponent, console_port)
                 if cfg.rival.kind == OpponentKind.RADIO:
                     self.say(f'the yellow team is whatever connects to socket://{RF_HOST}:'
                              f'{rf_port_opponent} and reads {topics.absolute(topics.CAMERA_IMAGE)}'
                              f': simulated time waits for it (at most {cfg.radio_wait:g} s)')
                 self.say('starting ' + ', '.join(sp.name for sp in specs))
+                if console_port is not None:
+                    self.say(f'console at http://127.0.0.1:{console_port}/')
                 for spec in specs[:-1]:
                     sup.start(spec)
                 rc = self._wait_ready(sup, monitor, executor, len(specs) - 1)
@@ -279,7 +289,8 @@ class Match:
         wall = t_end - start
         cpu = {n: round(v - (self.cpu_start.get(n) or 0.0), 3) for n, v in cpu_final.items()
                if v is not None}
-        stack_cpu = sum(v for n, v in cpu.items() if n != 'recorder')
+        # The stack's own: a recorder and a console only watch it.
+        stack_cpu = sum(v for n, v in cpu.items() if n not in ('recorder', 'console'))
         if self.play_start is not None:
             self.startup_s = self.play_start - wall0
         self.summary = self._summary(monitor, wall, cpu, stack_cpu, codes, domain, log_dir,

@@ -28,6 +28,7 @@ class NodeName(StrEnum):
     REPLAY = 'soccer_replay'
     CAMERA_CAPTURE = 'soccer_camera_capture'
     MATCH_MONITOR = 'soccer_match_monitor'
+    CONSOLE = 'soccer_console'
 
 
 ROBOT_IDS: tuple[int, ...] = tuple(range(NUM_HOME_ROBOTS))
@@ -35,6 +36,8 @@ ROBOT_IDS: tuple[int, ...] = tuple(range(NUM_HOME_ROBOTS))
 RF_HOST = '127.0.0.1'      # where the simulator's radio receivers listen
 RF_PORT = 7424             # the blue (home) team's radio (INTERFACES.md, RF link)
 RF_PORT_OPPONENT = 7425    # the yellow team's radio (INTERFACES.md, Two teams)
+CONSOLE_HOST = '127.0.0.1'  # where soccer-console serves its page
+CONSOLE_PORT = 8080
 
 CAMERA_IMAGE = 'camera/image_raw'
 CAMERA_INFO = 'camera/camera_info'
@@ -56,6 +59,11 @@ STOP = 'soccer/stop'
 CLOCK = '/clock'   # absolute (see above)
 SIM_GROUND_TRUTH = 'sim/ground_truth'
 GAME_SCORE = 'game/score'
+# The simulator's controls (a console's buttons): pause (Bool, latched), kick-off (Empty),
+# put the ball somewhere (PointStamped in field).
+SIM_PAUSE = 'sim/pause'
+SIM_RESET = 'sim/reset'
+SIM_PLACE_BALL = 'sim/place_ball'
 
 FIELD_FRAME = 'field'
 CAMERA_FRAME = 'camera_optical'
