@@ -458,8 +458,10 @@ class VisionPipeline:
                          xy[mag_i, 1, None] - xy[None, cen_i, 1])
             team_of[mag_i] = np.where(is_blue[cen_i[d.argmin(axis=1)]], 0, 1)
 
-        # sub-pixel centres of everything that may be used, then onto each one's plane
-        sel = (ball_like | centre_like | front_like).nonzero()[0]
+        # sub-pixel centres of everything that may be used, then onto each one's plane; the
+        # other team's front patches only give its robots' headings: binary centroids do
+        k_home = _TEAMS.index(self.team)
+        sel = (ball_like | centre_like | (front_like & (team_of == k_home))).nonzero()[0]
         radius_m = np.where(is_red[sel], BALL.radius,
                             np.where(centre_like[sel], COVER.centre_patch_diameter / 2,
                                      COVER.front_patch_diameter / 2))
@@ -492,7 +494,6 @@ class VisionPipeline:
             fronts = (front_like & ((col == int(tc.zero)) | (col == int(tc.one)))).nonzero()[0]
             found.append(self._robots(rgb, labels, runs, blobs, kept, k, cen.nonzero()[0],
                                       fronts, rl, rxy, xy, col, r_front))
-        k_home = _TEAMS.index(self.team)
 
         # --- home robots: the robots of `team`, index = id
         candidates: dict[int, list[_Robot]] = {}
