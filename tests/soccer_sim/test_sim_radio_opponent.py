@@ -101,8 +101,10 @@ def radio_sim(ros_context):
     ex.shutdown()
 
 
-def _send(sim, ex, port: int, frame: bytes, server) -> None:
-    """Writes one frame to the port and waits until the simulator's socket has it."""
+def _send_and_step(sim, ex, port: int, frame: bytes, server, frames: int = 10) -> None:
+    """Writes bytes to the port, waits until the simulator's socket has them, then steps
+    `frames` camera frames with the link still connected (a receiver drops the unsent bytes
+    of a client that has gone)."""
     link = serial.serial_for_url(f'socket://127.0.0.1:{port}', timeout=5)
     try:
         want = server.bytes_total + len(frame)
@@ -113,6 +115,8 @@ def _send(sim, ex, port: int, frame: bytes, server) -> None:
             server.poll(sim.world.time)
             return server.bytes_total >= want
         assert spin_until(ex, arrived, 20.0)
+        for _ in range(frames):
+            sim.step_frame()
     finally:
         link.close()
 
@@ -121,9 +125,7 @@ def test_node_frames_on_the_yellow_port_move_only_yellow_robots(radio_sim):
     sim, ex = radio_sim
     assert sim.rf_port_opponent not in (0, sim.rf_port)
     before = poses(sim.world)
-    _send(sim, ex, sim.rf_port_opponent, rf_protocol.encode(0, 8, 10), sim.rf_opponent)
-    for _ in range(10):
-        sim.step_frame()
+    _send_and_step(sim, ex, sim.rf_port_opponent, rf_protocol.encode(0, 8, 10), sim.rf_opponent)
     after = poses(sim.world)
     assert _moved(before, after) == {(OPPONENT, 0)}
     # yellow robot 0 faces -x at kickoff: forward is toward the blue goal
@@ -136,16 +138,12 @@ def test_node_a_blue_robot_never_obeys_the_yellow_port_and_the_reverse(radio_sim
     sim, ex = radio_sim
     before = poses(sim.world)
     # every blue address on the yellow port: only yellow robots move
-    _send(sim, ex, sim.rf_port_opponent,
-          b''.join(rf_protocol.encode(n, 4, 10) for n in range(3)), sim.rf_opponent)
-    for _ in range(10):
-        sim.step_frame()
+    _send_and_step(sim, ex, sim.rf_port_opponent,
+                   b''.join(rf_protocol.encode(n, 4, 10) for n in range(3)), sim.rf_opponent)
     mid = poses(sim.world)
     assert _moved(before, mid) == {(OPPONENT, n) for n in range(3)}
     # and frames on the blue port move only blue robots (the yellow ones still coast to rest)
-    _send(sim, ex, sim.rf_port, rf_protocol.encode(2, 8, 10), sim.rf)
-    for _ in range(10):
-        sim.step_frame()
+    _send_and_step(sim, ex, sim.rf_port, rf_protocol.encode(2, 8, 10), sim.rf)
     assert {m for m in _moved(mid, poses(sim.world)) if m[0] == HOME} == {(HOME, 2)}
     assert sim.rf.frames_total == 1 and sim.rf_opponent.frames_total == 3
 
