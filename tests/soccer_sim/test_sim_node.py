@@ -182,12 +182,14 @@ def test_soccer_sim_runs_on_its_own_and_drives_robot_0(ros_domain, ros_context):
             except serial.SerialException:
                 spin_until(ex, lambda: False, 0.1)
         assert rf is not None
-        rf.write(rf_protocol.encode(0, 8, 10) * 20)   # 0.5 s of frames on the air
+        # 8 frames, 0.2 s of air: what the receiver holds at once (a UART and a radio hold no
+        # more), so none is dropped; robot 0 then drives 0.2 s plus its 100 ms timeout.
+        rf.write(rf_protocol.encode(0, 8, 10) * 8)
         rf.flush()
         n = len(g['truth'])
         assert spin_until(ex, lambda: len(g['truth']) > n + 40, 60.0)   # > 1.6 s of sim later
         x1 = pose_to_robot(g['truth'][-1].poses[1]).x
-        assert x1 - x0 > 0.2   # ~0.5 s at 0.6 m/s
+        assert x1 - x0 > 0.08   # ~0.3 s at up to 0.6 m/s, the motors' 0.1 s spin-up taken off
         rf.close()
     finally:
         rc, out, err = stop_node(p, signal.SIGINT)
