@@ -107,3 +107,26 @@ def test_soccer_match_with_a_second_stack_as_processes(tmp_path, ros_domain):
     assert s['frames']['rf_bridge'] > 0 and s['yellow']['frames']['rf_bridge'] > 0
     assert set(s['exit_codes']) >= {'vision', 'yellow_vision', 'yellow_strategy', 'sim'}
     assert all(c == 0 for c in s['exit_codes'].values()), s['exit_codes']
+
+
+def test_tournament_against_another_checkout_with_sides_swapped(tmp_path):
+    """`soccer-tournament --opponent stack:ROOT --swap-sides`: the other checkout's programs
+    as processes beside the runner, blue in the first match and yellow in the second; both
+    stacks answer every image and the colour table counts both sides."""
+    out = tmp_path / 't.json'
+    cmd = [str(Path(sys.executable).parent / 'soccer-tournament'), '--opponent', f'stack:{ROOT}',
+           '--matches', '2', '--duration', '2', '--swap-sides', '--jobs', '1', '--json', str(out)]
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=500)
+    assert p.returncode == 0, (p.stdout + p.stderr)[-3000:]
+    data = json.loads(out.read_text())
+    sides = {m['seed']: m for m in data['matches']}
+    assert sides[1]['home_team'] == 'blue' and sides[2]['home_team'] == 'yellow'
+    for m in sides.values():
+        assert m['error'] is None
+        assert m['frames']['strategy'] == 50 and m['yellow']['frames']['strategy'] == 50
+    # This checkout in-process, the other one's processes on the other colour.
+    assert sides[1]['teams']['yellow']['checkout'] == str(ROOT)
+    assert sides[2]['teams']['blue']['checkout'] == str(ROOT)
+    colours = data['colours'][f'stack:{ROOT}']
+    assert [r['home_team'] for r in colours['rows']] == ['blue', 'yellow']
+    assert 'by colour against' in p.stdout

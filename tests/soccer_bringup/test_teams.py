@@ -6,9 +6,9 @@ from __future__ import annotations
 from soccer_bringup.teams import SHARED_TOPICS, Team, observer_ros_args, stack_ros_args
 from soccer_msgs_py import topics
 
+# The topic names of topics.py (frames, hosts and ports are no topics).
 NAMES = {k: v for k, v in vars(topics).items()
-         if k.isupper() and isinstance(v, str) and k not in (
-             'RF_HOST', 'FIELD_FRAME', 'CAMERA_FRAME')}
+         if k.isupper() and isinstance(v, str) and '/' in v}
 
 
 def test_every_topic_is_relative_but_clock():
@@ -78,3 +78,41 @@ def test_opponents_on_the_command_line():
         Opponent.parse('stack:/nonexistent')
     with pytest.raises(ValueError, match='unknown opponent policy'):
         Opponent.parse('nobody')
+
+
+def test_match_config_and_command_lines_for_two_stacks():
+    import pytest
+
+    from soccer_bringup.config import MatchConfig, child_specs, node_parameters
+    from soccer_msgs_py.topics import NodeName
+    with pytest.raises(ValueError, match='only against a stack'):
+        MatchConfig(opponent='chasers', home_team=Team.YELLOW)
+    assert MatchConfig(opponent='radio').stacks() == {Team.BLUE: None}
+    cfg = MatchConfig(opponent='stack', home_team=Team.YELLOW)
+    assert cfg.stacks() == {Team.BLUE: None, Team.YELLOW: None}
+    specs = {s.name: s.argv for s in child_specs(cfg, 7424, 7425)}
+    assert list(specs)[-1] == 'sim'          # the camera source still starts last
+    yv = ' '.join(specs['yellow_vision'])
+    assert '__ns:=/yellow' in yv and 'team:=yellow' in yv
+    assert 'camera/image_raw:=/camera/image_raw' in yv and 'soccer/stop:=/soccer/stop' in yv
+    assert 'port:=socket://127.0.0.1:7425' in ' '.join(specs['yellow_rf_bridge'])
+    assert '__ns' not in ' '.join(specs['strategy']) and 'team:=blue' in ' '.join(
+        specs['strategy'])
+    sim = node_parameters(cfg, 7424, 7425)[NodeName.SIM]
+    assert sim['opponent'] == 'radio' and sim['rf_port_opponent'] == 7425
+    # The yellow vision and monitor read the image; its four nodes and monitor /clock.
+    assert sim['start_image_subscribers'] == 4 and sim['start_clock_subscribers'] == 10
+    radio = node_parameters(MatchConfig(opponent='radio', radio_wait=42.0), 7424)[NodeName.SIM]
+    assert radio['start_image_subscribers'] == 3 and radio['start_timeout'] == 42.0
+    # One stack against a policy: the command lines as before two teams.
+    one = {s.name: ' '.join(s.argv) for s in child_specs(MatchConfig(), 7424)}
+    assert not any('team:=' in a or '__ns' in a for a in one.values())
+
+
+def test_the_lockstep_runner_refuses_a_radio_team():
+    import pytest
+
+    from soccer_bringup.config import MatchConfig
+    from soccer_bringup.lockstep import LockstepMatch
+    with pytest.raises(ValueError, match='soccer-match'):
+        LockstepMatch(MatchConfig(opponent='radio'))

@@ -126,6 +126,9 @@ class LockstepMatch:
         from rclpy.context import Context
 
         from soccer_msgs_py.dds import use_project_profile
+        if cfg.rival.kind == OpponentKind.RADIO:
+            raise ValueError('the lockstep runner cannot wait for a team it does not run: '
+                             'play --opponent radio with soccer-match')
         use_project_profile()
         self.cfg = cfg
         self._own_context = context is None
@@ -138,9 +141,6 @@ class LockstepMatch:
             self.domain = context.get_domain_id()
         self.context = context
         fine_timer_slack()   # the thread that will spin (see there)
-        if cfg.rival.kind == OpponentKind.RADIO:
-            raise ValueError('the lockstep runner cannot wait for a team it does not run: '
-                             'play --opponent radio with soccer-match')
         self.rf_port = free_tcp_port()
         self.rf_port_opponent = free_tcp_port() if cfg.rival.is_stack else None
         self.params = node_parameters(cfg, self.rf_port, self.rf_port_opponent)
