@@ -146,12 +146,15 @@ class StuckMeter:
 
 def play(cfg: MatchConfig, keeper_id: int = 0, trace: Counter | None = None,
          latency_frames: int = LATENCY_FRAMES, link: Link = Link.RF,
-         config: dict | None = None, frame_format: str = DEFAULT_FORMAT.value) -> dict:
+         config: dict | None = None, frame_format: str = DEFAULT_FORMAT.value,
+         opponent: str | None = None) -> dict:
     """One match of cfg's seed, opponent and duration (the rest of MatchConfig is the ROS
     stack's); returns score, goals, the time of the first home goal and the time the ball was
     stuck. `config`: SimConfig fields. `release:DIR` as the opponent: that checkout's strategy
-    plays yellow (soccer_bringup.release)."""
-    seed, opponent, duration = cfg.seed, cfg.opponent, cfg.duration
+    plays yellow (soccer_bringup.release); MatchConfig does not take that name, so it comes as
+    `opponent`, which overrides cfg's."""
+    seed, duration = cfg.seed, cfg.duration
+    opponent = opponent or cfg.opponent
     release = opponent.startswith(PREFIX)
     if release and Link(link) != Link.RF:
         raise ValueError('a release opponent plays through the rf link')
@@ -244,8 +247,9 @@ def _run(job: tuple) -> dict:
     set_constants(sets)
     trace: Counter | None = Counter() if with_trace else None
     t0 = time.perf_counter()
-    cfg = MatchConfig(seed=seed, opponent=opp, duration=duration)
-    r = play(cfg, keeper_id, trace, latency_frames, Link(link), frame_format=fmt)
+    release = opp.startswith(PREFIX)
+    cfg = MatchConfig(seed=seed, opponent='idle' if release else opp, duration=duration)
+    r = play(cfg, keeper_id, trace, latency_frames, Link(link), frame_format=fmt, opponent=opp)
     r['wall_s'] = time.perf_counter() - t0
     r['trace'] = dict(trace) if trace is not None else None
     return r
