@@ -17,6 +17,7 @@ from std_msgs.msg import Bool, UInt8MultiArray
 from soccer_msgs_py import convert, qos, topics
 from soccer_msgs_py import rf_protocol as rf
 from soccer_msgs_py.node_runner import StartupError, declare, run_node
+from soccer_msgs_py.topics import NodeName
 
 from .port import SerialLink
 from .scheduler import LinkScheduler, default_lead, percentile
@@ -37,7 +38,7 @@ FINAL_STOP_WAIT_S = 1.0
 
 class RfBridgeNode(Node):
     def __init__(self, **kwargs) -> None:
-        super().__init__('rf_bridge', **kwargs)
+        super().__init__(NodeName.RF_BRIDGE.value, **kwargs)
         self.port_name = str(declare(self, 'port', DEFAULT_PORT,
                                      'serial device (/dev/ttyUSB0) or pyserial URL (socket://h:p)'))
         baud = int(declare(self, 'baud', rf.BAUD, 'bits per second, 8N1 (thesis 2.3: 2400)'))
