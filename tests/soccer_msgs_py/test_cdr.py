@@ -264,7 +264,7 @@ def test_diagnostic_array(case):
         for st in status])
     ref = serialize_message(msg)
     assert same(cdr.encode_diagnostic_array(s, f, status), msg)
-    assert dec.decode_diagnostic_array(ref) == (s, f, status)
+    assert cdr.decode_diagnostic_array(ref) == (s, f, status)
 
 
 @pytest.mark.parametrize('case', CASES)
@@ -299,7 +299,7 @@ def test_occupancy_grid(case):
     # a 2-D array in any memory order goes row by row
     grid = cells.reshape(h, w)
     assert same(cdr.encode_occupancy_grid(s, f, info, np.asfortranarray(grid)), msg)
-    s2, f2, info2, cells2 = dec.decode_occupancy_grid(ref)
+    s2, f2, info2, cells2 = cdr.decode_occupancy_grid(ref)
     assert (s2, f2) == (s, f) and bits(list(info2)) == bits(list(info))
     assert np.array_equal(cells2, cells)
 
@@ -314,10 +314,10 @@ def _samples() -> list[tuple]:
         (dec.decode_path, cdr.encode_path(s, 'field', [rpose(), rpose(), rpose()])),
         (cdr.path_xy, cdr.encode_path(s, 'field', [rpose(), rpose(), rpose()])),
         (cdr.decode_image, cdr.encode_image(s, 'cam', 2, 2, 'rgb8', 6, bytes(12))),
-        (dec.decode_diagnostic_array, cdr.encode_diagnostic_array(
+        (cdr.decode_diagnostic_array, cdr.encode_diagnostic_array(
             s, '', [cdr.StatusFields(1, 'a', 'bc', 'def', [('k', 'v')])])),
         (cdr.decode_uint8_multi_array, cdr.encode_uint8_multi_array(b'\x08\x0a', [('x', 2, 2)])),
-        (dec.decode_occupancy_grid, cdr.encode_occupancy_grid(
+        (cdr.decode_occupancy_grid, cdr.encode_occupancy_grid(
             s, 'field', cdr.GridInfo(s, 0.5, 2, 2, rpose()), bytes(4))),
         (dec.decode_camera_info, cdr.encode_camera_info(cdr.CameraInfoFields(
             s, 'camera_optical', 240, 320, 'plumb_bob', (0.0,) * 5, (1.0,) * 9, (0.0,) * 9,

@@ -4,15 +4,11 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-import numpy as np
-
 from soccer_msgs_py.wire.cdr import (
     CameraInfoFields,
-    GridInfo,
     Pose7,
     Reader,
     Stamp,
-    StatusFields,
 )
 
 
@@ -53,26 +49,3 @@ def decode_path(data: bytes) -> PathFields:
         frames.append(f)
         poses.append(r.pose())
     return PathFields(stamp, frame, poses, stamps, frames)
-
-
-def decode_diagnostic_array(data: bytes) -> tuple[Stamp, str, list[StatusFields]]:
-    r = Reader(data)
-    stamp, frame = r.header()
-    out = []
-    for _ in range(r.u32()):
-        level = r.u8()
-        name, message, hw = r.string(), r.string(), r.string()
-        values = [(r.string(), r.string()) for _ in range(r.u32())]
-        out.append(StatusFields(level, name, message, hw, values))
-    return stamp, frame, out
-
-
-def decode_occupancy_grid(data: bytes) -> tuple[Stamp, str, GridInfo, np.ndarray]:
-    r = Reader(data)
-    stamp, frame = r.header()
-    t = r.stamp()
-    res = r.unpack('f', 4, 4)[0]
-    width, height = r.u32(), r.u32()
-    origin = r.pose()
-    cells = np.frombuffer(r.octets(), dtype=np.int8)
-    return stamp, frame, GridInfo(t, res, width, height, origin), cells
