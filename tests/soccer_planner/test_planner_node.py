@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import math
 import signal
-import time
 
 import pytest
 from geometry_msgs.msg import PointStamped, PoseArray
@@ -11,7 +10,7 @@ from grid_oracle import bfs
 from nav_msgs.msg import OccupancyGrid, Path
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rosutil import start_node, stop_node
+from rosutil import spin_until, start_node, stop_node
 
 from soccer_msgs_py import convert, qos, topics
 from soccer_msgs_py.camera import FRAME_PERIOD_S
@@ -61,17 +60,7 @@ class Harness:
         self.home.publish(h)
 
     def until(self, cond, resend=None, timeout=60.0):
-        """Spins until cond(); calls resend() every 0.2 s (best-effort topics, discovery)."""
-        end = time.monotonic() + timeout
-        last = 0.0
-        while time.monotonic() < end:
-            if cond():
-                return True
-            if resend and time.monotonic() - last > 0.2:
-                resend()
-                last = time.monotonic()
-            self.ex.spin_once(timeout_sec=0.02)
-        return cond()
+        return spin_until(self.ex, cond, timeout, resend, resend_every=0.2)
 
     def close(self):
         self.ex.shutdown()

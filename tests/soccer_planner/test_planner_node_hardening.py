@@ -9,7 +9,7 @@ from geometry_msgs.msg import PointStamped, PoseArray
 from nav_msgs.msg import Path
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rosutil import start_node, stop_node
+from rosutil import spin_until, start_node, stop_node
 
 from soccer_msgs_py import convert, qos, topics
 from soccer_msgs_py.types import Ball, RobotPose, WorldSnapshot
@@ -43,13 +43,7 @@ class Harness:
             pub.publish(m)
 
     def until(self, cond, resend, timeout=30.0) -> bool:
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            if cond():
-                return True
-            resend()
-            self.ex.spin_once(timeout_sec=0.04)
-        return cond()
+        return spin_until(self.ex, cond, timeout, resend, spin_s=0.04)
 
     def path_stamps(self) -> list[int]:
         return [convert.stamp_to_ns(p.header.stamp) for p in self.paths if p.poses]

@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import math
 import signal
-import time
 
 import numpy as np
 import pytest
@@ -11,7 +10,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseArray
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rosutil import start_node, stop_node
+from rosutil import spin_until, start_node, stop_node
 from sensor_msgs.msg import CameraInfo, Image
 
 from soccer_msgs_py import convert, qos, topics
@@ -32,13 +31,7 @@ class Harness:
                               qos.SENSOR_SUB)
 
     def until(self, cond, resend, timeout=30.0) -> bool:
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            if cond():
-                return True
-            resend()
-            self.ex.spin_once(timeout_sec=0.05)
-        return cond()
+        return spin_until(self.ex, cond, timeout, resend, spin_s=0.05)
 
     def messages(self) -> list[str]:
         return [s.message for a in self.status for s in a.status]

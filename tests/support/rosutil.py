@@ -1,6 +1,7 @@
 """Helpers for tests that run real nodes."""
 from __future__ import annotations
 
+import math
 import os
 import subprocess
 import sys
@@ -41,10 +42,18 @@ def stop_node(p: subprocess.Popen, sig: int = 2, timeout: float = 10.0) -> tuple
     return p.returncode, out, err
 
 
-def spin_until(executor, cond: Callable[[], bool], timeout: float = 10.0) -> bool:
+def spin_until(executor, cond: Callable[[], bool], timeout: float = 10.0,
+               resend: Callable[[], object] | None = None, resend_every: float = 0.0,
+               spin_s: float = 0.02) -> bool:
+    """Spins until cond() or the timeout; calls resend() at most every `resend_every` seconds
+    meanwhile (best-effort topics, discovery)."""
     end = time.monotonic() + timeout
+    last = -math.inf
     while time.monotonic() < end:
         if cond():
             return True
-        executor.spin_once(timeout_sec=0.02)
+        if resend is not None and time.monotonic() - last >= resend_every:
+            resend()
+            last = time.monotonic()
+        executor.spin_once(timeout_sec=spin_s)
     return cond()
