@@ -126,48 +126,38 @@ def test_seeded_lockstep_runs_repeat(ros_domain):
     assert a == b
 
 
-@pytest.mark.xfail(strict=False, reason='since the planner keeps 5 cm from every other centre and '
-                   'the strategy of issue 16 and the packet link landed together, robot 1 stalls '
-                   'at (0.015, 0.244) on its way round; open in issue 16/17 notes')
 def test_robot_goes_around_an_obstacle_to_its_goal(ros_context):
-    """The ball behind an idle opponent: the robot that goes for it must drive round it."""
-    from geometry_msgs.msg import PointStamped
-
-    from soccer_msgs_py import convert, topics
-    from soccer_msgs_py.qos import SENSOR_SUB
+    """The ball behind an idle opponent: the robot that goes for it must drive round it. All
+    three on y = -0.08, in the lower half, where the director makes robot 1 N1 (Figure 5.27:
+    by side); on y = 0 robot 2 is N1 and robot 1 follows up, waiting beside the ball."""
     with _stack(ros_context, opponent='idle', seed=1) as m:
         w = m.sim_world()
-        obstacle = (-0.05, 0.0)
-        w.place_ball(0.25, 0.0)
+        lane = -0.08
+        obstacle = (-0.05, lane)
+        w.place_ball(0.25, lane)
         w.place_robot('home', 0, -0.80, 0.0, 0.0)          # keeper at home
-        w.place_robot('home', 1, -0.40, 0.0, 0.0)          # ball, obstacle, robot 1 in a line
+        w.place_robot('home', 1, -0.40, lane, 0.0)         # ball, obstacle, robot 1 in a line
         w.place_robot('home', 2, -0.40, 0.60, 0.0)
         w.place_robot('opponent', 0, *obstacle, math.pi)
         w.place_robot('opponent', 1, 0.60, -0.55, math.pi)
         w.place_robot('opponent', 2, 0.60, 0.55, math.pi)
-        goals: dict[int, tuple | None] = {}
-        for i in range(3):
-            m.observer.create_subscription(
-                PointStamped, topics.robot_goal(i),
-                lambda msg, i=i: goals.__setitem__(i, convert.msg_to_point(msg)), SENSOR_SUB)
         track, reached = [], None
         for k in range(250):  # up to 10 s
             assert m.step()
             p = w.home_poses()[1]
             track.append((p.x, p.y))
-            g = goals.get(1)
-            if g is not None and math.hypot(g[0] - 0.25, g[1]) < 0.15 and \
-                    math.hypot(p.x - g[0], p.y - g[1]) < 0.06:
+            bx, by = w.ball_position
+            if math.hypot(p.x - bx, p.y - by) < 0.10:   # at the ball (touching is 0.06)
                 reached = k
                 break
         assert reached is not None, \
-            f'robot 1 never reached its goal {goals.get(1)}; ended at {track[-1]}'
+            f'robot 1 never reached the ball at {w.ball_position}; ended at {track[-1]}'
         ox, oy = obstacle
         # It did not bulldoze through: the obstacle (an idle, pushable robot) stayed put.
         moved = w.opponent_poses()[0]
         assert math.hypot(moved.x - ox, moved.y - oy) < 0.02, 'robot 1 pushed the obstacle away'
         # It went round: at the obstacle's x it was well off the straight line.
-        side = [abs(y) for x, y in track if abs(x - ox) < 0.03]
+        side = [abs(y - oy) for x, y in track if abs(x - ox) < 0.03]
         assert side and max(side) > 0.08
 
 

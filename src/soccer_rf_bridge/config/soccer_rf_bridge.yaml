@@ -7,7 +7,7 @@ soccer_rf_bridge:
     frame_format: packed            # packed: UUU + up to three robots (thesis 2.3); thesis: one
     robot_ids: [0, 1, 2]            # robots this bridge commands
     max_age: 0.06                   # s a command is repeated after it arrived; then stop triples
-    max_gap: 0.1                    # s, longest planned time between two triples to one robot
+    max_gap: 0.09                   # s, longest planned time between two triples to one robot
     stop_frames: 3                  # stop triples sent before falling silent
     burst_frames: 2                 # most frames of saved wire time written at once (late ticks)
     tick_period: 0.0125             # scheduler timer period (s), ROS clock: one write per tick

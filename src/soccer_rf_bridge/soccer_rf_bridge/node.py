@@ -20,7 +20,7 @@ from soccer_msgs_py.node_runner import StartupError, declare, run_node
 from soccer_msgs_py.topics import NodeName
 
 from .port import SerialLink
-from .scheduler import LinkScheduler, default_lead, percentile
+from .scheduler import DEFAULT_MAX_GAP_S, LinkScheduler, default_lead, percentile
 
 DEFAULT_PORT = 'socket://127.0.0.1:7424'  # the simulator's receiver (INTERFACES.md, RF link)
 # Packets: their commands reach the robots sooner (bench/bench_rf_link.py, docs/rf_bridge.md).
@@ -56,7 +56,7 @@ class RfBridgeNode(Node):
         robot_ids = list(robot_ids)
         max_age = float(declare(self, 'max_age', DEFAULT_MAX_AGE_S,
                                 'seconds a command is repeated after it arrived; then stop frames'))
-        max_gap = float(declare(self, 'max_gap', rf.TIMEOUT_S,
+        max_gap = float(declare(self, 'max_gap', DEFAULT_MAX_GAP_S,
                                 'longest planned time between two triples to one robot (s); '
                                 'always within the robots\' 100 ms less the measured jitter'))
         stop_frames = int(declare(self, 'stop_frames', 3, 'stop frames sent before falling silent'))

@@ -52,6 +52,11 @@ LATE_WINDOW = 200
 # Planned refreshes stay at least this far inside max_gap even on exact ticks, so that a
 # triple never lands on the very instant a robot's 100 ms run out.
 MIN_MARGIN_S = rf.BYTE_TIME_S
+# The default longest planned time between two triples to one robot: 10 ms inside the robots'
+# 100 ms, on top of the measured margin, for a timer hiccup nobody measured yet (in
+# soccer-match at load 4-9, 0.1 let one gap reach 102.5 ms; 0.09 kept all under 85 ms). On
+# the virtual-clock benchmark it costs nothing on ideal ticks (packets are on a 12.5 ms grid).
+DEFAULT_MAX_GAP_S = 0.09
 
 
 def validate(robot: int, data: Sequence[int] | bytes, robot_ids: Iterable[int]) -> str | None:
@@ -205,7 +210,7 @@ class LinkScheduler:
     """Decides, at each poll, which packets the link carries now (see the module docstring)."""
 
     def __init__(self, robot_ids: Iterable[int] = (0, 1, 2), baud: int = rf.BAUD,
-                 max_age: float = 0.15, max_gap: float = ROBOT_TIMEOUT_S, stop_frames: int = 3,
+                 max_age: float = 0.15, max_gap: float = DEFAULT_MAX_GAP_S, stop_frames: int = 3,
                  burst_frames: int = 2, lead: float = 0.0,
                  frame_format: FrameFormat | str = FrameFormat.THESIS,
                  tick: float | None = None) -> None:
