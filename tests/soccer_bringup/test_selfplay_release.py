@@ -58,7 +58,7 @@ def test_a_checkout_without_a_venv_is_refused(tmp_path):
 
 
 def test_stuck_meter_counts_episodes_of_two_seconds_within_five_centimetres():
-    from soccer_bringup.selfplay import StuckMeter
+    from soccer_bringup.stuck import StuckMeter
     m = StuckMeter()
     for k in range(100):                   # 4 s jiggling within 3 cm: stuck
         m.add(0.04 * k, 0.3 + 0.015 * (k % 2), 0.1)
@@ -94,3 +94,19 @@ def test_a_commanded_yellow_team_is_driven_through_its_own_link():
     assert x1[1] < x0[1] - 0.2             # it faces -x: forward is toward our goal
     assert abs(x1[0] - x0[0]) < 1e-6 and abs(x1[2] - x0[2]) < 1e-6
     assert all(abs(p.x - q) < 1e-6 for p, q in zip(w.home_poses(), (-0.78, -0.30, -0.30)))
+
+
+def test_tournament_table_gives_the_stuck_share_of_the_time_played():
+    from soccer_bringup.tournament import format_table, table
+    results = [
+        {'opponent': 'chasers', 'score': [2, 1], 'duration': 120.0, 'stuck_s': 30.0},
+        {'opponent': 'chasers', 'score': [0, 0], 'duration': 60.0, 'stuck_s': 15.0},
+        {'opponent': 'chasers', 'score': [0, 0], 'error': 'RuntimeError: x'},
+        {'opponent': 'idle', 'score': [3, 0], 'duration': 120.0},   # an old summary: no figure
+    ]
+    rows = {r['opponent']: r for r in table(results, ['chasers', 'idle'])}
+    assert rows['chasers']['stuck_share'] == pytest.approx(45.0 / 180.0)
+    assert rows['chasers']['matches'] == 2 and rows['chasers']['errors'] == 1
+    assert rows['idle']['stuck_share'] is None
+    text = format_table(list(rows.values()))
+    assert '25.0' in text and 'stuck %' in text

@@ -53,6 +53,7 @@ from .config import (
     summary_teams,
 )
 from .stats import latency_figures
+from .stuck import StuckMeter
 from .summary import MatchSummary
 from .teams import (
     STACK_NODES,
@@ -162,6 +163,7 @@ class LockstepMatch:
         self.timer = CallbackTimer()
         self.step_seconds = 0.0
         self.frames_stepped = 0
+        self.stuck = StuckMeter()   # the ball's stuck time, from the simulator's ball
         self.unanswered = 0
         self.compute: list[float] = []
         self.compute_yellow: list[float] = []
@@ -291,6 +293,8 @@ class LockstepMatch:
         t1 = time.perf_counter()
         self.step_seconds += t1 - t0
         self.frames_stepped += 1
+        w = self.sim_world()
+        self.stuck.add(w.time, *w.ball_position)
         # The image's stamp, from the ground truth published with it.
         obs = self.observer
         self._set_time(self.sim_world().time_ns)
@@ -506,6 +510,8 @@ class LockstepMatch:
             'free_balls': [{'time': round(float(f['time']), 3),
                             'from': [round(v, 3) for v in f['from']],
                             'to': [round(v, 3) for v in f['to']]} for f in w.free_balls],
+            # Issue 16's stuck ball (within 5 cm for 2 s or more), seconds of the match.
+            'stuck_s': round(self.stuck.finish(), 3),
             'air_latency_note': 'command age on simulated time (lockstep)',
             # This process's CPU time (all its threads): less disturbed than wall time when
             # other programs share the machine.

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 import time
 from collections import Counter, deque
@@ -46,15 +45,13 @@ from soccer_strategy.strategy import Strategy
 
 from .config import BRIDGE_MAX_AGE_S, MatchConfig
 from .release import COMMANDED, PREFIX, ReleaseWorker, mirrored
+from .stuck import StuckMeter
 
 # The full stack's image-to-air latency is about 75 ms at the median (soccer-match's summary,
 # 320x240, one machine): commands reach the robots two images after the image they answer.
 LATENCY_FRAMES = 2
 PANEL = ('chasers', 'chasers_fast', 'chasers_defender', 'keeper_pushers', 'all_chase')
 ALIASES = {'both': ('idle', 'chasers'), 'panel': PANEL}
-# Issue 16's stuck ball: within 5 cm of one spot for 2 s or more.
-STUCK_RADIUS = 0.05
-STUCK_TIME = 2.0
 
 Deliver = Callable[[int, int, int], None]
 
@@ -114,34 +111,6 @@ class RfLink:
                 self.next_tick += self.frame_ns
             if t_next >= end:
                 break
-
-
-class StuckMeter:
-    """Time the ball spends stuck: episodes of STUCK_TIME or more within STUCK_RADIUS of one
-    spot (issue 16's measure, from the images)."""
-
-    def __init__(self) -> None:
-        self.stuck = 0.0
-        self.episodes = 0
-        self._anchor: tuple[float, float, float] | None = None
-        self._last_t = 0.0
-
-    def add(self, t: float, x: float, y: float) -> None:
-        a = self._anchor
-        if a is None or not math.isfinite(x) or math.hypot(x - a[1], y - a[2]) > STUCK_RADIUS:
-            self._close()
-            self._anchor = (t, x, y) if math.isfinite(x) else None
-        self._last_t = t
-
-    def _close(self) -> None:
-        if self._anchor is not None and self._last_t - self._anchor[0] >= STUCK_TIME - 1e-9:
-            self.stuck += self._last_t - self._anchor[0]
-            self.episodes += 1
-        self._anchor = None
-
-    def finish(self) -> float:
-        self._close()
-        return self.stuck
 
 
 def play(cfg: MatchConfig, keeper_id: int = 0, trace: Counter | None = None,

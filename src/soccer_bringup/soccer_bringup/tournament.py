@@ -53,7 +53,8 @@ def _play(job: dict) -> dict:
 
 
 def table(results: list[dict], opponents: list[str]) -> list[dict]:
-    """One row per opponent policy: matches, goals for/against, wins, draws, losses, free balls."""
+    """One row per opponent policy: matches, goals for/against, wins, draws, losses, free balls
+    and the stuck-ball share of the time played (issue 16's measure)."""
     rows = []
     for opp in opponents:
         rs = [r for r in results if r['opponent'] == opp and not r.get('error')]
@@ -64,19 +65,29 @@ def table(results: list[dict], opponents: list[str]) -> list[dict]:
                      'draws': sum(r['score'][0] == r['score'][1] for r in rs),
                      'losses': sum(r['score'][0] < r['score'][1] for r in rs),
                      'free_balls': sum(len(r.get('free_balls') or ()) for r in rs),
+                     'stuck_share': _stuck_share(rs),
                      'errors': sum(1 for r in results if r['opponent'] == opp and r.get('error'))})
     return rows
+
+
+def _stuck_share(results: list[dict]) -> float | None:
+    timed = [r for r in results if r.get('stuck_s') is not None and r.get('duration')]
+    if not timed:
+        return None
+    return sum(r['stuck_s'] for r in timed) / sum(r['duration'] for r in timed)
 
 
 def format_table(rows: list[dict]) -> str:
     wo = max([10, *(len(r['opponent']) for r in rows)])
     head = (f"{'opponent':<{wo}} {'matches':>7} {'for':>5} {'against':>7} {'wins':>5} "
-            f"{'draws':>5} {'losses':>6} {'free balls':>10}")
+            f"{'draws':>5} {'losses':>6} {'free balls':>10} {'stuck %':>7}")
     lines = [head, '-' * len(head)]
     for r in rows:
         lines.append(f"{r['opponent']:<{wo}} {r['matches']:>7} {r['goals_for']:>5} "
                      f"{r['goals_against']:>7} {r['wins']:>5} {r['draws']:>5} {r['losses']:>6} "
-                     f"{r['free_balls']:>10}"
+                     f"{r['free_balls']:>10} "
+                     + (f"{100 * r['stuck_share']:>7.1f}" if r.get('stuck_share') is not None
+                        else f"{'-':>7}")
                      + (f"   ({r['errors']} failed)" if r['errors'] else ''))
     return '\n'.join(lines)
 
