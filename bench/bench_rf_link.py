@@ -15,7 +15,9 @@ Loads, three robots, commands published with every image (25 Hz), as the strateg
 - image: every robot's command changes on every image.
 - behaviour: each robot's command holds for a random time (exponential, mean 300 ms), as
   behaviours do (thesis 5: locks of 100..700 ms).
-Ticks: ideal; late by 0..8 ms (a loaded machine); 40 ms (the lockstep runner's clock steps).
+Ticks: ideal; late by 0..8 ms (a loaded machine); lockstep: what the in-process lockstep
+runner does (soccer_bringup.lockstep: time stops at each of the bridge's ticks inside a 40 ms
+frame, and the strategy's commands come at the image's own instant, after a tick due then).
 
 Figures, measured from the wire log, not from the scheduler's own bookkeeping:
 - link use: bytes on the wire / (240 B/s x time commands flowed).
@@ -71,9 +73,13 @@ class RoundRobin(LinkScheduler):
         return None
 
 
-def make_load(kind: str, rng: random.Random, duration: float, hold: float = 0.3):
-    """[(time, robot, (way, power))] of every command message."""
+def make_load(kind: str, rng: random.Random, duration: float, hold: float = 0.3,
+              on_images: bool = False):
+    """[(time, robot, (way, power))] of every command message: at a random phase to the
+    ticks, or (on_images) at the image times themselves, as in the lockstep runner."""
     phase = rng.uniform(0.0, IMAGE_S)
+    if on_images:
+        phase = 0.0
     cur = dict.fromkeys(ROBOTS, (8, 5))
     until = dict.fromkeys(ROBOTS, 0.0)
     out = []
@@ -100,14 +106,16 @@ def make_scheduler(policy: str, tick: float, **kw) -> LinkScheduler:
 
 
 def simulate(sched: LinkScheduler, load, duration: float, tick: float,
-             late: Callable[[], float] = lambda: 0.0) -> list[tuple[float, SentPacket]]:
-    """Feeds the load, polls at ticks; returns [(write time, packet)]."""
+             late: Callable[[], float] = lambda: 0.0,
+             tick_first: bool = False) -> list[tuple[float, SentPacket]]:
+    """Feeds the load, polls at ticks; returns [(write time, packet)]. tick_first: a
+    command that comes at a tick's own instant reaches the scheduler after that poll."""
     sent, i, k = [], 0, 0
     while True:
         t = k * tick + late()
         if t > duration:
             break
-        while i < len(load) and load[i][0] <= t:
+        while i < len(load) and (load[i][0] < t - 1e-12 if tick_first else load[i][0] <= t):
             ta, r, v = load[i]
             sched.command(r, list(v), ta)
             i += 1
@@ -201,13 +209,13 @@ def scenario(policy: str, kind: str, seeds: int, duration: float, ticks: str = '
     pooled: dict[str, list] = {}
     for seed in range(seeds):
         rng = random.Random(1000 * seed + (kind == 'image'))
-        load = make_load(kind, rng, duration)
-        tick = IMAGE_S if ticks == 'lockstep' else (
-            rf.TRIPLE_TIME_S if policy == 'packed' else rf.FRAME_TIME_S)
+        lockstep = ticks == 'lockstep'
+        load = make_load(kind, rng, duration, on_images=lockstep)
+        tick = rf.TRIPLE_TIME_S if policy == 'packed' else rf.FRAME_TIME_S
         sched = make_scheduler(policy, tick, **kw)
         jr = random.Random(seed + 77)
         late = (lambda g=jr: g.uniform(0, 0.008)) if ticks == 'jitter' else (lambda: 0.0)
-        m = measure(load, simulate(sched, load, duration + 0.5, tick, late))
+        m = measure(load, simulate(sched, load, duration + 0.5, tick, late, tick_first=lockstep))
         for k, v in m.items():
             pooled.setdefault(k, []).append(v)
     out = {k: (max(v) if k.startswith('gap') else sum(v) / len(v)) for k, v in pooled.items()}

@@ -240,19 +240,21 @@ def test_killed_node_stops_every_robot_within_150_ms_and_the_stack_recovers(ros_
         assert max(math.hypot(a.x - b.x, a.y - b.y) for a, b in zip(before, after)) > 0.05
 
 
-def test_bridge_ticks_on_its_own_grid_and_counts_match_the_messages(ros_context):
-    """The runner drives the nodes' clocks and skips slices with nothing due: the bridge's
-    timer (25 ms for thesis frames, 12.5 ms for packets) must still fire once per period, in
-    the first 10 ms slice at or after each multiple of it (never twice, never late), and the
-    frames the summary counts for the planner and the bridge must be the paths and commands
-    actually on the topics."""
+@pytest.mark.parametrize('fmt', ['packed', 'thesis'])
+def test_bridge_ticks_on_its_own_grid_and_counts_match_the_messages(ros_context, fmt):
+    """The runner drives the nodes' clocks and stops time where a timer is due: the bridge's
+    timer (12.5 ms for packets, 25 ms for thesis frames) must fire once per period, on the
+    clock's reading of each multiple of it (never twice, never late: the link the real node
+    has), and the frames the summary counts for the planner and the bridge must be the paths
+    and commands actually on the topics."""
     from nav_msgs.msg import Path
     from rclpy.node import Node
     from std_msgs.msg import UInt8MultiArray
 
     from soccer_msgs_py import topics
     from soccer_msgs_py.qos import RELIABLE
-    with _stack(ros_context, opponent='chasers', seed=4) as m:
+    with _stack(ros_context, opponent='chasers', seed=4,
+                extra_parameters={NodeName.RF_BRIDGE: {'frame_format': fmt}}) as m:
         bridge = m.nodes[NodeName.RF_BRIDGE]
         assert not [s for n in m.nodes.values() for s in n.subscriptions
                     if s.topic_name == topics.CLOCK]  # the runner sets the clocks
@@ -276,10 +278,9 @@ def test_bridge_ticks_on_its_own_grid_and_counts_match_the_messages(ros_context)
         for _ in range(50):
             assert m.step()
         t1 = m.sim_world().time_ns
-        slice_ns, period = 10_000_000, bridge.timer.timer_period_ns
-        expected = sorted({-(-k * period // slice_ns) * slice_ns   # ceil to the slice grid
-                           for k in range(t0 // period + 1, t1 // period + 1)})
-        assert ticks == expected
+        period = bridge.timer.timer_period_ns
+        assert period == {'packed': 12_500_000, 'thesis': 25_000_000}[fmt]
+        assert ticks == [k * period for k in range(t0 // period + 1, t1 // period + 1)]
         # each clock reads the simulator's time at the frame's end
         assert all(n.get_clock().now().nanoseconds == t1 for k, n in m.nodes.items()
                    if k != NodeName.SIM)

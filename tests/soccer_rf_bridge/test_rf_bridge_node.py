@@ -551,8 +551,9 @@ def test_bad_parameters_one_line_and_nonzero(ros_domain):
 
 @pytest.mark.parametrize('fmt', ['thesis', 'packed'])
 def test_in_process_lockstep_steps_keep_every_robot_alive(ros_context, server, fmt):
-    """As the in-process lockstep runner uses it: RfBridgeNode(context=, parameter_overrides=)
-    on simulated time moving 40 ms a step; a frame takes effect when its step's bytes arrive.
+    """In-process as the lockstep runner uses it (RfBridgeNode(context=, parameter_overrides=)),
+    on simulated time moving 40 ms a step (coarser than the runner, which stops at each of the
+    bridge's ticks); a frame takes effect when its step's bytes arrive.
     The link stays full and no robot goes 100 ms of simulated time without a frame."""
     from rclpy.parameter import Parameter
     from rosgraph_msgs.msg import Clock

@@ -132,7 +132,8 @@ def test_regular_ticks_one_frame_per_tick():
 
 
 def test_coarse_ticks_carry_the_full_rate():
-    # The lockstep runner moves the clock 40 ms at a time: 1.6 frames per tick on average.
+    # A clock that moves 40 ms at a time (a simulator publishing /clock once an image): 1.6
+    # frames per tick on average.
     s = LinkScheduler(lead=0.0125)
     sent = run(s, 0.0, 4.0, dt=0.04, feed=lambda t: [s.command(r, [8, 5], t) for r in range(3)])
     assert len(sent) / 4.0 == pytest.approx(40.0, abs=0.5)

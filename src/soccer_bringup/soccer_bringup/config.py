@@ -115,10 +115,6 @@ class MatchConfig:
     # The lockstep runner only.
     frame_timeout: float = 10.0     # wall seconds the stack may take to answer one frame
     executor: ExecutorKind = ExecutorKind.EVENTS   # seeded runs repeat exactly with either
-    # The frame's 40 ms is played in this many slices, the stack spun between them, so that
-    # the RF bridge's 10 ms timer runs at its own pace on sim time as it does in real time
-    # (its pacing and the stop of stale robots are then not quantised to 40 ms).
-    substeps: int = 4
     extra_parameters: dict[str, dict[str, Any]] = field(default_factory=dict)  # NodeName -> {}
     profile: bool = True            # the per-node callback times in the summary
     log_level: str = 'info'         # the nodes' log level when the runner makes the context

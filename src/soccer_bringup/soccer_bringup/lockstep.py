@@ -9,7 +9,11 @@ The simulator node runs with `lockstep:=true`: it only moves when `step_frame()`
 spins the executor until the stack has answered that image: the strategy's /strategy/status
 with the image's stamp (the stamp of what it acted on) has arrived, and the RF bridge has had
 its timer run on the new time; only then is the next frame simulated. So a slow machine plays
-the same match as a fast one, just slower, and a seeded run repeats.
+the same match as a fast one, just slower, and a seeded run repeats. Within a frame, time stops
+at every instant a sim-time timer of the stack is due (the bridge's tick: 12.5 ms with
+packets, 25 ms with thesis frames) and the stack settles there, so the bridge polls its
+scheduler on its own grid and the simulator's receiver (soccer_sim.rf_receiver.VirtualLine)
+puts each write on the wire at the time it was made: the link the real node has.
 
 The nodes' ROS clocks are set by the runner itself, to the simulator's time after each slice
 (what their TimeSource does on each /clock message), instead of through /clock: four /clock
@@ -151,8 +155,6 @@ class LockstepMatch:
         sim = self.params[NodeName.SIM]
         sim['lockstep'] = True
         del sim['real_time_factor']
-        # /clock once per slice is all the nodes need (fewer clock callbacks per frame).
-        sim['clock_period'] = FRAME_PERIOD_S / max(1, cfg.substeps)
         for name, extra in cfg.extra_parameters.items():
             self.params.setdefault(NodeName(name), {}).update(extra)
         self.nodes: dict[NodeName, Any] = {}          # the simulator and the root (blue) stack
@@ -318,34 +320,37 @@ class LockstepMatch:
         return answered
 
     def _play_slices(self) -> None:
-        """All but the last slice of the next frame, the stack settled after each."""
-        n = max(1, self.cfg.substeps)
-        if n == 1:
-            return
+        """The next frame up to its end, in slices that end where a sim-time timer of the
+        stack is due (the RF bridge's tick: 12.5 ms with packets, 25 ms with thesis frames),
+        the stack settled after each: every timer runs at its own time, as in the real nodes
+        on a machine that keeps up, and the simulator's receiver takes the bridge's bytes at
+        the times they were written. A timer due at the frame's end runs with the frame."""
         advance = self.sim.advance_to_ns
-        t0 = self.sim_world().time_ns
-        frame_ns = int(round(FRAME_PERIOD_S * 1e9))
-        for j in range(1, n):
-            t = t0 + frame_ns * j // n
+        end = self.sim_world().time_ns + int(round(FRAME_PERIOD_S * 1e9))
+        while True:
+            now = self.sim_world().time_ns
+            t = self._next_timer_ns()
+            if t is None or not now < t < end:
+                return
             ts = time.perf_counter()
             self._sync_rf()
             advance(t)
             self.step_seconds += time.perf_counter() - ts
-            if self._timer_due_by(t):  # else nothing in the stack can happen in this slice
-                self._set_time(t, self._timer_clocks)
-                self._settle()
+            self._set_time(t, self._timer_clocks)
+            self._settle()
 
-    def _timer_due_by(self, t_ns: int) -> bool:
-        """Whether a sim-time timer is due by t_ns. A slice where none is can skip setting
-        the clocks and settling: only timers run within a frame, and each clock jump costs a
-        spin (the executor's own event for it)."""
+    def _next_timer_ns(self) -> int | None:
+        """When the next sim-time timer of the stack is due (None: none is). Only timers run
+        within a frame, so the times between are played in one go."""
+        due = None
         for tm in self._timers:
             if tm.is_canceled():
                 continue
             until = tm.time_until_next_call()
-            if until is not None and tm.clock.now().nanoseconds + until <= t_ns:
-                return True
-        return False
+            if until is not None:
+                t = tm.clock.now().nanoseconds + until
+                due = t if due is None else min(due, t)
+        return due
 
     def _sync_rf(self) -> None:
         """Before sim time moves on, the simulator's receiver has read every byte the bridge
