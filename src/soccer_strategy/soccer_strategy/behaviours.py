@@ -5,11 +5,17 @@ its lock holds (each behaviour's time of 5.2.1), then gives the (way, power) of 
 A behaviour may end before its time only by reaching its aim (Go to Destination arrived, Do
 Angle aligned) or by making no progress (5.2.1.1: the robot has not moved for STALL_TIME while
 commanded to); a stalled robot backs off for BACK_OFF_TIME (ours) before the next behaviour.
+
+Applicability and reward (5.2.1.1, APPLICABILITY): every behaviour has a test of its
+preconditions (`applies`) and a number for what it is worth now (`reward`). The role's choice
+comes first; when it does not apply, the manager starts the applicable behaviour with the
+highest reward among those the role offers (roles.OFFERED), none worth less than Stop, and
+the role's choice when there is none.
 """
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from dataclasses import dataclass, field
 from enum import StrEnum
 
@@ -129,12 +135,22 @@ class BehaviourManager:
     current: Running | None = None
     stalled: bool = False   # the last behaviour was ended for lack of progress
     stalls: int = 0
+    substituted: int = 0    # requests replaced by the applicability and reward choice
     _anchor: tuple[float, Point, float] | None = field(default=None, repr=False)
 
-    def select(self, req: Request, robot: RobotModel, world: WorldModel, now: float) -> Running:
+    def select(self, req: Request, robot: RobotModel, world: WorldModel, now: float,
+               offers: Collection[Behaviour] | None = None) -> Running:
+        """The behaviour for this image: the running one while locked, else `req` (or, with
+        APPLICABILITY and the role's `offers`, the best applicable one when `req` does not
+        apply)."""
         cur = self.current
         if cur is not None and cur.locked(now):
             return cur
+        if C.APPLICABILITY and offers:
+            choice = choose(req, robot, world, offers)
+            if choice is not req:
+                self.substituted += 1
+            req = choice
         if cur is not None and cur.kind == req.kind and cur.request == req and \
                 cur.kind in _CONTINUOUS and not cur.finished:
             # The same continuous behaviour again: it simply goes on (new lock period).
@@ -223,3 +239,152 @@ class BehaviourManager:
             back = 2 if cmd.way in (7, 8, 9) else 8
             back_off = Behaviour.BACK_OFF
             self.current = Running(back_off, Request(back_off), now, LOCK[back_off], way=back)
+
+
+# --- applicability and reward (5.2.1.1) ------------------------------------------------------
+# The text names them and gives no formula: these are ours. Applicability is each behaviour's
+# precondition on robot, ball and target (what its section says it is for); the reward is what
+# doing it now is worth, on one scale for all: 1 is a shot straight at the enemy goal, 0 is
+# standing still (Stop), a negative number moves the ball toward our own goal.
+
+def _unit_to(a: Point, b: Point) -> Point:
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    n = math.hypot(dx, dy)
+    return (1.0, 0.0) if n < 1e-9 else (dx / n, dy / n)
+
+
+def _toward_goal(ball: Point, push: Point) -> float:
+    """How well a push of the ball along the unit vector `push` heads for the enemy goal:
+    the cosine between it and the ball's direction to the goal's centre (-1 to 1)."""
+    g = _unit_to(ball, ENEMY_GOAL)
+    return push[0] * g[0] + push[1] * g[1]
+
+
+def spin_push(robot: RobotModel, ball: Point, way: int) -> Point:
+    """Which way a robot spinning on the spot (4 left, counter-clockwise; 6 right) knocks a
+    ball it touches: along its rim, square to the line from its centre to the ball."""
+    r = _unit_to(robot.centre, ball)
+    return (-r[1], r[0]) if way == 4 else (r[1], -r[0])
+
+
+def opponent_at_ball(world: WorldModel) -> bool:
+    """Opponent Turn's precondition (5.2.1.7: "intercepting the opponent team members"): an
+    opponent within APPLY_OPPONENT_AT_BALL of the ball (centres)."""
+    _, d = world.nearest_opponent_to_ball()
+    return d < C.APPLY_OPPONENT_AT_BALL
+
+
+def _ball_in_front(robot: RobotModel, ball: Point, reach: float, align: float) -> bool:
+    return dist(robot.centre, ball) < reach and abs(robot.relative(ball)) < align
+
+
+def _ball_coming(robot: RobotModel, world: WorldModel) -> bool:
+    """Wait Shoot's shot (5.2.2.9): the running ball and the shooting robot meet ahead."""
+    from .roles import hit_running_ball  # roles imports this module: a late import
+    return hit_running_ball(robot, world)[0]
+
+
+def applies(req: Request, robot: RobotModel, world: WorldModel) -> bool:
+    """Whether the behaviour `req` asks for can do what it is for, now (5.2.1.1)."""
+    k = req.kind
+    ball = world.ball.centre if world.ball.active else None
+    if k == Behaviour.STOP:
+        return True
+    if k in (Behaviour.GO_TO, Behaviour.KEEPER_PATH):
+        # A target not yet reached (Keeper Path: not yet within the keeper's dead band).
+        near = req.arrive if k == Behaviour.GO_TO else C.KEEPER_DEADBAND
+        return req.target is not None and dist(robot.centre, req.target) >= near
+    if k == Behaviour.DO_ANGLE:
+        # A heading not yet at its angle.
+        tol = C.DO_ANGLE_TOLERANCE if req.tolerance is None else req.tolerance
+        bearing = BehaviourManager._bearing(req.face, robot, world)
+        return abs(normalize_angle(bearing - robot.heading)) > tol
+    if ball is None:
+        return False
+    if k == Behaviour.SHOOT:
+        # The ball in front and in range (the panic shot's cone, the wider of the Forward's
+        # two), or a running ball that will be there (Hit Running Ball).
+        return _ball_in_front(robot, ball, C.APPLY_SHOOT_RANGE, C.APPLY_SHOOT_ALIGN) or \
+            _ball_coming(robot, world)
+    if k == Behaviour.TURN:
+        # A ball the spinning robot touches.
+        return dist(robot.centre, ball) < C.TURN_REACH
+    if k == Behaviour.FORWARD_TURN:
+        # A ball within reach of the circle it drives (ahead, about a robot wide).
+        return _ball_in_front(robot, ball, C.APPLY_FORWARD_TURN_REACH, math.pi / 2)
+    if k == Behaviour.OPPONENT_TURN:
+        return opponent_at_ball(world) and dist(robot.centre, ball) < C.TURN_REACH
+    if k == Behaviour.FORWARD_OPPONENT_TURN:
+        return opponent_at_ball(world) and \
+            _ball_in_front(robot, ball, C.APPLY_FORWARD_TURN_REACH, math.pi / 2)
+    return False
+
+
+def reward(req: Request, robot: RobotModel, world: WorldModel) -> float:
+    """What the behaviour `req` is worth now (ours; see the scale above). Ball-moving
+    behaviours are worth their weight times how well they push the ball toward the enemy
+    goal: Shoot along the robot's heading, a spin along its rim at the ball (the turn's way),
+    a forward turn into the ball. Placing behaviours (Go to Destination, Do Angle, Keeper
+    Path) are worth a fixed weight: they prepare a push and move no ball."""
+    k = req.kind
+    if k == Behaviour.STOP:
+        return C.REWARD_STOP
+    if k == Behaviour.GO_TO:
+        return C.REWARD_GO_TO
+    if k == Behaviour.DO_ANGLE:
+        return C.REWARD_DO_ANGLE
+    if k == Behaviour.KEEPER_PATH:
+        return C.REWARD_KEEPER_PATH
+    if not world.ball.active:
+        return C.REWARD_STOP
+    ball = world.ball.centre
+    if k == Behaviour.SHOOT:
+        h = (math.cos(robot.heading), math.sin(robot.heading))
+        return C.REWARD_SHOOT * _toward_goal(ball, h)
+    if k in (Behaviour.TURN, Behaviour.OPPONENT_TURN):
+        way = _turn_way(req, robot, world)
+        return C.REWARD_TURN * _toward_goal(ball, spin_push(robot, ball, way))
+    if k in (Behaviour.FORWARD_TURN, Behaviour.FORWARD_OPPONENT_TURN):
+        return C.REWARD_FORWARD_TURN * _toward_goal(ball, _unit_to(robot.centre, ball))
+    return C.REWARD_STOP
+
+
+def _turn_way(req: Request, robot: RobotModel, world: WorldModel) -> int:
+    if req.kind == Behaviour.OPPONENT_TURN:
+        ball = world.ball.centre if world.ball.active else robot.centre
+        return OPPONENT_TURN_WAY[opponent_turn_region(robot, ball)]
+    return 4 if (req.side or LEFT) == LEFT else 6
+
+
+def candidates(kind: Behaviour, req: Request, robot: RobotModel,
+               world: WorldModel) -> list[Request]:
+    """The requests the manager can make of `kind` itself when the role asked for `req`:
+    its arguments from the asked one (a target, a face) or from the ball (a turn's side:
+    both). Go to Destination and Keeper Path need the asked request's target."""
+    if kind in (Behaviour.GO_TO, Behaviour.KEEPER_PATH):
+        return [] if req.target is None else [Request(kind, target=req.target)]
+    if kind == Behaviour.DO_ANGLE:
+        return [Request(kind, face=Face.BALL if req.face is None else req.face)]
+    if kind in (Behaviour.TURN, Behaviour.FORWARD_TURN):
+        return [Request(kind, side=LEFT), Request(kind, side=RIGHT)]
+    return [Request(kind)]
+
+
+def choose(req: Request, robot: RobotModel, world: WorldModel,
+           offers: Collection[Behaviour]) -> Request:
+    """The behaviour manager's choice (5.2.1.1): the role's request when it applies; else the
+    applicable offered behaviour with the highest reward not below Stop's (one that would push
+    the ball toward our goal is not worth doing); else the role's request."""
+    if applies(req, robot, world):
+        return req
+    best, best_reward = req, -math.inf
+    for kind in offers:
+        if kind == req.kind and kind not in (Behaviour.TURN, Behaviour.FORWARD_TURN):
+            continue  # the asked one, with the same arguments: it does not apply
+        for alt in candidates(kind, req, robot, world):
+            if alt == req or not applies(alt, robot, world):
+                continue
+            r = reward(alt, robot, world)
+            if r >= C.REWARD_STOP and r > best_reward:
+                best, best_reward = alt, r
+    return best

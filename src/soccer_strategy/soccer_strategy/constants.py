@@ -174,3 +174,23 @@ GOAL_JUMP = 0.40              # ours: a ball that jumps this far to the centre s
 # plus the motors' response (0.1 s time constant in the simulator); tuned in self-play.
 CONTROL_LEAD = 0.12
 MAX_AGE = 0.5                 # ours: nothing older than this is acted on (node parameter)
+
+# --- manager: applicability and reward (thesis 5.2.1.1) ------------------------------------
+# The behaviour manager "calculates the applicability and reward for all behaviors": when the
+# role's choice does not apply, it starts the applicable behaviour the role offers
+# (roles.OFFERED) with the highest reward (behaviours.choose). The text gives no formula:
+# every number below is ours.
+APPLICABILITY = False
+APPLY_SHOOT_RANGE = PANIC_RANGE        # Shoot: the ball this near (centres) ...
+APPLY_SHOOT_ALIGN = PANIC_ALIGN        # ... and this near the heading (the panic shot's cone)
+APPLY_FORWARD_TURN_REACH = 0.16        # a forward turn's circle (a robot wide) reaches this far
+APPLY_OPPONENT_AT_BALL = 0.15          # "an opponent at the ball" (centres): Opponent Turns
+# Rewards on one scale: a shot straight at the enemy goal 1, Stop 0 (ball movers are scaled
+# by how well they push the ball toward the goal, so they go negative toward ours).
+REWARD_SHOOT = 1.0
+REWARD_TURN = 0.8                      # a spin's kick is less sure than a shot
+REWARD_FORWARD_TURN = 0.7              # a forward turn's still less (it drives a circle)
+REWARD_GO_TO = 0.4                     # placing moves no ball: below any good push
+REWARD_DO_ANGLE = 0.3
+REWARD_KEEPER_PATH = 0.4
+REWARD_STOP = 0.0

@@ -535,3 +535,26 @@ class RoleManager:
 
     def release(self) -> None:
         self.start = -math.inf
+
+
+# --- behaviours each role offers the manager (5.2.1.1, APPLICABILITY) -----------------------
+# From each role's section of 5.2.2 ("this role uses ... behaviours"); ours where noted. The
+# role's own choice is always allowed; these are what the manager may pick instead when that
+# choice does not apply (behaviours.choose).
+OFFERED: dict[Role, frozenset[Behaviour]] = {
+    Role.FORWARD: frozenset({Behaviour.SHOOT, Behaviour.DO_ANGLE, Behaviour.GO_TO}),
+    Role.DEFEND: frozenset({Behaviour.GO_TO, Behaviour.DO_ANGLE}),
+    Role.KEEPER: frozenset({Behaviour.GO_TO, Behaviour.DO_ANGLE, Behaviour.STOP,
+                            Behaviour.KEEPER_PATH}),
+    Role.TAKE_CORNER: frozenset({Behaviour.GO_TO, Behaviour.TURN, Behaviour.DO_ANGLE,
+                                 Behaviour.FORWARD_TURN}),
+    Role.FORMATION: frozenset({Behaviour.GO_TO, Behaviour.DO_ANGLE, Behaviour.STOP}),
+    Role.TAKE_ENEMY: frozenset({Behaviour.GO_TO, Behaviour.DO_ANGLE, Behaviour.OPPONENT_TURN,
+                                Behaviour.FORWARD_OPPONENT_TURN}),
+    # Ours: Shoot too, since in their half the waiting robot follows up and plays the ball as
+    # the Forward does (follow_up).
+    Role.WAIT_BALL: frozenset({Behaviour.GO_TO, Behaviour.DO_ANGLE, Behaviour.STOP,
+                               Behaviour.SHOOT}),
+    Role.WAIT_SHOOT: frozenset({Behaviour.SHOOT, Behaviour.STOP}),
+    Role.WAIT: frozenset({Behaviour.STOP}),
+}

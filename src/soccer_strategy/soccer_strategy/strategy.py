@@ -153,7 +153,7 @@ class Strategy:
                 role = self.roles[i].assign(wanted, now, force=wanted == Role.FORMATION and
                                             self.roles[i].role != Role.WAIT)
                 req = self._role_fns[role](robot, model, self.roles[i].memory)
-                run = bm.select(req, robot, model, now)
+                run = bm.select(req, robot, model, now, Ro.OFFERED[role])
             cmd = bm.command(robot, model, paths.get(i), now)
             commands[i] = flipped(cmd) if flip else cmd
             run = bm.current or run
