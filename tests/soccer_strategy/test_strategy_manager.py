@@ -276,3 +276,18 @@ def test_strategy_passes_the_roles_offers_to_the_manager(on, monkeypatch):
     w = WorldSnapshot(stamp=0.0, home=home, opponents=(), ball=Ball(0.3, 0.1))
     s.update(w, {}, 0.0)
     assert seen and all(o in Ro.OFFERED.values() for o in seen)
+
+
+def test_override_takes_a_shot_worth_more_than_the_roles_choice(on, monkeypatch):
+    """REWARD_OVERRIDE: the Forward asked to go round a ball that is in front of it and
+    lined up with the goal shoots instead; off, the role's applicable choice stands."""
+    r, m = world((0.3, 0.0, 0.0), (0.42, 0.0))
+    req = Request(Behaviour.GO_TO, target=(0.3, 0.3))
+    assert B.choose(req, r, m, Ro.OFFERED[Role.FORWARD]) is req
+    monkeypatch.setattr(C, 'REWARD_OVERRIDE', True)
+    assert B.choose(req, r, m, Ro.OFFERED[Role.FORWARD]) == Request(Behaviour.SHOOT)
+    # Not when the shot is worth too little more (the heading well off the goal).
+    r2, m2 = world((0.3, 0.0, 1.2), polar(0.1, math.degrees(1.2), (0.3, 0.0)))
+    assert B.reward(Request(Behaviour.SHOOT), r2, m2) < \
+        C.REWARD_GO_TO + C.REWARD_OVERRIDE_MARGIN
+    assert B.choose(req, r2, m2, Ro.OFFERED[Role.FORWARD]) is req

@@ -374,8 +374,11 @@ def choose(req: Request, robot: RobotModel, world: WorldModel,
            offers: Collection[Behaviour]) -> Request:
     """The behaviour manager's choice (5.2.1.1): the role's request when it applies; else the
     applicable offered behaviour with the highest reward not below Stop's (one that would push
-    the ball toward our goal is not worth doing); else the role's request."""
-    if applies(req, robot, world):
+    the ball toward our goal is not worth doing); else the role's request. With
+    REWARD_OVERRIDE, an applicable offer worth REWARD_OVERRIDE_MARGIN more than the role's
+    applicable choice replaces it too."""
+    asked = applies(req, robot, world)
+    if asked and not C.REWARD_OVERRIDE:
         return req
     best, best_reward = req, -math.inf
     for kind in offers:
@@ -387,4 +390,6 @@ def choose(req: Request, robot: RobotModel, world: WorldModel,
             r = reward(alt, robot, world)
             if r >= C.REWARD_STOP and r > best_reward:
                 best, best_reward = alt, r
+    if asked and best_reward <= reward(req, robot, world) + C.REWARD_OVERRIDE_MARGIN:
+        return req
     return best

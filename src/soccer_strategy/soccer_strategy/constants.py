@@ -194,3 +194,7 @@ REWARD_GO_TO = 0.4                     # placing moves no ball: below any good p
 REWARD_DO_ANGLE = 0.3
 REWARD_KEEPER_PATH = 0.4
 REWARD_STOP = 0.0
+# Another reading of "calculates the applicability and reward for all behaviors": the role's
+# choice gives way, even when it applies, to an offered behaviour worth this much more (ours).
+REWARD_OVERRIDE = False
+REWARD_OVERRIDE_MARGIN = 0.3
