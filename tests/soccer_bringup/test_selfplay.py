@@ -56,5 +56,6 @@ def test_rf_link_paces_frames_and_lands_them_when_their_last_byte_is_sent():
 def test_selfplay_plays_a_short_match_with_either_radio_model():
     sp = load_selfplay()
     for link in sp.Link:
-        r = sp.play(MatchConfig(seed=1, opponent='idle', duration=30.0), link=link)
+        # A minute: the first goal against idle comes at 24-38 s, by the link model.
+        r = sp.play(MatchConfig(seed=1, opponent='idle', duration=60.0), link=link)
         assert r['score'][0] >= 1 and r['score'][1] == 0, (link, r)

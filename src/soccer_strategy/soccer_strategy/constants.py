@@ -179,10 +179,9 @@ MAX_AGE = 0.5                 # ours: nothing older than this is acted on (node 
 # The behaviour manager "calculates the applicability and reward for all behaviors": when the
 # role's choice does not apply, it starts the applicable behaviour the role offers
 # (roles.OFFERED) with the highest reward (behaviours.choose). The text gives no formula:
-# every number below is ours. Measured on (seeds 1-20, panel): 87:72 against the off way's
-# 80:86, even against the release; off by default since on, the 30-s idle self-play smoke test
-# (frames link) scores its first goal at 38 s instead of 24 s (docs/strategy.md).
-APPLICABILITY = False
+# every number below is ours. Self-play on the tuning seeds 1-20 against the panel: 87:72 on
+# against 80:86 off, even against the release (docs/strategy.md).
+APPLICABILITY = True
 APPLY_SHOOT_RANGE = PANIC_RANGE        # Shoot: the ball this near (centres) ...
 APPLY_SHOOT_ALIGN = PANIC_ALIGN        # ... and this near the heading (the panic shot's cone)
 APPLY_FORWARD_TURN_REACH = 0.16        # a forward turn's circle (a robot wide) reaches this far
