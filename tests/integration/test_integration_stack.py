@@ -6,6 +6,7 @@ ground truth, never from the code under test.
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 import pytest
@@ -262,6 +263,11 @@ def test_bridge_ticks_on_its_own_grid_and_counts_match_the_messages(ros_context,
                                       lambda d: seen.__setitem__('commands', seen['commands'] + 1),
                                       RELIABLE, raw=True)
         m.executor.add_node(probe)
+        # Every probe reader matched before counting (discovery is slow on a loaded machine).
+        end = time.monotonic() + 20.0
+        while time.monotonic() < end and \
+                not all(s.get_publisher_count() > 0 for s in probe.subscriptions):
+            m.spin_for(0.05)
         m.spin_for(0.2)
         paths0, cmds0 = m.frames_of(NodeName.PLANNER), m.frames_of(NodeName.RF_BRIDGE)
         t0 = m.sim_world().time_ns
@@ -274,6 +280,7 @@ def test_bridge_ticks_on_its_own_grid_and_counts_match_the_messages(ros_context,
         # each clock reads the simulator's time at the frame's end
         assert all(n.get_clock().now().nanoseconds == t1 for k, n in m.nodes.items()
                    if k != NodeName.SIM)
+        m.spin_for(0.2)  # messages still on their way to the probe (no clock moves meanwhile)
         assert m.frames_of(NodeName.PLANNER) - paths0 == seen['paths'] > 0
         assert m.frames_of(NodeName.RF_BRIDGE) - cmds0 == seen['commands'] == 150
         probe.destroy_node()

@@ -20,7 +20,8 @@ def test_table_counts_goals_wins_draws_losses():
                                                      'error': 'RuntimeError: x'}]
     rows = {r['opponent']: r for r in table(rs, ['idle', 'chasers'])}
     assert rows['idle'] == {'opponent': 'idle', 'matches': 2, 'goals_for': 3, 'goals_against': 1,
-                            'wins': 1, 'draws': 1, 'losses': 0, 'free_balls': 2, 'errors': 0}
+                            'wins': 1, 'draws': 1, 'losses': 0, 'free_balls': 2,
+                            'stuck_share': None, 'errors': 0}   # no stuck_s in these summaries
     assert rows['chasers']['matches'] == 1 and rows['chasers']['losses'] == 1
     assert rows['chasers']['errors'] == 1
 
