@@ -24,7 +24,7 @@ from soccer_msgs_py.types import STOP_COMMAND, Command
 
 from . import constants as C
 from .movement import fast_power, flipped, go_to, power_for_angle, turn_on_spot
-from .world_model import ENEMY_GOAL, Point, RobotModel, WorldModel, angle_to, dist
+from .world_model import ENEMY_GOAL, Point, RobotModel, WorldModel, angle_to, dist, unit
 
 
 class Behaviour(StrEnum):
@@ -248,9 +248,7 @@ class BehaviourManager:
 # standing still (Stop), a negative number moves the ball toward our own goal.
 
 def _unit_to(a: Point, b: Point) -> Point:
-    dx, dy = b[0] - a[0], b[1] - a[1]
-    n = math.hypot(dx, dy)
-    return (1.0, 0.0) if n < 1e-9 else (dx / n, dy / n)
+    return unit((b[0] - a[0], b[1] - a[1]))
 
 
 def _toward_goal(ball: Point, push: Point) -> float:
@@ -267,7 +265,7 @@ def spin_push(robot: RobotModel, ball: Point, way: int) -> Point:
     return (-r[1], r[0]) if way == 4 else (r[1], -r[0])
 
 
-def opponent_at_ball(world: WorldModel) -> bool:
+def opponent_near_ball(world: WorldModel) -> bool:
     """Opponent Turn's precondition (5.2.1.7: "intercepting the opponent team members"): an
     opponent within APPLY_OPPONENT_AT_BALL of the ball (centres)."""
     _, d = world.nearest_opponent_to_ball()
@@ -313,9 +311,9 @@ def applies(req: Request, robot: RobotModel, world: WorldModel) -> bool:
         # A ball within reach of the circle it drives (ahead, about a robot wide).
         return _ball_in_front(robot, ball, C.APPLY_FORWARD_TURN_REACH, math.pi / 2)
     if k == Behaviour.OPPONENT_TURN:
-        return opponent_at_ball(world) and dist(robot.centre, ball) < C.TURN_REACH
+        return opponent_near_ball(world) and dist(robot.centre, ball) < C.TURN_REACH
     if k == Behaviour.FORWARD_OPPONENT_TURN:
-        return opponent_at_ball(world) and \
+        return opponent_near_ball(world) and \
             _ball_in_front(robot, ball, C.APPLY_FORWARD_TURN_REACH, math.pi / 2)
     return False
 

@@ -70,6 +70,12 @@ def intersection(l1: Line, l2: Line) -> Point | None:
     return ((l1.c * l2.b - l2.c * l1.b) / det, (l1.a * l2.c - l2.a * l1.c) / det)
 
 
+def unit(v: Point) -> Point:
+    """v scaled to length 1 ((1, 0) for a zero vector)."""
+    n = math.hypot(*v)
+    return (1.0, 0.0) if n < 1e-9 else (v[0] / n, v[1] / n)
+
+
 def dist(p: Point, q: Point) -> float:
     return math.hypot(q[0] - p[0], q[1] - p[1])
 
