@@ -120,9 +120,14 @@ def test_node_drives_robots_publishes_goals_status_and_obeys_stop(strategy_node,
         assert goal[0] < 0.4  # behind the ball (toward our side)
         # /soccer/stop true: Stop for everyone.
         h.stop.publish(Bool(data=True))
+        stopped = lambda: h.status and status_of(h.status[-1])['strategy']['state'] == 'stopped'
+        assert h.feed_until(world_at, stopped)
+        # Only what the node sent after it reported the stop: commands of the tick before it
+        # may still be in flight when the status arrives.
         h.clear()
         assert h.feed_until(
-            world_at, lambda: len(h.status) >= 3 and all(h.commands[i] for i in topics.ROBOT_IDS)
+            world_at,
+            lambda: len(h.status) >= 3 and all(len(h.commands[i]) >= 3 for i in topics.ROBOT_IDS),
         )
         assert all(c == (5, 0) for i in topics.ROBOT_IDS for c in h.commands[i][-2:])
         assert status_of(h.status[-1])['strategy']['state'] == 'stopped'
@@ -132,12 +137,15 @@ def test_node_drives_robots_publishes_goals_status_and_obeys_stop(strategy_node,
             world_at, lambda: h.status and status_of(h.status[-1])['strategy']['state'] == 'play'
         )
         # Ball lost: every seen robot stops; a robot not seen gets no command.
-        h.clear()
         lost = lambda t: world_at(t, ball=None, robot1_seen=False)
-        assert h.feed_until(lost, lambda: len(h.status) >= 5)
+        assert h.feed_until(
+            lost, lambda: h.status and status_of(h.status[-1])['strategy']['state'] == 'ball_lost'
+        )
+        h.clear()
+        assert h.feed_until(lost, lambda: len(h.status) >= 3 and len(h.commands[0]) >= 3)
         assert status_of(h.status[-1])['strategy']['state'] == 'ball_lost'
         # Commands published while the ball was lost are all Stop, and none went to robot 1.
-        assert h.commands[0] and all(c == (5, 0) for c in h.commands[0][-3:])
+        assert all(c == (5, 0) for c in h.commands[0][-2:])
         assert status_of(h.status[-1])['strategy/robot_1']['role'] == ''
     finally:
         h.close()
