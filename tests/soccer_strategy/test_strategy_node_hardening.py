@@ -113,6 +113,7 @@ def test_ball_and_robots_at_absurd_places_do_not_stop_the_node(ros_domain, harne
             h.spin(lambda: False, 0.05)
         # Robots at 1e9 m and robots with NaN orientations are not seen: no motion for them.
         far = (RobotPose(1e9, 1e9, 0.0), RobotPose(-1e9, 3e9, 1.0), RobotPose(1e9, -1e9, 2.0))
+        h.spin(lambda: False, 0.5)   # commands still on their way from the true images arrive
         for v in h.commands.values():
             v.clear()
         for _ in range(5):
