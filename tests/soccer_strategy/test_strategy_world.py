@@ -10,7 +10,9 @@ from soccer_msgs_py.geometry import FIELD, GRID, normalize_angle
 from soccer_msgs_py.types import Ball, Command, RobotPose, WorldSnapshot
 from soccer_strategy import constants as C
 from soccer_strategy import regions as R
+from soccer_msgs_py import rf_protocol
 from soccer_strategy.movement import (
+    arc_power,
     fast_power,
     power_for_angle,
     run_fast,
@@ -141,6 +143,12 @@ def test_ascii_map_has_all_regions():
 
 
 # --- movement (4.3.2) ------------------------------------------------------------------------
+@pytest.fixture
+def thesis_steering(monkeypatch):
+    """4.3.2 as written: no arcs near the ball, walls or robots."""
+    monkeypatch.setattr(C, 'ARC_STEERING', False)
+
+
 def test_forward_and_backward_at_full_power():
     assert way_for(0.0, D(10), fast=False) == Command(8, 10)
     assert way_for(0.0, D(-14), fast=True) == Command(8, 10)
@@ -148,7 +156,7 @@ def test_forward_and_backward_at_full_power():
     assert way_for(D(90), D(-95), fast=True) == Command(2, 10)   # 175 deg behind
 
 
-def test_turning_side_and_power_figure_4_14():
+def test_turning_side_and_power_figure_4_14(thesis_steering):
     # 90..120 deg gives power 4 (the text's example), on the spot when not running fast.
     assert way_for(0.0, D(100), fast=False) == Command(4, 4)     # target on the left
     assert way_for(0.0, D(-100), fast=False) == Command(6, 4)    # on the right
@@ -158,13 +166,53 @@ def test_turning_side_and_power_figure_4_14():
     assert powers == sorted(powers)
 
 
-def test_run_fast_uses_7_and_9_with_power_the_other_way_round():
+def test_run_fast_uses_7_and_9_with_power_the_other_way_round(thesis_steering):
     c = way_for(0.0, D(40), fast=True)
     assert c.way == 7 and c.power == 10 - power_for_angle(D(40))
     c = way_for(0.0, D(-40), fast=True)
     assert c.way == 9
     # A sharper turn gives a lower 7/9 power (a tighter curve), unlike 4/6.
     assert fast_power(D(70)) <= fast_power(D(20))
+
+
+def drive(target: tuple[float, float], steps: int = 400, dt: float = 0.01,
+          top: float = 0.6, track: float = 0.08) -> tuple[float, int, int]:
+    """A differential-drive robot at the origin facing +x, steered by way_for (not fast)
+    every dt toward `target`: (time to within 3 cm or None, turns on the spot, commands)."""
+    x = y = h = 0.0
+    spins = 0
+    for k in range(steps):
+        if math.hypot(target[0] - x, target[1] - y) < 0.03:
+            return k * dt, spins, k
+        cmd = way_for(h, math.atan2(target[1] - y, target[0] - x), fast=False)
+        spins += cmd.way in (4, 6)
+        left, right = (v * top / rf_protocol.MAX_POWER for v in rf_protocol.wheels(cmd.way, cmd.power))
+        v, w = (left + right) / 2.0, (right - left) / track
+        x, y, h = x + v * math.cos(h) * dt, y + v * math.sin(h) * dt, h + w * dt
+    return math.inf, spins, steps
+
+
+@pytest.mark.parametrize('angle', [25, 40, 55, -25, -40, -55])
+def test_arc_steering_reaches_a_target_off_the_heading_without_stopping(angle, monkeypatch):
+    target = (0.4 * math.cos(D(angle)), 0.4 * math.sin(D(angle)))
+    monkeypatch.setattr(C, 'ARC_STEERING', True)
+    t_arc, spins_arc, _ = drive(target)
+    monkeypatch.setattr(C, 'ARC_STEERING', False)
+    t_thesis, spins_thesis, _ = drive(target)
+    assert spins_arc == 0 and spins_thesis > 0
+    assert t_arc < t_thesis < math.inf
+
+
+def test_arc_power_falls_from_straight_on_to_a_pivot(monkeypatch):
+    monkeypatch.setattr(C, 'ARC_STEERING', True)
+    assert arc_power(C.FORWARD_ANGLE) == C.FULL_POWER
+    assert arc_power(C.ARC_MAX_ANGLE) == 0
+    powers = [arc_power(D(a)) for a in range(15, 61)]
+    assert powers == sorted(powers, reverse=True)
+    # The sign picks the side: 7 (left wheel slow) turns left, 9 right.
+    assert way_for(0.0, D(40), fast=False).way == 7
+    assert way_for(0.0, D(-40), fast=False).way == 9
+    assert way_for(0.0, D(80), fast=False).way == 4   # beyond the arcs: on the spot
 
 
 def test_run_fast_switch_off_near_ball_wall_and_robots():

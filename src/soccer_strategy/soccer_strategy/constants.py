@@ -76,6 +76,11 @@ RUN_FAST_CLEAR_WALL = 0.14
 # 7/9 turn only while the path cell is within this of the heading; beyond it the robot turns
 # on the spot even when running fast (ours: a 7/9 curve cannot reach a cell behind it).
 RUN_FAST_MAX_ANGLE = math.radians(75)
+# Ours: a path cell between FORWARD_ANGLE and ARC_MAX_ANGLE off the heading is steered to on
+# an arc (7/9, inner wheel from full power at FORWARD_ANGLE down to 0 at ARC_MAX_ANGLE) near
+# the ball and walls too, where 4.3.2 stops and turns on the spot (a third of all commands).
+ARC_STEERING = False
+ARC_MAX_ANGLE = math.radians(60)
 # Go to Destination drives backwards to a steering point more than this off the heading (ours;
 # 4.3.2 only reverses from 165 deg, with 2).
 REVERSE_ANGLE = math.radians(110)
@@ -119,6 +124,10 @@ PANIC_RANGE = 0.20            # ours: panic shoot when the ball is this near and
 PANIC_ALIGN = math.radians(25)    # ours
 GOAL_AIM_OFFSET = 0.13        # ours: G1, G2, G3 of Figure 5.11 at y = -0.13, 0, +0.13
 DRAG_AHEAD = 0.30             # ours: Defend drags the ball toward a point this far past it
+# Ours: a Forward or Defend robot behind the ball but not yet facing it drives on through the
+# ball (Go to Destination toward DRAG_AHEAD past it, steering on the way) instead of stopping
+# to turn on the spot (Do Angle) first.
+FLOW_PUSH = False
 KEEP_AREA_DEPTH = 0.22        # ours: the keep area reaches this far out of the goal line
 KEEP_AREA_HALF_WIDTH = 0.32   # ours: and this far either side of the goal's centre
 KEEPER_LINE = 0.07            # ours: the keeper moves on x = home goal line + this

@@ -31,6 +31,14 @@ def fast_power(c: float) -> int:
     return max(1, C.FULL_POWER - power_for_angle(c))
 
 
+def arc_power(c: float) -> int:
+    """The inner wheel's power for an arc toward a cell |c| off the heading: full at
+    FORWARD_ANGLE (straight on), 0 at ARC_MAX_ANGLE (pivoting on the inner wheel)."""
+    span = C.ARC_MAX_ANGLE - C.FORWARD_ANGLE
+    share = 1.0 - (abs(c) - C.FORWARD_ANGLE) / span
+    return max(0, min(C.FULL_POWER, round(C.FULL_POWER * share)))
+
+
 # The same motion with the robot's ends swapped (ours: the robots are round and push with
 # either end). Forward and backward swap; a turn on the spot is the same turn; forward left
 # (7: left wheel at power, right full) becomes backward with the right wheel at power (3).
@@ -66,6 +74,8 @@ def way_for(heading: float, bearing: float, fast: bool) -> Command:
         return Command(8, C.FULL_POWER)
     if c >= C.BACKWARD_ANGLE:
         return Command(2, C.FULL_POWER)
+    if C.ARC_STEERING and c <= C.ARC_MAX_ANGLE:
+        return Command(7 if d > 0 else 9, arc_power(c))
     if fast and c <= C.RUN_FAST_MAX_ANGLE:
         return Command(7 if d > 0 else 9, fast_power(c))
     return Command(4 if d > 0 else 6, power_for_angle(c))

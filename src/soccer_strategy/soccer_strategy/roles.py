@@ -237,10 +237,19 @@ def role_forward(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request
     if is_behind(robot, ball, aim) or dist(robot.centre, behind) < C.BEHIND_TOLERANCE:
         if d < C.SHOOT_RANGE and faces(robot, ball, C.SHOOT_ALIGN):
             return B.Request(Behaviour.SHOOT)
+        if C.FLOW_PUSH:
+            return drive_through(ball, aim)
         return B.Request(Behaviour.DO_ANGLE, face=Face.BALL)
     lead = lead_ball(robot, world)
     target = approach_point(robot, lead, behind_ball(lead, aim), aim)
     return B.Request(Behaviour.GO_TO, target=target)
+
+
+def drive_through(ball: Point, aim: Point) -> B.Request:
+    """Go to Destination straight through the ball to DRAG_AHEAD past it toward `aim`."""
+    u = unit((aim[0] - ball[0], aim[1] - ball[1]))
+    drag = clamp_inside((ball[0] + C.DRAG_AHEAD * u[0], ball[1] + C.DRAG_AHEAD * u[1]))
+    return B.Request(Behaviour.GO_TO, target=drag, direct=True)
 
 
 def role_defend(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request:
@@ -253,10 +262,8 @@ def role_defend(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request:
             return shove
     behind = behind_ball(ball, aim)
     if is_behind(robot, ball, aim) or dist(robot.centre, behind) < C.BEHIND_TOLERANCE:
-        if faces(robot, ball, C.SHOOT_ALIGN * 1.5):
-            u = unit((aim[0] - ball[0], aim[1] - ball[1]))
-            drag = clamp_inside((ball[0] + C.DRAG_AHEAD * u[0], ball[1] + C.DRAG_AHEAD * u[1]))
-            return B.Request(Behaviour.GO_TO, target=drag, direct=True)
+        if C.FLOW_PUSH or faces(robot, ball, C.SHOOT_ALIGN * 1.5):
+            return drive_through(ball, aim)
         return B.Request(Behaviour.DO_ANGLE, face=Face.BALL)
     lead = lead_ball(robot, world)
     target = approach_point(robot, lead, behind_ball(lead, aim), aim)
