@@ -23,7 +23,7 @@ from soccer_msgs_py.geometry import normalize_angle
 from soccer_msgs_py.types import STOP_COMMAND, Command
 
 from . import constants as C
-from .movement import fast_power, flipped, go_to, power_for_angle, turn_on_spot
+from .movement import arc_power, fast_power, flipped, go_to, power_for_angle, turn_on_spot
 from .world_model import ENEMY_GOAL, Point, RobotModel, WorldModel, angle_to, dist, unit
 
 
@@ -109,7 +109,7 @@ def keeper_path_command(robot: RobotModel, target: Point) -> Command:
     if abs(c) < C.FORWARD_ANGLE:
         cmd = Command(8, power)
     elif abs(c) < C.KEEPER_TURN_ANGLE:
-        cmd = Command(7 if c > 0 else 9, fast_power(c))
+        cmd = Command(7 if c > 0 else 9, arc_power(c) if C.ARC_STEERING else fast_power(c))
     else:
         cmd = Command(4 if c > 0 else 6, power_for_angle(c))
     return flipped(cmd) if back else cmd

@@ -79,7 +79,7 @@ RUN_FAST_MAX_ANGLE = math.radians(75)
 # Ours: a path cell between FORWARD_ANGLE and ARC_MAX_ANGLE off the heading is steered to on
 # an arc (7/9, inner wheel from full power at FORWARD_ANGLE down to 0 at ARC_MAX_ANGLE) near
 # the ball and walls too, where 4.3.2 stops and turns on the spot (a third of all commands).
-ARC_STEERING = False
+ARC_STEERING = True
 ARC_MAX_ANGLE = math.radians(60)
 # Go to Destination drives backwards to a steering point more than this off the heading (ours;
 # 4.3.2 only reverses from 165 deg, with 2).
