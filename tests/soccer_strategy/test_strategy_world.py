@@ -6,11 +6,11 @@ import random
 
 import pytest
 
+from soccer_msgs_py import rf_protocol
 from soccer_msgs_py.geometry import FIELD, GRID, normalize_angle
 from soccer_msgs_py.types import Ball, Command, RobotPose, WorldSnapshot
 from soccer_strategy import constants as C
 from soccer_strategy import regions as R
-from soccer_msgs_py import rf_protocol
 from soccer_strategy.movement import (
     arc_power,
     fast_power,
@@ -186,7 +186,8 @@ def drive(target: tuple[float, float], steps: int = 400, dt: float = 0.01,
             return k * dt, spins, k
         cmd = way_for(h, math.atan2(target[1] - y, target[0] - x), fast=False)
         spins += cmd.way in (4, 6)
-        left, right = (v * top / rf_protocol.MAX_POWER for v in rf_protocol.wheels(cmd.way, cmd.power))
+        scale = top / rf_protocol.MAX_POWER
+        left, right = (v * scale for v in rf_protocol.wheels(cmd.way, cmd.power))
         v, w = (left + right) / 2.0, (right - left) / track
         x, y, h = x + v * math.cos(h) * dt, y + v * math.sin(h) * dt, h + w * dt
     return math.inf, spins, steps
