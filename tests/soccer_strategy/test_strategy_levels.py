@@ -255,6 +255,43 @@ def test_keeper_clears_a_ball_lying_behind_its_line_from_inside_the_goal():
     assert Ro.role_keeper(m.robots[0], m, {}).kind in (Behaviour.KEEPER_PATH, Behaviour.STOP)
 
 
+def test_keeper_presses_a_ball_at_its_post_side_and_is_never_backed_off(monkeypatch):
+    """A ball on our end wall against the keeper's post side, an opponent pushing it: the
+    keeper drives along its line at full power toward the post, and standing still pressed
+    against it is not a stall."""
+    monkeypatch.setattr(C, 'KEEPER_PRESS', True)
+    kx = FIELD.home_goal_x + C.KEEPER_LINE
+    at_post = dict(home=[(kx, 0.15, math.pi / 2), (0, -0.3, 0), (0, 0.3, 0)],
+                   ball=(FIELD.home_goal_x + 0.04, 0.21), opponents=[(-0.80, 0.29)])
+    m = model(**at_post)
+    req = Ro.role_keeper(m.robots[0], m, {})
+    assert req.kind == Behaviour.KEEPER_PATH and req.hold and req.power == C.FULL_POWER
+    assert req.target == pytest.approx((kx, C.KEEPER_PRESS_Y_MAX))   # clamped at the post
+    assert B.keeper_path_command(m.robots[0], req.target, req.power) == Command(8, 10)
+    # Mirrored: the other post, driven backwards (the keeper faces +y).
+    low = model(home=[(kx, -0.10, math.pi / 2), (0, -0.3, 0), (0, 0.3, 0)],
+                ball=(FIELD.home_goal_x + 0.04, -0.16), opponents=[(-0.80, -0.24)])
+    req = Ro.role_keeper(low.robots[0], low, {})
+    assert req.hold and req.target == pytest.approx((kx, -0.16 - C.KEEPER_PRESS_BEYOND))
+    assert B.keeper_path_command(low.robots[0], req.target, req.power) == Command(2, 10)
+    # Not a press: the ball on the keeper's centre side, up the field, or not touching.
+    gx = FIELD.home_goal_x
+    for ball in ((gx + 0.04, 0.08), (kx + 0.2, 0.2), (gx + 0.04, 0.3)):
+        m2 = model(home=at_post['home'], ball=ball, opponents=[(-0.5, 0.5)])
+        assert not Ro.role_keeper(m2.robots[0], m2, {}).hold
+    # Held for three stall times without moving: never backed off.
+    bm = B.BehaviourManager()
+    t = 0.0
+    while t < 3 * C.STALL_TIME:
+        bm.select(Ro.role_keeper(m.robots[0], m, {}), m.robots[0], m, t)
+        assert bm.command(m.robots[0], m, None, t) == Command(8, 10)
+        assert not bm.stalled and bm.current.kind == Behaviour.KEEPER_PATH
+        t += DT
+    # Off, the keeper is at Keeper Path's own power there.
+    monkeypatch.setattr(C, 'KEEPER_PRESS', False)
+    assert not Ro.role_keeper(m.robots[0], m, {}).hold
+
+
 @pytest.mark.parametrize('ball,push', [
     ((-0.6, 0.66), (1.0, 0.0)),      # our side wall: up the field
     ((0.3, -0.66), (1.0, 0.0)),      # their half, far from their corner: up the field

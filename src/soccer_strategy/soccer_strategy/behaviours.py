@@ -71,6 +71,8 @@ class Request:
     direct: bool = False                 # Go to Destination straight, not round the ball
     arrive: float = C.ARRIVE_DISTANCE    # Go to Destination is done this near its target
     tolerance: float | None = None       # Do Angle is done this near its heading (None: default)
+    power: int | None = None             # Keeper Path at this power (None: 5.2.1.10's by h)
+    hold: bool = False                   # a press against the ball: no progress is not a stall
 
 
 def opponent_turn_region(robot: RobotModel, ball: Point) -> str:
@@ -89,7 +91,7 @@ OPPONENT_TURN_WAY = {'A1': 4, 'A2': 6, 'B1': 6, 'B2': 4}
 FORWARD_OPPONENT_TURN_WAY = {'A1': 7, 'A2': 9, 'B1': 9, 'B2': 7}
 
 
-def keeper_path_command(robot: RobotModel, target: Point) -> Command:
+def keeper_path_command(robot: RobotModel, target: Point, power: int | None = None) -> Command:
     """5.2.1.10: 8 when the target is ahead along the robot's heading, else 2; power 3 near.
     Ours: a keeper knocked off its line steers back onto it on the way (7/9 forwards, 3/1
     backwards) toward a point on the line KEEPER_STEER_AHEAD beyond it, and turns on the spot
@@ -98,7 +100,8 @@ def keeper_path_command(robot: RobotModel, target: Point) -> Command:
     dx, dy = target[0] - x, target[1] - y
     ahead = dx * math.cos(robot.heading) + dy * math.sin(robot.heading)
     h = abs(ahead)
-    power = C.KEEPER_SLOW_POWER if h < C.KEEPER_NEAR else C.KEEPER_FAST_POWER
+    if power is None:
+        power = C.KEEPER_SLOW_POWER if h < C.KEEPER_NEAR else C.KEEPER_FAST_POWER
     if not C.KEEPER_STEER:
         return Command(8 if ahead > 0 else 2, power)
     back = ahead < 0
@@ -208,7 +211,7 @@ class BehaviourManager:
             return Command(run.way or 7, C.FORWARD_TURN_POWER)
         if k == Behaviour.KEEPER_PATH:
             assert req.target is not None
-            return keeper_path_command(robot, req.target)
+            return keeper_path_command(robot, req.target, req.power)
         if k == Behaviour.BACK_OFF:
             return Command(run.way or 2, C.FULL_POWER)
         return STOP_COMMAND
@@ -223,7 +226,7 @@ class BehaviourManager:
 
     def _watch_progress(self, run: Running, robot: RobotModel, cmd: Command, now: float) -> None:
         self.stalled = False
-        if cmd.way == 5 or cmd.power == 0 or run.kind == Behaviour.BACK_OFF:
+        if cmd.way == 5 or cmd.power == 0 or run.kind == Behaviour.BACK_OFF or run.request.hold:
             self._anchor = None
             return
         a = self._anchor

@@ -50,6 +50,15 @@ KEEPER_HOLD_X = 0.12                # m off its line (either way) it still slide
 KEEPER_NEAR_POST = True
 NEAR_POST_X = 0.12
 KEEPER_POST_Y = 0.175
+# Ours: a ball at our end wall (within KEEPER_PRESS_X of the keeper's line) touching the keeper
+# on its post side is pressed: Keeper Path at full power to a point on the line beyond the
+# ball (at most KEEPER_PRESS_Y_MAX off the axis), never backed off as a stall. At Keeper
+# Path's power 3 an opponent pushing the ball along the end wall shoved the keeper aside.
+KEEPER_PRESS = True
+KEEPER_PRESS_X = 0.10
+KEEPER_PRESS_REACH = 0.11     # centre to centre: touching, with a few cm of play
+KEEPER_PRESS_BEYOND = 0.05
+KEEPER_PRESS_Y_MAX = 0.22     # the goal's half width and 2 cm: the body still covers the post
 KEEPER_POST_DEPTH = 0.07           # on the keeper's line (KEEPER_LINE): no depth to correct
 DO_ANGLE_TOLERANCE = math.radians(12)   # ours: Do Angle is done when within this
 

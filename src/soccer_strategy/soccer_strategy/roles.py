@@ -303,6 +303,22 @@ def keeper_clearance(robot: RobotModel, world: WorldModel, kx: float) -> B.Reque
     return B.Request(Behaviour.GO_TO, target=beside, direct=True, arrive=C.ARRIVE_DISTANCE / 2)
 
 
+def keeper_press(robot: RobotModel, world: WorldModel, kx: float) -> B.Request | None:
+    """Ours (KEEPER_PRESS): a ball at our end wall against the keeper's post side is pushed
+    away from the mouth along the line at full power, however long it takes."""
+    if not C.KEEPER_PRESS or not world.ball.active:
+        return None
+    bx, by = world.ball.centre
+    x, y = robot.centre
+    if bx > kx + C.KEEPER_PRESS_X or abs(x - kx) > C.KEEPER_HOLD_X:
+        return None
+    if dist(robot.centre, (bx, by)) > C.KEEPER_PRESS_REACH or abs(by) < abs(y):
+        return None   # not touching, or on the keeper's centre side (Keeper Place's job)
+    s = math.copysign(1.0, by)
+    target = (kx, s * min(abs(by) + C.KEEPER_PRESS_BEYOND, C.KEEPER_PRESS_Y_MAX))
+    return B.Request(Behaviour.KEEPER_PATH, target=target, power=C.FULL_POWER, hold=True)
+
+
 def role_keeper(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request:
     """5.2.2.4, Figures 5.14, 5.15: back to the keep area, parallel to the goal line, then to
     the Keeper Place point: Stop when there, Keeper Path when not."""
@@ -312,6 +328,9 @@ def role_keeper(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request:
     clear = keeper_clearance(robot, world, kx)
     if clear is not None:
         return clear
+    press = keeper_press(robot, world, kx)
+    if press is not None:
+        return press
     # Ours: a keeper knocked off its line by up to KEEPER_HOLD_X slides back onto it along the
     # way (Keeper Path steers) instead of leaving it to turn up the field.
     hold = C.KEEPER_HOLD_X if C.KEEPER_STEER else 0.05
