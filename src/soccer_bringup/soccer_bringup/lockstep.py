@@ -299,7 +299,7 @@ class LockstepMatch:
         self.stuck.add(w.time, *w.ball_position)
         # The image's stamp, from the ground truth published with it.
         obs = self.observer
-        self._set_time(self.sim_world().time_ns)
+        self._set_time(w.time_ns)
         answered = self._spin_until(lambda: len(obs.truth_stamps) > n_truth)
         if not wait:
             self._settle()

@@ -24,7 +24,7 @@ from soccer_msgs_py.types import STOP_COMMAND, Command
 
 from . import constants as C
 from .movement import arc_power, fast_power, flipped, go_to, power_for_angle, turn_on_spot
-from .world_model import ENEMY_GOAL, Point, RobotModel, WorldModel, angle_to, dist, unit
+from .world_model import ENEMY_GOAL, Point, RobotModel, WorldModel, angle_to, dist, unit_to
 
 
 class Behaviour(StrEnum):
@@ -250,21 +250,17 @@ class BehaviourManager:
 # doing it now is worth, on one scale for all: 1 is a shot straight at the enemy goal, 0 is
 # standing still (Stop), a negative number moves the ball toward our own goal.
 
-def _unit_to(a: Point, b: Point) -> Point:
-    return unit((b[0] - a[0], b[1] - a[1]))
-
-
 def _toward_goal(ball: Point, push: Point) -> float:
     """How well a push of the ball along the unit vector `push` heads for the enemy goal:
     the cosine between it and the ball's direction to the goal's centre (-1 to 1)."""
-    g = _unit_to(ball, ENEMY_GOAL)
+    g = unit_to(ball, ENEMY_GOAL)
     return push[0] * g[0] + push[1] * g[1]
 
 
 def spin_push(robot: RobotModel, ball: Point, way: int) -> Point:
     """Which way a robot spinning on the spot (4 left, counter-clockwise; 6 right) knocks a
     ball it touches: along its rim, square to the line from its centre to the ball."""
-    r = _unit_to(robot.centre, ball)
+    r = unit_to(robot.centre, ball)
     return (-r[1], r[0]) if way == 4 else (r[1], -r[0])
 
 
@@ -346,7 +342,7 @@ def reward(req: Request, robot: RobotModel, world: WorldModel) -> float:
         way = _turn_way(req, robot, world)
         return C.REWARD_TURN * _toward_goal(ball, spin_push(robot, ball, way))
     if k in (Behaviour.FORWARD_TURN, Behaviour.FORWARD_OPPONENT_TURN):
-        return C.REWARD_FORWARD_TURN * _toward_goal(ball, _unit_to(robot.centre, ball))
+        return C.REWARD_FORWARD_TURN * _toward_goal(ball, unit_to(robot.centre, ball))
     return C.REWARD_STOP
 
 

@@ -133,10 +133,6 @@ PANIC_RANGE = 0.20            # ours: panic shoot when the ball is this near and
 PANIC_ALIGN = math.radians(25)    # ours
 GOAL_AIM_OFFSET = 0.13        # ours: G1, G2, G3 of Figure 5.11 at y = -0.13, 0, +0.13
 DRAG_AHEAD = 0.30             # ours: Defend drags the ball toward a point this far past it
-# Ours: a Forward or Defend robot behind the ball but not yet facing it drives on through the
-# ball (Go to Destination toward DRAG_AHEAD past it, steering on the way) instead of stopping
-# to turn on the spot (Do Angle) first.
-FLOW_PUSH = False
 KEEP_AREA_DEPTH = 0.22        # ours: the keep area reaches this far out of the goal line
 KEEP_AREA_HALF_WIDTH = 0.32   # ours: and this far either side of the goal's centre
 KEEPER_LINE = 0.07            # ours: the keeper moves on x = home goal line + this

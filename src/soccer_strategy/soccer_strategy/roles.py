@@ -26,6 +26,7 @@ from .world_model import (
     dist,
     intersection,
     unit,
+    unit_to,
 )
 
 
@@ -74,14 +75,14 @@ def take_score_aim(world: WorldModel) -> Point:
 
 def behind_ball(ball: Point, toward: Point, d: float = C.BEHIND_BALL) -> Point:
     """The point d behind the ball on the line from `toward` through it."""
-    u = unit((toward[0] - ball[0], toward[1] - ball[1]))
+    u = unit_to(ball, toward)
     return clamp_inside((ball[0] - d * u[0], ball[1] - d * u[1]))
 
 
 def approach_point(robot: RobotModel, ball: Point, behind: Point, toward: Point) -> Point:
     """Where to go first so as not to push the ball the wrong way on the way behind it:
     a point beside the ball when the robot is on the ball's far side (ours)."""
-    u = unit((toward[0] - ball[0], toward[1] - ball[1]))
+    u = unit_to(ball, toward)
     rel = (robot.centre[0] - ball[0], robot.centre[1] - ball[1])
     if rel[0] * u[0] + rel[1] * u[1] < -0.03:
         return behind  # already behind the ball
@@ -118,7 +119,7 @@ def lead_ball(robot: RobotModel, world: WorldModel) -> Point:
 
 def is_behind(robot: RobotModel, ball: Point, toward: Point) -> bool:
     """The robot is in the cone behind the ball (toward `toward`), near enough to act."""
-    u = unit((toward[0] - ball[0], toward[1] - ball[1]))
+    u = unit_to(ball, toward)
     to_ball = (ball[0] - robot.centre[0], ball[1] - robot.centre[1])
     d = math.hypot(*to_ball)
     if d < 1e-6 or d > C.BEHIND_BALL + C.BEHIND_TOLERANCE * 1.5:
@@ -167,7 +168,7 @@ def wait_ball_target(robot: RobotModel, ball: Point) -> Point:
         # Ours: there the second player covers the line from the ball to our goal (the
         # chasers push along it) instead of waiting upfield for a clearance; in self-play
         # this halved the goals conceded (docs/strategy.md).
-        u = unit((HOME_GOAL[0] - ball[0], HOME_GOAL[1] - ball[1]))
+        u = unit_to(ball, HOME_GOAL)
         t = (ball[0] + C.WAIT_COVER_D * u[0], ball[1] + C.WAIT_COVER_D * u[1])
         t = (max(t[0], FIELD.home_goal_x + C.KEEPER_LINE + C.WAIT_COVER_KEEPER_GAP), t[1])
         return clamp_inside(t, 0.06)
@@ -221,7 +222,7 @@ def role_forward(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request
     aim = take_score_aim(world)
     d = dist(robot.centre, ball)
     if C.PUSH_THROUGH and world.ball.pinned and d < C.PUSH_REACH:
-        shove = push_through(robot, ball, unit((aim[0] - ball[0], aim[1] - ball[1])))
+        shove = push_through(robot, ball, unit_to(ball, aim))
         if shove is not None:
             return shove
     # Panic shoot: the ball is between the robot and the goal, just in front of it.
@@ -237,8 +238,6 @@ def role_forward(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request
     if is_behind(robot, ball, aim) or dist(robot.centre, behind) < C.BEHIND_TOLERANCE:
         if d < C.SHOOT_RANGE and faces(robot, ball, C.SHOOT_ALIGN):
             return B.Request(Behaviour.SHOOT)
-        if C.FLOW_PUSH:
-            return drive_through(ball, aim)
         return B.Request(Behaviour.DO_ANGLE, face=Face.BALL)
     lead = lead_ball(robot, world)
     target = approach_point(robot, lead, behind_ball(lead, aim), aim)
@@ -247,7 +246,7 @@ def role_forward(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request
 
 def drive_through(ball: Point, aim: Point) -> B.Request:
     """Go to Destination straight through the ball to DRAG_AHEAD past it toward `aim`."""
-    u = unit((aim[0] - ball[0], aim[1] - ball[1]))
+    u = unit_to(ball, aim)
     drag = clamp_inside((ball[0] + C.DRAG_AHEAD * u[0], ball[1] + C.DRAG_AHEAD * u[1]))
     return B.Request(Behaviour.GO_TO, target=drag, direct=True)
 
@@ -257,12 +256,12 @@ def role_defend(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request:
     ball = world.ball.centre
     aim = take_score_aim(world)
     if C.PUSH_THROUGH and world.ball.pinned and dist(robot.centre, ball) < C.PUSH_REACH:
-        shove = push_through(robot, ball, unit((aim[0] - ball[0], aim[1] - ball[1])))
+        shove = push_through(robot, ball, unit_to(ball, aim))
         if shove is not None:
             return shove
     behind = behind_ball(ball, aim)
     if is_behind(robot, ball, aim) or dist(robot.centre, behind) < C.BEHIND_TOLERANCE:
-        if C.FLOW_PUSH or faces(robot, ball, C.SHOOT_ALIGN * 1.5):
+        if faces(robot, ball, C.SHOOT_ALIGN * 1.5):
             return drive_through(ball, aim)
         return B.Request(Behaviour.DO_ANGLE, face=Face.BALL)
     lead = lead_ball(robot, world)
@@ -389,7 +388,7 @@ def push_through(robot: RobotModel, ball: Point, push: Point) -> B.Request | Non
     """Ours: a pinned ball (at a wall, a post, an opponent) is driven through: straight on from
     where the robot is, bent halfway toward `push`, when the robot is not on the wrong side of
     it; a stall backs the robot off and the role comes again from a new angle."""
-    v = unit((ball[0] - robot.centre[0], ball[1] - robot.centre[1]))
+    v = unit_to(robot.centre, ball)
     if v[0] * push[0] + v[1] * push[1] < -0.2:
         return None
     u = unit((v[0] + push[0], v[1] + push[1]))
@@ -444,7 +443,7 @@ def role_take_enemy(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Requ
     ball = world.ball.centre
     opp, _ = world.nearest_opponent_to_ball()
     if C.PUSH_THROUGH and world.ball.pinned and dist(robot.centre, ball) < C.PUSH_REACH:
-        shove = push_through(robot, ball, unit((ENEMY_GOAL[0] - ball[0], -ball[1])))
+        shove = push_through(robot, ball, unit_to(ball, ENEMY_GOAL))
         if shove is not None:
             return shove
     if world.ball.stuck and (mem.get('turned') or dist(robot.centre, ball) < C.TURN_REACH):
@@ -452,7 +451,7 @@ def role_take_enemy(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Requ
     mem.pop('faced', None)
     if opp is None:
         opp = ENEMY_GOAL
-    u = unit((ball[0] - opp[0], ball[1] - opp[1]))
+    u = unit_to(opp, ball)
     target = clamp_inside(
         (ball[0] + C.TAKE_ENEMY_BEHIND * u[0], ball[1] + C.TAKE_ENEMY_BEHIND * u[1])
     )
@@ -471,7 +470,7 @@ def follow_up(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request:
     if world.ball.stuck or (dist(robot.centre, ball) < C.FOLLOW_TAKE and
                             robot.centre[0] < ball[0]):
         return role_forward(robot, world, mem)
-    u = unit((aim[0] - ball[0], aim[1] - ball[1]))
+    u = unit_to(ball, aim)
     n = (-u[1], u[0])
     rel = (robot.centre[0] - ball[0], robot.centre[1] - ball[1])
     side = 1.0 if rel[0] * n[0] + rel[1] * n[1] >= 0 else -1.0

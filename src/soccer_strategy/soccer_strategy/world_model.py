@@ -76,6 +76,11 @@ def unit(v: Point) -> Point:
     return (1.0, 0.0) if n < 1e-9 else (v[0] / n, v[1] / n)
 
 
+def unit_to(a: Point, b: Point) -> Point:
+    """The unit vector from a toward b ((1, 0) when they coincide)."""
+    return unit((b[0] - a[0], b[1] - a[1]))
+
+
 def dist(p: Point, q: Point) -> float:
     return math.hypot(q[0] - p[0], q[1] - p[1])
 
