@@ -22,6 +22,8 @@ setup(
             'soccer-match = soccer_bringup.match:main',
             'soccer-tournament = soccer_bringup.tournament:main',
             'soccer-selfplay = soccer_bringup.selfplay:main',
+            'soccer-goal-trace = soccer_bringup.goal_trace:main',
+            'soccer-compare = soccer_bringup.compare:main',
         ],
     },
 )

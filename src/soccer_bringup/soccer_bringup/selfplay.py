@@ -35,13 +35,14 @@ from pathlib import Path
 
 from soccer_msgs_py import rf_protocol as rf
 from soccer_msgs_py.camera import FRAME_PERIOD_S
+from soccer_msgs_py.types import WorldSnapshot
 from soccer_planner.automaton import Planner
 from soccer_rf_bridge.node import DEFAULT_FORMAT, DEFAULT_TICK
 from soccer_rf_bridge.scheduler import LinkScheduler, default_lead
 from soccer_sim.policies import load_policy
 from soccer_sim.world import SimConfig, SimWorld
 from soccer_strategy import constants
-from soccer_strategy.strategy import Strategy
+from soccer_strategy.strategy import Strategy, StrategyOutput
 
 from .config import BRIDGE_MAX_AGE_S, MatchConfig
 from .release import COMMANDED, PREFIX, ReleaseWorker, mirrored
@@ -54,6 +55,7 @@ PANEL = ('chasers', 'chasers_fast', 'chasers_defender', 'keeper_pushers', 'all_c
 ALIASES = {'both': ('idle', 'chasers'), 'panel': PANEL}
 
 Deliver = Callable[[int, int, int], None]
+Observer = Callable[[WorldSnapshot, StrategyOutput], None]
 
 
 class Link(StrEnum):
@@ -116,12 +118,13 @@ class RfLink:
 def play(cfg: MatchConfig, keeper_id: int = 0, trace: Counter | None = None,
          latency_frames: int = LATENCY_FRAMES, link: Link = Link.RF,
          config: dict | None = None, frame_format: str = DEFAULT_FORMAT.value,
-         opponent: str | None = None) -> dict:
+         opponent: str | None = None, observer: Observer | None = None) -> dict:
     """One match of cfg's seed, opponent and duration (the rest of MatchConfig is the ROS
     stack's); returns score, goals, the time of the first home goal and the time the ball was
     stuck. `config`: SimConfig fields. `release:DIR` as the opponent: that checkout's strategy
     plays yellow (soccer_bringup.release); MatchConfig does not take that name, so it comes as
-    `opponent`, which overrides cfg's."""
+    `opponent`, which overrides cfg's. `observer(world, output)` sees every image's ground
+    truth and the strategy's answer to it (soccer_bringup.goal_trace)."""
     seed, duration = cfg.seed, cfg.duration
     opponent = opponent or cfg.opponent
     release = opponent.startswith(PREFIX)
@@ -132,7 +135,7 @@ def play(cfg: MatchConfig, keeper_id: int = 0, trace: Counter | None = None,
     worker = ReleaseWorker(opponent[len(PREFIX):]) if release else None
     try:
         return _play(w, worker, seed, opponent, duration, keeper_id, trace, latency_frames, link,
-                     frame_format)
+                     frame_format, observer)
     finally:
         if worker is not None:
             worker.close()
@@ -140,7 +143,7 @@ def play(cfg: MatchConfig, keeper_id: int = 0, trace: Counter | None = None,
 
 def _play(w: SimWorld, worker: ReleaseWorker | None, seed: int, opponent: str, duration: float,
           keeper_id: int, trace: Counter | None, latency_frames: int, link: Link,
-          frame_format: str) -> dict:
+          frame_format: str, observer: Observer | None) -> dict:
     planner = Planner()
     strategy = Strategy(keeper_id=keeper_id)
     paths: dict[int, list[tuple[float, float]]] = {}
@@ -155,6 +158,8 @@ def _play(w: SimWorld, worker: ReleaseWorker | None, seed: int, opponent: str, d
         world = w.ground_truth()
         stuck.add(w.time, world.ball.x, world.ball.y)
         out = strategy.update(world, paths, w.time)
+        if observer is not None:
+            observer(world, out)
         if radio is not None:
             for i, cmd in out.commands.items():
                 radio.command(i, cmd.way, cmd.power)
