@@ -81,3 +81,17 @@ def test_goal_trace_records_every_image_and_shows_the_ball_going_in():
     lines = goal_trace.describe(f, 0.2).splitlines()
     assert len(lines) == 1 + len(f.home)
     assert all(not math.isnan(x) for x, _, _ in f.home)
+
+
+def test_last_touch_is_the_last_robot_at_the_ball_before_the_goal():
+    def frame(t, ball, home, opps=()):
+        return goal_trace.Frame(t, ball, tuple((x, y, 0.0) for x, y in home), tuple(opps), {})
+    far = [(0.0, 0.5)] * 3
+    frames = [
+        frame(0.00, (0.5, 0.0), [(0.43, 0.0)] + far[1:], [(0.8, 0.0)]),    # H0 at 7 cm
+        frame(0.04, (0.6, 0.0), far, [(0.67, 0.02)]),                        # O0 touches
+        frame(0.08, (0.7, 0.0), far, [(0.5, 0.0)]),                          # nobody
+    ]
+    assert goal_trace.last_touch(frames, 0.08) == ('O0', 0.04)
+    assert goal_trace.last_touch(frames, 0.02) == ('H0', 0.0)
+    assert goal_trace.last_touch(frames[2:], 0.08) is None

@@ -15,6 +15,7 @@ import math
 from dataclasses import dataclass
 from enum import StrEnum
 
+from soccer_msgs_py.geometry import BALL, COVER
 from soccer_msgs_py.types import WorldSnapshot
 from soccer_strategy.strategy import StrategyOutput
 
@@ -24,6 +25,8 @@ from .selfplay import opponent_list, play, set_constants
 
 OFFSETS_S = (3.0, 2.0, 1.0, 0.5, 0.2)
 NEAREST = 3          # robots listed nearest the ball
+# A robot this near the ball (centres) touches it: the radii and a centimetre of slack.
+TOUCH = COVER.body_size / 2.0 + BALL.radius + 0.01
 
 
 class Side(StrEnum):
@@ -73,6 +76,17 @@ def nearest(frame: Frame, n: int = NEAREST) -> list[tuple[str, float]]:
     return sorted(robots, key=lambda r: r[1])[:n]
 
 
+def last_touch(frames: list[Frame], t: float) -> tuple[str, float] | None:
+    """The robot nearest the ball in the last frame before t where one touched it, and
+    that frame's time (None: none touched it in the frames given)."""
+    k = bisect.bisect_right([f.time for f in frames], t + 1e-9)
+    for f in reversed(frames[:k]):
+        name, d = (nearest(f, 1) or [('', math.inf)])[0]
+        if d <= TOUCH:
+            return name, f.time
+    return None
+
+
 def describe(frame: Frame, before: float) -> str:
     """One line per moment: ball, nearest robots, each home robot's pose and play."""
     near = ' '.join(f'{name}@{d:.2f}' for name, d in nearest(frame))
@@ -100,7 +114,10 @@ def trace_match(seed: int, opponent: str, duration: float, side: Side,
     result = play(cfg, opponent=opponent, observer=rec)
     out = [f'{opponent} seed {seed}: {result["score"][0]}:{result["score"][1]}']
     for g in goals_of(result, side):
-        out.append(f' goal {"for" if g["team"] == "home" else "against"} at {g["time"]:.1f} s')
+        touch = last_touch(rec.frames, g['time'])
+        who = f'{touch[0]} touched it last, {g["time"] - touch[1]:.1f} s before' if touch else ''
+        out.append(f' goal {"for" if g["team"] == "home" else "against"} at {g["time"]:.1f} s'
+                   f'  {who}')
         for before in offsets:
             f = frame_before(rec.frames, g['time'] - before)
             if f is not None:
