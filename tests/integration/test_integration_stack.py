@@ -284,3 +284,12 @@ def test_bridge_ticks_on_its_own_grid_and_counts_match_the_messages(ros_context,
         assert m.frames_of(NodeName.PLANNER) - paths0 == seen['paths'] > 0
         assert m.frames_of(NodeName.RF_BRIDGE) - cmds0 == seen['commands'] == 150
         probe.destroy_node()
+
+
+def test_closing_a_match_leaves_the_bridge_its_radio_to_the_end(ros_context, capfd):
+    # The bridge stops its robots as it closes; the simulator's receiver (its radio) must
+    # still be there for that, or it reports a failed port and reopens it.
+    with _stack(ros_context, opponent='idle', seed=1, duration=1.0) as m:
+        m.run()
+    err = capfd.readouterr().err
+    assert 'reopening' not in err and 'failed' not in err, err

@@ -558,20 +558,19 @@ class LockstepMatch:
                 self.recorder.close()
             self.recorder = None
         ex = getattr(self, 'executor', None)
-        for node in list(self.nodes.values()):
-            try:
-                if ex is not None:
-                    ex.remove_node(node)
-                node.destroy_node()
-            except Exception:
-                pass
-        self.nodes.clear()
-        for node in list(getattr(self, 'yellow_nodes', {}).values()):
+        # The simulator goes last: a bridge whose radio (the simulator's receiver) closed
+        # before it would report a failed port and reopen it.
+        yellow = getattr(self, 'yellow_nodes', {})
+        nodes = [n for name, n in self.nodes.items() if name != NodeName.SIM]
+        nodes += list(yellow.values())
+        nodes += [n for name, n in self.nodes.items() if name == NodeName.SIM]
+        for node in nodes:
             with contextlib.suppress(Exception):
                 if ex is not None:
                     ex.remove_node(node)
                 node.destroy_node()
-        self.yellow_nodes.clear()
+        self.nodes.clear()
+        yellow.clear()
         if getattr(self, 'external', None) is not None:
             self.external.close()
             self.external = None
