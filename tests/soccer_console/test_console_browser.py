@@ -1,6 +1,7 @@
 """The console in a real browser: Debian's headless Chromium, driven by Playwright, against a
 short simulated match (the in-process lockstep runner, paced to real time at most), with
-soccer-console as its own process. Saves docs/img/console.png."""
+soccer-console as its own process. Saves the README's picture, docs/img/console.png, when
+SOCCER_UPDATE_PICTURES=1 (otherwise a temporary copy, so a test run leaves the tree clean)."""
 from __future__ import annotations
 
 import math
@@ -17,7 +18,7 @@ CHROMIUM = '/usr/bin/chromium'
 CHROMIUM_ARGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic',
                  '--no-first-run', '--disable-background-networking',
                  '--disable-component-update', '--disable-sync']
-SCREENSHOT = ROOT / 'docs' / 'img' / 'console.png'
+PICTURE = ROOT / 'docs' / 'img' / 'console.png'
 FRAME_S = 0.04
 
 pytestmark = [
@@ -139,7 +140,7 @@ def _view(page, expr: str):
     return page.evaluate(f'window.consoleView.{expr}')
 
 
-def test_page_draws_the_match_with_the_ground_truth_and_stop_stops_the_robots(console):
+def test_page_draws_the_match_with_the_ground_truth_and_stop_stops_the_robots(console, tmp_path):
     match, page, errors = console
     # Discovery between the processes: until the page draws our three robots.
     assert match.play_until(lambda: len((_drawn(page) or {}).get('home', [])) == 3, 500)
@@ -211,7 +212,8 @@ def test_page_draws_the_match_with_the_ground_truth_and_stop_stops_the_robots(co
     assert match.play_until(lambda: _view(page, 'potential') is not None, 200)
     assert match.play_until(lambda: _view(page, "imagesByKind['debug']"), 200)
     match.play(10)
-    SCREENSHOT.parent.mkdir(parents=True, exist_ok=True)
-    page.screenshot(path=str(SCREENSHOT))
-    assert SCREENSHOT.stat().st_size > 10_000
+    shot = PICTURE if os.environ.get('SOCCER_UPDATE_PICTURES') == '1' else tmp_path / 'console.png'
+    shot.parent.mkdir(parents=True, exist_ok=True)
+    page.screenshot(path=str(shot))
+    assert shot.stat().st_size > 10_000
     assert errors == []
