@@ -92,10 +92,13 @@ def test_a_yellow_stack_with_no_yellow_robot_in_view_drives_nothing(ros_context)
 
 def test_soccer_match_with_a_second_stack_as_processes(tmp_path, ros_domain):
     """`soccer-match --opponent stack:ROOT`: this checkout's programs as the second stack,
-    nine processes; both stacks answer the images and the summary says who played."""
+    nine processes; both stacks answer the images and the summary says who played.
+    Ten seconds: nine processes starting on two cores can take the first three or four to
+    match every subscription (the nodes are on the graph before their endpoints are), and
+    more than half of the 250 images must be answered by each stack."""
     summary = tmp_path / 'summary.json'
     cmd = [MATCH, '--domain', str(ros_domain), '--no-progress', '--log-dir',
-           str(tmp_path / 'logs'), '--summary', str(summary), '--duration', '6',
+           str(tmp_path / 'logs'), '--summary', str(summary), '--duration', '10',
            '--opponent', f'stack:{ROOT}']
     p = subprocess.run(cmd, env=node_env(ros_domain), capture_output=True, text=True,
                        timeout=400)
@@ -103,7 +106,7 @@ def test_soccer_match_with_a_second_stack_as_processes(tmp_path, ros_domain):
     s = json.loads(summary.read_text())
     assert s['opponent'] == f'stack:{ROOT}' and s['home_team'] == 'blue'
     assert s['teams']['yellow']['checkout'] == str(ROOT)
-    assert s['frames']['strategy'] >= 75 and s['yellow']['frames']['strategy'] >= 75
+    assert s['frames']['strategy'] >= 125 and s['yellow']['frames']['strategy'] >= 125
     assert s['frames']['rf_bridge'] > 0 and s['yellow']['frames']['rf_bridge'] > 0
     assert set(s['exit_codes']) >= {'vision', 'yellow_vision', 'yellow_strategy', 'sim'}
     assert all(c == 0 for c in s['exit_codes'].values()), s['exit_codes']
