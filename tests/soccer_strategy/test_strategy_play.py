@@ -127,6 +127,24 @@ def test_n2_follows_up_behind_and_beside_the_ball_in_their_half():
     assert Ro.role_wait_ball(m.robots[2], m, {}).kind in (Behaviour.SHOOT, Behaviour.DO_ANGLE)
 
 
+@pytest.mark.parametrize('join', (False, True))
+def test_n2_joins_a_pinned_ball_only_with_follow_join_pinned(monkeypatch, join):
+    monkeypatch.setattr(C, 'FOLLOW_JOIN_PINNED', join)
+    home = [(-0.8, 0, math.pi / 2), (0.0, -0.3, 0.0), (0.0, 0.3, 0.0)]
+    m = pinned((0.5, 0.1), home, opponents=[(0.58, 0.1)])
+    assert m.ball.pinned and not m.ball.stuck
+    req = Ro.role_wait_ball(m.robots[2], m, {})
+    forward = Ro.role_forward(m.robots[2], m, {})
+    if join:
+        assert (req.kind, req.target) == (forward.kind, forward.target)
+    else:
+        # Follows up: FOLLOW_BEHIND behind the ball, short of the Forward's point behind it.
+        assert req.kind == Behaviour.GO_TO
+        assert math.dist(req.target, (0.5, 0.1)) == pytest.approx(
+            math.hypot(C.FOLLOW_BEHIND, C.FOLLOW_SIDE), abs=0.02)
+        assert req.target != forward.target
+
+
 def test_a_player_with_the_ball_behind_it_shoots_with_its_back():
     s = Strategy()
     # Robot 2 (N1 in the upper half) just in front of the ball, facing away from it and from

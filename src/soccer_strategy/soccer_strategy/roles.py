@@ -464,11 +464,12 @@ def role_take_enemy(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Requ
 def follow_up(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request:
     """Ours: N2 in their half as a second attacker. It follows FOLLOW_BEHIND behind the ball
     and FOLLOW_SIDE to the side it is on (toward the aim), facing the ball; a ball that comes
-    to it, or one held still, it plays as the Forward does."""
+    to it, or one held still (stuck; with FOLLOW_JOIN_PINNED already pinned), it plays as the
+    Forward does."""
     ball = world.ball.centre
     aim = take_score_aim(world)
-    if world.ball.stuck or (dist(robot.centre, ball) < C.FOLLOW_TAKE and
-                            robot.centre[0] < ball[0]):
+    joins = world.ball.stuck or (C.FOLLOW_JOIN_PINNED and world.ball.pinned)
+    if joins or (dist(robot.centre, ball) < C.FOLLOW_TAKE and robot.centre[0] < ball[0]):
         return role_forward(robot, world, mem)
     u = unit_to(ball, aim)
     n = (-u[1], u[0])
