@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 
 Key = tuple[str, int]
@@ -52,7 +52,7 @@ class Row:
 
 def compare(base: dict[Key, tuple[int, int]],
             arm: dict[Key, tuple[int, int]]) -> tuple[list[Row], int]:
-    """Rows per opponent (in first-seen order) over the pairs; and how many were unpaired."""
+    """Rows per opponent (by name) over the pairs; and how many were unpaired."""
     rows: dict[str, Row] = {}
     for key in sorted(base.keys() & arm.keys()):
         (bf, ba), (af, aa) = base[key], arm[key]
@@ -68,18 +68,20 @@ def compare(base: dict[Key, tuple[int, int]],
     return list(rows.values()), len(base.keys() ^ arm.keys())
 
 
+def total(rows: list[Row]) -> Row:
+    """The rows summed (every counted field)."""
+    out = Row('total')
+    for f in fields(Row):
+        if f.name != 'opponent':
+            setattr(out, f.name, sum(getattr(r, f.name) for r in rows))
+    return out
+
+
 def format_rows(rows: list[Row]) -> str:
     w = max([8, *(len(r.opponent) for r in rows)])
     head = f"{'opponent':<{w}} {'matches':>7} {'base':>9} {'arm':>9} {'change':>6} {'+/-':>7}"
     lines = [head, '-' * len(head)]
-    total = Row('total')
-    for r in [*rows, None]:
-        if r is None:
-            r = total
-        else:
-            for f in ('matches', 'base_for', 'base_against', 'arm_for', 'arm_against',
-                      'better', 'worse'):
-                setattr(total, f, getattr(total, f) + getattr(r, f))
+    for r in [*rows, total(rows)]:
         lines.append(f'{r.opponent:<{w}} {r.matches:>7} {r.base_for:>4}:{r.base_against:<4} '
                      f'{r.arm_for:>4}:{r.arm_against:<4} {r.change:>+6} '
                      f'{r.better:>3}/{r.worse:<3}')

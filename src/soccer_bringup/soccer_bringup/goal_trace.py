@@ -19,9 +19,7 @@ from soccer_msgs_py.geometry import BALL, COVER
 from soccer_msgs_py.types import WorldSnapshot
 from soccer_strategy.strategy import StrategyOutput
 
-from .config import MatchConfig
-from .release import PREFIX
-from .selfplay import opponent_list, play, set_constants
+from .selfplay import match_config, opponent_list, play, set_constants
 
 OFFSETS_S = (3.0, 2.0, 1.0, 0.5, 0.2)
 NEAREST = 3          # robots listed nearest the ball
@@ -61,9 +59,14 @@ class Recorder:
             opponents=tuple(world.opponents), plays=plays))
 
 
+def _count_upto(frames: list[Frame], t: float) -> int:
+    """How many frames (in time order) are at or before t."""
+    return bisect.bisect_right(frames, t + 1e-9, key=lambda f: f.time)
+
+
 def frame_before(frames: list[Frame], t: float) -> Frame | None:
     """The last frame at or before t (None before the first)."""
-    k = bisect.bisect_right([f.time for f in frames], t + 1e-9)
+    k = _count_upto(frames, t)
     return frames[k - 1] if k else None
 
 
@@ -79,8 +82,7 @@ def nearest(frame: Frame, n: int = NEAREST) -> list[tuple[str, float]]:
 def last_touch(frames: list[Frame], t: float) -> tuple[str, float] | None:
     """The robot nearest the ball in the last frame before t where one touched it, and
     that frame's time (None: none touched it in the frames given)."""
-    k = bisect.bisect_right([f.time for f in frames], t + 1e-9)
-    for f in reversed(frames[:k]):
+    for f in reversed(frames[:_count_upto(frames, t)]):
         name, d = (nearest(f, 1) or [('', math.inf)])[0]
         if d <= TOUCH:
             return name, f.time
@@ -109,9 +111,7 @@ def goals_of(result: dict, side: Side) -> list[dict]:
 def trace_match(seed: int, opponent: str, duration: float, side: Side,
                 offsets: tuple[float, ...] = OFFSETS_S) -> str:
     rec = Recorder()
-    cfg = MatchConfig(seed=seed, opponent='idle' if opponent.startswith(PREFIX) else opponent,
-                      duration=duration)
-    result = play(cfg, opponent=opponent, observer=rec)
+    result = play(match_config(seed, opponent, duration), opponent=opponent, observer=rec)
     out = [f'{opponent} seed {seed}: {result["score"][0]}:{result["score"][1]}']
     for g in goals_of(result, side):
         touch = last_touch(rec.frames, g['time'])

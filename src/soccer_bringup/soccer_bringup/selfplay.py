@@ -216,14 +216,19 @@ def set_constants(pairs: list[str]) -> None:
         setattr(constants, name, type(old)(json.loads(value)))
 
 
+def match_config(seed: int, opponent: str, duration: float) -> MatchConfig:
+    """The MatchConfig for `play` with any opponent name (a release goes as `opponent`)."""
+    return MatchConfig(seed=seed, opponent='idle' if opponent.startswith(PREFIX) else opponent,
+                       duration=duration)
+
+
 def _run(job: tuple) -> dict:
     sets, seed, opp, duration, keeper_id, with_trace, latency_frames, link, fmt = job
     set_constants(sets)
     trace: Counter | None = Counter() if with_trace else None
     t0 = time.perf_counter()
-    release = opp.startswith(PREFIX)
-    cfg = MatchConfig(seed=seed, opponent='idle' if release else opp, duration=duration)
-    r = play(cfg, keeper_id, trace, latency_frames, Link(link), frame_format=fmt, opponent=opp)
+    r = play(match_config(seed, opp, duration), keeper_id, trace, latency_frames, Link(link),
+             frame_format=fmt, opponent=opp)
     r['wall_s'] = time.perf_counter() - t0
     r['trace'] = dict(trace) if trace is not None else None
     return r
