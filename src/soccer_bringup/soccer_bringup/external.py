@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -20,6 +21,7 @@ from .supervisor import ChildSpec, Supervisor
 from .teams import NAMESPACES, STACK_NODES, Team, child_label, stack_ros_args
 
 READY_TIMEOUT_S = 90.0     # a loaded 2-core machine: imports and discovery of four processes
+MATCH_TIMEOUT_S = 20.0     # from on the graph to matched: discovery's last step
 
 
 class ExternalStack:
@@ -54,6 +56,23 @@ class ExternalStack:
                 return
         raise RuntimeError(f'the {self.team.value} stack is not up after {timeout:.0f} s '
                            f'(logs in {self.log_dir})')
+
+    def wait_matched(self, readers: Callable[[], tuple[int, ...]], need: tuple[int, ...],
+                     spin: Callable[[], Any], timeout: float = MATCH_TIMEOUT_S) -> None:
+        """Spins until `readers()` (the simulator's matched subscriptions) reach `need`;
+        RuntimeError if a node dies or they do not in time."""
+        end = time.monotonic() + timeout
+        have = readers()
+        while not all(h >= n for h, n in zip(have, need)):
+            if time.monotonic() >= end:
+                raise RuntimeError(f'the {self.team.value} stack did not subscribe to the '
+                                   f'simulator in {timeout:.0f} s: readers {have}, '
+                                   f'need {need} (logs in {self.log_dir})')
+            spin()
+            dead = self.sup.dead()
+            if dead is not None:
+                raise RuntimeError(f'{dead.name} died ({dead.why()}): {dead.tail()[-500:]}')
+            have = readers()
 
     def exit_codes(self) -> dict[str, int | None]:
         return {c.name: c.popen.returncode for c in self.sup.children}

@@ -271,7 +271,13 @@ class LockstepMatch:
                                   else self.rf_port_opponent)
         bin_dir = Opponent(OpponentKind.STACK, checkout=checkout).bin_dir
         self.external = ExternalStack(team, bin_dir, params, self.domain, self.cfg.log_dir)
-        self.external.wait_ready(self.observer, lambda: self.executor.spin_once(timeout_sec=0.05))
+        def spin() -> None:
+            self.executor.spin_once(timeout_sec=0.05)
+
+        self.external.wait_ready(self.observer, spin)
+        # On the graph is not yet matched: the first image and /clock must reach its nodes
+        # (both teams' visions read the image; its four processes run on /clock).
+        self.external.wait_matched(self.sim.readers, (len(Team), len(STACK_NODES)), spin)
 
     # --- play ------------------------------------------------------------------------------
     @property

@@ -257,10 +257,14 @@ class SimNode(Node):
             self._sim0_ns = target
         self.advance_to_ns(target)
 
+    def readers(self) -> tuple[int, int]:
+        """Subscriptions matched to (the camera image, /clock)."""
+        return self._pub_image.get_subscription_count(), self._pub_clock.get_subscription_count()
+
     def _readers_matched(self, now: float) -> bool:
         if self._start_deadline is None:
             self._start_deadline = now + self._start_timeout
-        have = (self._pub_image.get_subscription_count(), self._pub_clock.get_subscription_count())
+        have = self.readers()
         if all(h >= n for h, n in zip(have, self._start_need)):
             return True
         if now >= self._start_deadline:
