@@ -38,41 +38,39 @@ class ExternalStack:
                              ros_args=stack_ros_args(team))
             self.sup.start(ChildSpec(label, argv))
 
-    def wait_ready(self, node: Any, spin: Any, timeout: float = READY_TIMEOUT_S) -> None:
-        """Spins (`spin()`) until the four nodes are on the graph as seen from `node`, their
-        vision reads the camera and their strategy publishes its status; RuntimeError if one
-        dies or they are not up in time."""
+    def wait_ready(self, node: Any, spin: Callable[[], Any],
+                   timeout: float = READY_TIMEOUT_S) -> None:
+        """Spins (`spin()`) until the four nodes are on the graph as seen from `node` and their
+        strategy publishes its status; RuntimeError if one dies or they are not up in time."""
         ns = NAMESPACES[self.team]
         status = topics.absolute(topics.STRATEGY_STATUS, ns)
         want = {n.value for n in STACK_NODES}
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            spin()
-            dead = self.sup.dead()
-            if dead is not None:
-                raise RuntimeError(f'{dead.name} died ({dead.why()}): {dead.tail()[-500:]}')
-            up = {n for n, space in node.get_node_names_and_namespaces() if space == ns}
-            if want <= up and node.count_publishers(status) > 0:
-                return
-        raise RuntimeError(f'the {self.team.value} stack is not up after {timeout:.0f} s '
-                           f'(logs in {self.log_dir})')
+
+        def up() -> bool:
+            names = {n for n, space in node.get_node_names_and_namespaces() if space == ns}
+            return want <= names and node.count_publishers(status) > 0
+
+        self._spin_until(up, spin, timeout, lambda: f'is not up after {timeout:.0f} s')
 
     def wait_matched(self, readers: Callable[[], tuple[int, ...]], need: tuple[int, ...],
                      spin: Callable[[], Any], timeout: float = MATCH_TIMEOUT_S) -> None:
         """Spins until `readers()` (the simulator's matched subscriptions) reach `need`;
         RuntimeError if a node dies or they do not in time."""
+        self._spin_until(lambda: all(h >= n for h, n in zip(readers(), need)), spin, timeout,
+                         lambda: f'did not subscribe to the simulator in {timeout:.0f} s: '
+                                 f'readers {readers()}, need {need}')
+
+    def _spin_until(self, done: Callable[[], bool], spin: Callable[[], Any], timeout: float,
+                    why: Callable[[], str]) -> None:
         end = time.monotonic() + timeout
-        have = readers()
-        while not all(h >= n for h, n in zip(have, need)):
+        while not done():
             if time.monotonic() >= end:
-                raise RuntimeError(f'the {self.team.value} stack did not subscribe to the '
-                                   f'simulator in {timeout:.0f} s: readers {have}, '
-                                   f'need {need} (logs in {self.log_dir})')
+                raise RuntimeError(f'the {self.team.value} stack {why()} '
+                                   f'(logs in {self.log_dir})')
             spin()
             dead = self.sup.dead()
             if dead is not None:
                 raise RuntimeError(f'{dead.name} died ({dead.why()}): {dead.tail()[-500:]}')
-            have = readers()
 
     def exit_codes(self) -> dict[str, int | None]:
         return {c.name: c.popen.returncode for c in self.sup.children}
