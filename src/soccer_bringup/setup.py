@@ -24,6 +24,7 @@ setup(
             'soccer-selfplay = soccer_bringup.selfplay:main',
             'soccer-goal-trace = soccer_bringup.goal_trace:main',
             'soccer-compare = soccer_bringup.compare:main',
+            'soccer-stuck-trace = soccer_bringup.stuck_trace:main',
         ],
     },
 )

@@ -187,6 +187,7 @@ def _play(w: SimWorld, worker: ReleaseWorker | None, seed: int, opponent: str, d
     return {'seed': seed, 'opponent': opponent, 'score': list(w.score), 'goals': list(w.goals),
             'first_home_goal': home_goals[0] if home_goals else None,
             'strategy_score': list(strategy.score), 'free_balls': len(w.free_balls),
+            'free_ball_times': [fb['time'] for fb in w.free_balls],
             'stuck_s': round(stuck.finish(), 3), 'duration': duration}
 
 

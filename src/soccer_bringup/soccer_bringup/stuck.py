@@ -16,6 +16,7 @@ class StuckMeter:
     def __init__(self) -> None:
         self.stuck = 0.0
         self.episodes = 0
+        self.spans: list[tuple[float, float]] = []   # (start, end) of each episode
         self._anchor: tuple[float, float, float] | None = None
         self._last_t = 0.0
 
@@ -30,6 +31,7 @@ class StuckMeter:
         if self._anchor is not None and self._last_t - self._anchor[0] >= STUCK_TIME - 1e-9:
             self.stuck += self._last_t - self._anchor[0]
             self.episodes += 1
+            self.spans.append((self._anchor[0], self._last_t))
         self._anchor = None
 
     def finish(self) -> float:

@@ -1,0 +1,203 @@
+"""Where the ball gets stuck and who holds it there: every stuck episode of self-play matches.
+
+Plays seeded self-play matches (soccer_bringup.selfplay, ground truth, the radio model), finds
+the stuck episodes as the match figures count them (soccer_bringup.stuck: within 5 cm of one
+spot for 2 s or more) and sorts their time by the place (a corner, an end or side wall, the
+open field) and by who touched the ball during it (both teams, ours only, theirs only,
+nobody). It also says how much of it ended in the referee's free ball and what our touching
+robots were doing. This is how the stuck-ball share's causes in docs/strategy.md are found.
+
+    .venv/bin/soccer-stuck-trace --opponent panel --seeds 1-10
+"""
+from __future__ import annotations
+
+import argparse
+import math
+from collections import Counter, defaultdict
+from collections.abc import Sequence
+from dataclasses import dataclass
+from enum import StrEnum
+
+from soccer_msgs_py.geometry import FIELD
+
+from .goal_trace import TOUCH, Frame, Recorder, seed_range
+from .selfplay import match_config, opponent_list, play, set_constants
+from .stuck import StuckMeter
+
+WALL_ZONE = 0.10      # m: a ball centre this near a wall is "at" it (a robot's width)
+CORNER_ZONE = 0.20    # m from both walls: in the corner
+CONTACT_SHARE = 0.3   # a team touching the ball in this share of an episode's images holds it
+FREE_BALL_SLACK = 0.1  # s between an episode's end and the free ball that ended it
+
+
+class Zone(StrEnum):
+    """Where an episode's ball lies (x > 0 is their half)."""
+    THEIR_CORNER = 'their corner'
+    THEIR_END = 'their end wall'
+    SIDE_WALL = 'side wall'
+    OPEN = 'open field'
+    OUR_END = 'our end wall'
+    OUR_CORNER = 'our corner'
+
+
+class Contact(StrEnum):
+    """Who touched the ball during an episode."""
+    BOTH = 'both'
+    OURS = 'ours'
+    THEIRS = 'theirs'
+    NOBODY = 'nobody'
+
+
+def zone(x: float, y: float) -> Zone:
+    end_gap = FIELD.half_length - abs(x)
+    side_gap = FIELD.half_width - abs(y)
+    if end_gap < CORNER_ZONE and side_gap < CORNER_ZONE:
+        return Zone.THEIR_CORNER if x > 0 else Zone.OUR_CORNER
+    if end_gap < WALL_ZONE:
+        return Zone.THEIR_END if x > 0 else Zone.OUR_END
+    if side_gap < WALL_ZONE:
+        return Zone.SIDE_WALL
+    return Zone.OPEN
+
+
+def touching(frame: Frame) -> tuple[bool, bool]:
+    """(one of ours touches the ball, one of theirs does)."""
+    bx, by = frame.ball
+
+    def near(points: Sequence[Sequence[float]]) -> bool:
+        return any(math.hypot(p[0] - bx, p[1] - by) <= TOUCH for p in points)
+
+    return near(frame.home), near(frame.opponents)
+
+
+@dataclass(frozen=True)
+class Episode:
+    start: float
+    end: float
+    spot: tuple[float, float]
+    zone: Zone
+    contact: Contact
+    free_ball: bool
+    plays: Counter   # (role, behaviour) of our robots touching the ball, in images
+
+    @property
+    def seconds(self) -> float:
+        return self.end - self.start
+
+
+def episodes(frames: list[Frame], free_ball_times: Sequence[float] = ()) -> list[Episode]:
+    """The stuck episodes of one match's frames (time order)."""
+    meter = StuckMeter()
+    for f in frames:
+        meter.add(f.time, *f.ball)
+    meter.finish()
+    out: list[Episode] = []
+    k = 0
+    for start, end in meter.spans:
+        while k < len(frames) and frames[k].time < start - 1e-9:
+            k += 1
+        span = [f for f in frames[k:] if f.time <= end + 1e-9]
+        ours = theirs = 0
+        plays: Counter = Counter()
+        for f in span:
+            o, t = touching(f)
+            ours += o
+            theirs += t
+            if o:
+                bx, by = f.ball
+                for i, (x, y, _) in enumerate(f.home):
+                    if math.hypot(x - bx, y - by) <= TOUCH and i in f.plays:
+                        plays[f.plays[i][1:]] += 1
+        n = max(1, len(span))
+        held = (ours / n >= CONTACT_SHARE, theirs / n >= CONTACT_SHARE)
+        contact = {(True, True): Contact.BOTH, (True, False): Contact.OURS,
+                   (False, True): Contact.THEIRS, (False, False): Contact.NOBODY}[held]
+        spot = span[0].ball if span else (math.nan, math.nan)
+        free = any(-FREE_BALL_SLACK <= t - end <= FREE_BALL_SLACK + 0.1 for t in free_ball_times)
+        out.append(Episode(start, end, spot, zone(*spot), contact, free, plays))
+    return out
+
+
+@dataclass
+class Tally:
+    """Stuck seconds of many matches of one opponent, by zone and contact."""
+    play_s: float = 0.0
+    matches: int = 0
+
+    def __post_init__(self) -> None:
+        self.cells: dict[tuple[Zone, Contact], float] = defaultdict(float)
+        self.free_s = 0.0
+        self.count = 0
+        self.plays: Counter = Counter()
+
+    def add(self, duration: float, eps: list[Episode]) -> None:
+        self.play_s += duration
+        self.matches += 1
+        for e in eps:
+            self.cells[(e.zone, e.contact)] += e.seconds
+            self.free_s += e.seconds if e.free_ball else 0.0
+            self.count += 1
+            self.plays.update(e.plays)
+
+    @property
+    def stuck_s(self) -> float:
+        return sum(self.cells.values())
+
+    def table(self, name: str) -> str:
+        """Shares of play time (%), zones as rows, contacts as columns."""
+        pct = 100.0 / max(self.play_s, 1e-9)
+        head = (f'{name}: {self.matches} matches, stuck {self.stuck_s * pct:.1f} % of play '
+                f'({self.count} episodes; {self.free_s * pct:.1f} % in episodes ended by a '
+                f'free ball)')
+        lines = [head, f'  {"% of play":<16}' + ''.join(f'{c.value:>8}' for c in Contact)
+                 + f'{"total":>8}']
+        for z in Zone:
+            row = [self.cells.get((z, c), 0.0) * pct for c in Contact]
+            lines.append(f'  {z.value:<16}' + ''.join(f'{v:8.1f}' for v in row)
+                         + f'{sum(row):8.1f}')
+        total = sum(self.plays.values())
+        if total:
+            top = ', '.join(f'{r} / {b} {100 * n / total:.0f} %'
+                            for (r, b), n in self.plays.most_common(5))
+            lines.append(f'  our robots touching a stuck ball: {top}')
+        return '\n'.join(lines)
+
+
+def trace_match(seed: int, opponent: str, duration: float) -> tuple[dict, list[Episode]]:
+    rec = Recorder()
+    result = play(match_config(seed, opponent, duration), opponent=opponent, observer=rec)
+    return result, episodes(rec.frames, result.get('free_ball_times', ()))
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    p.add_argument('--opponent', default='panel',
+                   help='comma-separated: policy names, panel, release:DIR')
+    p.add_argument('--seeds', default='1-10', help="e.g. '1-10' or '3,5,8'")
+    p.add_argument('--duration', type=float, default=120.0)
+    p.add_argument('--episodes', action='store_true', help='list every episode too')
+    p.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
+                   help='override a soccer_strategy.constants value')
+    a = p.parse_args(argv)
+    try:
+        opponents = opponent_list(a.opponent)
+        seeds = seed_range(a.seeds)
+        set_constants(a.set)
+    except ValueError as e:
+        p.error(str(e))
+    for opp in opponents:
+        tally = Tally()
+        for seed in seeds:
+            result, eps = trace_match(seed, opp, a.duration)
+            tally.add(a.duration, eps)
+            if a.episodes:
+                for e in eps:
+                    print(f'{opp} seed {seed} {e.start:6.1f}-{e.end:6.1f} s '
+                          f'({e.spot[0]:+.2f}, {e.spot[1]:+.2f}) {e.zone.value}, '
+                          f'{e.contact.value}{", free ball" if e.free_ball else ""}')
+        print(tally.table(opp), flush=True)
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,63 @@
+"""soccer-stuck-trace: stuck episodes found as the match figures count them, sorted by place
+and by who touched the ball."""
+from __future__ import annotations
+
+import pytest
+
+from soccer_bringup import stuck_trace as S
+from soccer_bringup.goal_trace import TOUCH, Frame
+from soccer_bringup.stuck import STUCK_TIME
+from soccer_msgs_py.geometry import FIELD
+
+DT = 1.0 / 30.0
+PLAY = ('N1', 'Forward', 'Go to Destination')
+FAR = (-0.5, 0.0, 0.0)    # a home robot far from every ball below
+
+
+def frames(script):
+    """Images every DT from (seconds, ball, home, opponents) pieces."""
+    out, t = [], 0.0
+    for seconds, ball, home, opps in script:
+        for _ in range(round(seconds / DT)):
+            out.append(Frame(time=t, ball=ball, home=tuple(home), opponents=tuple(opps),
+                             plays=dict.fromkeys(range(len(home)), PLAY)))
+            t += DT
+    return out
+
+
+def test_episodes_are_sorted_by_place_and_by_who_touches_the_ball():
+    hl, hw = FIELD.half_length, FIELD.half_width
+    corner = (hl - 0.05, hw - 0.05)
+    beside = (corner[0] - TOUCH + 0.01, corner[1], 0.0)
+    script = [
+        (3.0, corner, [beside, FAR, FAR], [(corner[0], corner[1] - TOUCH + 0.01)]),
+        (1.0, (0.0, 0.0), [FAR] * 3, []),          # kicked off: moving on below
+        (2.5, (0.2, 0.1), [FAR] * 3, [(0.6, 0.0)]),
+        (STUCK_TIME - 0.5, (-0.3, -hw + 0.05), [FAR] * 3, []),   # too short to count
+        (0.5, (0.3, 0.3), [FAR] * 3, []),
+    ]
+    fs = frames(script)
+    # The middle piece moves the ball each image so that it is no episode.
+    fs = [f if not (3.0 <= f.time < 4.0) else
+          Frame(f.time, (f.time - 3.0, 0.0), f.home, f.opponents, f.plays) for f in fs]
+    eps = S.episodes(fs, free_ball_times=[6.5 + DT])
+    assert [(e.zone, e.contact) for e in eps] == [
+        (S.Zone.THEIR_CORNER, S.Contact.BOTH),
+        (S.Zone.OPEN, S.Contact.NOBODY)]
+    assert eps[0].seconds == pytest.approx(3.0 - DT, abs=1e-6)
+    assert eps[1].free_ball and not eps[0].free_ball
+    # Robot 0 touched it in each of the piece's images.
+    assert eps[0].plays == {('Forward', 'Go to Destination'): round(3.0 / DT)}
+    tally = S.Tally()
+    tally.add(fs[-1].time, eps)
+    assert tally.stuck_s == pytest.approx(sum(e.seconds for e in eps))
+    text = tally.table('x')
+    assert 'their corner' in text and 'free ball' in text
+
+
+@pytest.mark.parametrize('x, y, want', [
+    (0.0, 0.0, S.Zone.OPEN), (0.85, 0.0, S.Zone.THEIR_END), (-0.85, 0.1, S.Zone.OUR_END),
+    (0.2, -0.65, S.Zone.SIDE_WALL), (0.8, 0.6, S.Zone.THEIR_CORNER),
+    (-0.8, -0.6, S.Zone.OUR_CORNER)])
+def test_zones(x, y, want):
+    assert S.zone(x, y) is want
