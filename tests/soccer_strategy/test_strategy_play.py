@@ -110,8 +110,50 @@ def test_a_pinned_ball_is_driven_through_not_circled():
     assert req.kind == Behaviour.GO_TO and req.direct
     assert req.target[0] > ball[0]                       # on through the ball
     # From the wrong side (ahead of it along the push) it does not shove.
-    wrong = Ro.push_through(m.robots[1], (0.40, 0.62), (1.0, 0.0))
-    assert wrong is None
+    ahead = pinned((0.40, 0.62), home)
+    assert Ro.push_through(ahead.robots[1], ahead, (1.0, 0.0)) is None
+
+
+@pytest.mark.parametrize('slip', (False, True))
+def test_a_ball_pinned_against_their_keeper_is_pushed_along_its_face(monkeypatch, slip):
+    """The keeper on its line, the ball between it and our forward: pushing on toward the aim
+    shoves the keeper, which cannot slide back; across its face the ball gets round it."""
+    monkeypatch.setattr(C, 'SLIP_PAST', slip)
+    ball = (0.76, 0.08)
+    home = [(-0.8, 0, math.pi / 2), (0.68, 0.08, 0.0), (-0.2, -0.3, 0)]
+    m = pinned(ball, home, opponents=[(0.84, 0.08)])
+    aim = Ro.unit_to(ball, Ro.take_score_aim(m))
+    assert aim[1] < 0                       # the emptiest part is the goal's -y side
+    push = Ro.slip_past(m, aim)
+    if slip:
+        assert push == pytest.approx((0.0, -1.0))       # along the keeper's face, aim's side
+    else:
+        assert push == aim
+    req = Ro.role_forward(m.robots[1], m, {})
+    assert req.kind == Behaviour.GO_TO and req.direct
+    # The shove is bent from straight on (robot -> ball, +x) halfway toward the push; its x is
+    # cut at their end wall, its y is not.
+    bend = math.atan2(push[1] + 0.0, push[0] + 1.0)
+    assert req.target[1] - ball[1] == pytest.approx(C.DRAG_AHEAD * math.sin(bend), abs=0.01)
+
+
+def test_slip_past_leaves_a_push_alone_without_an_opponent_ahead_and_breaks_ties_safely(
+        monkeypatch):
+    monkeypatch.setattr(C, 'SLIP_PAST', True)
+    home = [(-0.8, 0, math.pi / 2), (0.2, 0.3, 0.0), (-0.2, -0.3, 0)]
+    ball = (0.3, 0.3)
+    # Opponent behind the ball (our side of it) or out of touch: the push as given.
+    for opp in ((0.22, 0.3), (0.45, 0.3), (0.3, 0.45)):
+        m = pinned(ball, home, opponents=[opp])
+        assert Ro.slip_past(m, (1.0, 0.0)) == (1.0, 0.0)
+    # Head on: neither side is nearer the push; the ball goes toward the middle (-y here).
+    m = pinned(ball, home, opponents=[(0.38, 0.3)])
+    assert Ro.slip_past(m, (1.0, 0.0)) == pytest.approx((0.0, -1.0))
+    m = pinned((0.3, -0.3), home, opponents=[(0.38, -0.3)])
+    assert Ro.slip_past(m, (1.0, 0.0)) == pytest.approx((0.0, 1.0))
+    # In our half a ball squeezed out toward the middle would be in front of our goal.
+    m = pinned((-0.3, 0.3), home, opponents=[(-0.22, 0.3)])
+    assert Ro.slip_past(m, (1.0, 0.0)) == pytest.approx((0.0, 1.0))
 
 
 def test_n2_follows_up_behind_and_beside_the_ball_in_their_half():

@@ -169,6 +169,13 @@ FOLLOW_JOIN_PINNED = False
 # Ours: a stuck ball this near (centres) is driven through (roles.push_through), not circled.
 PUSH_THROUGH = True
 PUSH_REACH = 0.14
+# Ours (roles.slip_past): a pinned ball with an opponent touching it (centres nearer than
+# SLIP_TOUCH) within acos(SLIP_AHEAD_COS) of the push's way is pushed across its face.
+# Off until measured (docs/strategy.md, fifth round).
+SLIP_PAST = False
+SLIP_TOUCH = 0.10             # robot radius + ball radius and 2.9 cm of play
+SLIP_AHEAD_COS = 0.5          # 60 deg
+SLIP_TIE = 0.2                # |cos| below this: neither side is nearer the push
 PIN_DISTANCE = 0.04           # "pinned": within this of one spot ...
 PIN_TIME = 1.0                # ... for this long (s)
 WAIT_H1 = 0.30                # ours: Wait Ball target h1 ahead of the ball (5.2.2.8)

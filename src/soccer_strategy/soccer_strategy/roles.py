@@ -222,7 +222,7 @@ def role_forward(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request
     aim = take_score_aim(world)
     d = dist(robot.centre, ball)
     if C.PUSH_THROUGH and world.ball.pinned and d < C.PUSH_REACH:
-        shove = push_through(robot, ball, unit_to(ball, aim))
+        shove = push_through(robot, world, unit_to(ball, aim))
         if shove is not None:
             return shove
     # Panic shoot: the ball is between the robot and the goal, just in front of it.
@@ -256,7 +256,7 @@ def role_defend(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request:
     ball = world.ball.centre
     aim = take_score_aim(world)
     if C.PUSH_THROUGH and world.ball.pinned and dist(robot.centre, ball) < C.PUSH_REACH:
-        shove = push_through(robot, ball, unit_to(ball, aim))
+        shove = push_through(robot, world, unit_to(ball, aim))
         if shove is not None:
             return shove
     behind = behind_ball(ball, aim)
@@ -384,10 +384,33 @@ def corner_push(world: WorldModel) -> Point:
     return (1.0, 0.0)
 
 
-def push_through(robot: RobotModel, ball: Point, push: Point) -> B.Request | None:
+def slip_past(world: WorldModel, push: Point) -> Point:
+    """Ours (SLIP_PAST): a ball pinned against an opponent that stands where `push` sends it
+    is pushed across the opponent's face instead (perpendicular to ball -> opponent, on the
+    side nearer `push`; when neither is, toward the middle in their half and toward the side
+    wall in ours): two robots shoving a ball head-on hold it still, one pushing it sideways
+    lets it squirt out."""
+    ball = world.ball.centre
+    opp, d = world.nearest_opponent_to_ball()
+    if not C.SLIP_PAST or opp is None or d > C.SLIP_TOUCH:
+        return push
+    a = unit_to(ball, opp)
+    if a[0] * push[0] + a[1] * push[1] < C.SLIP_AHEAD_COS:
+        return push
+    n = (-a[1], a[0])
+    along = n[0] * push[0] + n[1] * push[1]
+    if abs(along) < C.SLIP_TIE:
+        along = -n[1] * ball[1] if ball[0] > 0 else n[1] * ball[1]
+    return n if along >= 0 else (-n[0], -n[1])
+
+
+def push_through(robot: RobotModel, world: WorldModel, push: Point) -> B.Request | None:
     """Ours: a pinned ball (at a wall, a post, an opponent) is driven through: straight on from
-    where the robot is, bent halfway toward `push`, when the robot is not on the wrong side of
-    it; a stall backs the robot off and the role comes again from a new angle."""
+    where the robot is, bent halfway toward `push` (across an opponent's face: slip_past), when
+    the robot is not on the wrong side of it; a stall backs the robot off and the role comes
+    again from a new angle."""
+    ball = world.ball.centre
+    push = slip_past(world, push)
     v = unit_to(robot.centre, ball)
     if v[0] * push[0] + v[1] * push[1] < -0.2:
         return None
@@ -404,7 +427,7 @@ def role_take_corner(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Req
     d = dist(robot.centre, ball)
     push = corner_push(world)
     if C.PUSH_THROUGH and world.ball.pinned and d < C.PUSH_REACH:
-        shove = push_through(robot, ball, push)
+        shove = push_through(robot, world, push)
         if shove is not None:
             return shove
     if world.ball.stuck and (mem.get('turned') or d < C.TURN_REACH):
@@ -443,7 +466,7 @@ def role_take_enemy(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Requ
     ball = world.ball.centre
     opp, _ = world.nearest_opponent_to_ball()
     if C.PUSH_THROUGH and world.ball.pinned and dist(robot.centre, ball) < C.PUSH_REACH:
-        shove = push_through(robot, ball, unit_to(ball, ENEMY_GOAL))
+        shove = push_through(robot, world, unit_to(ball, ENEMY_GOAL))
         if shove is not None:
             return shove
     if world.ball.stuck and (mem.get('turned') or dist(robot.centre, ball) < C.TURN_REACH):
