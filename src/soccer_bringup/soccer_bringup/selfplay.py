@@ -278,7 +278,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f'{"opponent":<{width}} {"seed":>4} {"for":>4} {"against":>7} {"first goal (s)":>14} '
           f'{"stuck %":>7} {"wall (s)":>8}')
     results: list[dict] = []
-    with ProcessPoolExecutor(max_workers=a.jobs) if a.jobs > 1 else _Serial() as ex:
+    with ProcessPoolExecutor(max_workers=a.jobs) if a.jobs > 1 else Serial() as ex:
         for r in ex.map(_run, jobs):
             results.append(r)
             fg = '-' if r['first_home_goal'] is None else f'{r["first_home_goal"]:.1f}'
@@ -306,10 +306,10 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-class _Serial:
+class Serial:
     """ProcessPoolExecutor's map, in this process (--jobs 1)."""
 
-    def __enter__(self) -> _Serial:
+    def __enter__(self) -> Serial:
         return self
 
     def __exit__(self, *exc: object) -> None:

@@ -15,13 +15,14 @@ import argparse
 import math
 from collections import Counter, defaultdict
 from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from enum import StrEnum
 
 from soccer_msgs_py.geometry import FIELD
 
 from .goal_trace import TOUCH, Frame, Recorder, seed_range
-from .selfplay import match_config, opponent_list, play, set_constants
+from .selfplay import Serial, match_config, opponent_list, play, set_constants
 from .stuck import StuckMeter
 
 WALL_ZONE = 0.10      # m: a ball centre this near a wall is "at" it (a robot's width)
@@ -163,10 +164,16 @@ class Tally:
         return '\n'.join(lines)
 
 
-def trace_match(seed: int, opponent: str, duration: float) -> tuple[dict, list[Episode]]:
+def trace_match(seed: int, opponent: str, duration: float,
+                sets: Sequence[str] = ()) -> tuple[dict, list[Episode]]:
+    set_constants(list(sets))    # again here: a worker process does not inherit them
     rec = Recorder()
     result = play(match_config(seed, opponent, duration), opponent=opponent, observer=rec)
     return result, episodes(rec.frames, result.get('free_ball_times', ()))
+
+
+def _trace_job(job: tuple) -> tuple[dict, list[Episode]]:
+    return trace_match(*job)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -176,6 +183,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument('--seeds', default='1-10', help="e.g. '1-10' or '3,5,8'")
     p.add_argument('--duration', type=float, default=120.0)
     p.add_argument('--episodes', action='store_true', help='list every episode too')
+    p.add_argument('--jobs', type=int, default=1, help='matches played at once (processes)')
     p.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
                    help='override a soccer_strategy.constants value')
     a = p.parse_args(argv)
@@ -185,10 +193,14 @@ def main(argv: list[str] | None = None) -> int:
         set_constants(a.set)
     except ValueError as e:
         p.error(str(e))
+    jobs = [(seed, opp, a.duration, a.set) for opp in opponents for seed in seeds]
+    with ProcessPoolExecutor(max_workers=a.jobs) if a.jobs > 1 else Serial() as ex:
+        traced = list(ex.map(_trace_job, jobs))
     for opp in opponents:
         tally = Tally()
-        for seed in seeds:
-            result, eps = trace_match(seed, opp, a.duration)
+        for (seed, o, _, _), (_, eps) in zip(jobs, traced):
+            if o != opp:
+                continue
             tally.add(a.duration, eps)
             if a.episodes:
                 for e in eps:
