@@ -151,6 +151,9 @@ def test_slip_past_leaves_a_push_alone_without_an_opponent_ahead_and_breaks_ties
     assert Ro.slip_past(m, (1.0, 0.0)) == pytest.approx((0.0, -1.0))
     m = pinned((0.3, -0.3), home, opponents=[(0.38, -0.3)])
     assert Ro.slip_past(m, (1.0, 0.0)) == pytest.approx((0.0, 1.0))
+    # Against a wall the push stays along it: nothing can get between the wall and the ball.
+    m = pinned((0.3, FIELD.half_width - 0.03), home, opponents=[(0.38, FIELD.half_width - 0.04)])
+    assert Ro.slip_past(m, (1.0, 0.0)) == (1.0, 0.0)
     # In our half a ball squeezed out toward the middle would be in front of our goal.
     m = pinned((-0.3, 0.3), home, opponents=[(-0.22, 0.3)])
     assert Ro.slip_past(m, (1.0, 0.0)) == pytest.approx((0.0, 1.0))

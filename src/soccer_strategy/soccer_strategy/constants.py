@@ -176,6 +176,7 @@ SLIP_PAST = False
 SLIP_TOUCH = 0.10             # robot radius + ball radius and 2.9 cm of play
 SLIP_AHEAD_COS = 0.5          # 60 deg
 SLIP_TIE = 0.2                # |cos| below this: neither side is nearer the push
+SLIP_WALL = 0.05              # m: a ball centre this near a wall is against it (no slip)
 PIN_DISTANCE = 0.04           # "pinned": within this of one spot ...
 PIN_TIME = 1.0                # ... for this long (s)
 WAIT_H1 = 0.30                # ours: Wait Ball target h1 ahead of the ball (5.2.2.8)

@@ -394,6 +394,8 @@ def slip_past(world: WorldModel, push: Point) -> Point:
     opp, d = world.nearest_opponent_to_ball()
     if not C.SLIP_PAST or opp is None or d > C.SLIP_TOUCH:
         return push
+    if min(FIELD.half_length - abs(ball[0]), FIELD.half_width - abs(ball[1])) < C.SLIP_WALL:
+        return push    # at a wall: no robot gets between it and the ball to push it off
     a = unit_to(ball, opp)
     if a[0] * push[0] + a[1] * push[1] < C.SLIP_AHEAD_COS:
         return push
