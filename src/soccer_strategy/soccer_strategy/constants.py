@@ -162,10 +162,10 @@ FOLLOW_UP_X = 0.0             # ball beyond this x
 FOLLOW_BEHIND = 0.22          # m behind the ball (from the aim)
 FOLLOW_SIDE = 0.14            # m to its side
 FOLLOW_TAKE = 0.14            # a ball this near (centres), with the robot behind it, it plays
-# Off until measured with the full stack: N2 joins a ball pinned for PIN_TIME, not only a
-# stuck one (self-play, 240 matches: goal difference +47, stuck share -3 points;
-# docs/strategy.md, fourth round).
-FOLLOW_JOIN_PINNED = False
+# N2 joins a ball pinned for PIN_TIME, not only a stuck one (self-play, 240 matches: goal
+# difference +47; full stack, held-out seeds 401-420: +25 over the panel, and the release +5;
+# docs/strategy.md, fifth round).
+FOLLOW_JOIN_PINNED = True
 # Ours: a stuck ball this near (centres) is driven through (roles.push_through), not circled.
 PUSH_THROUGH = True
 PUSH_REACH = 0.14
