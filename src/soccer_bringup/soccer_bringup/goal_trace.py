@@ -139,15 +139,22 @@ def seed_range(spec: str) -> list[int]:
     return seeds
 
 
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
-    p.add_argument('--opponent', default='keeper_pushers',
+def trace_parser(doc: str, opponent: str) -> argparse.ArgumentParser:
+    """The options every trace tool takes: opponents, seeds, duration, constants."""
+    p = argparse.ArgumentParser(description=doc.split('\n\n')[0])
+    p.add_argument('--opponent', default=opponent,
                    help='comma-separated: policy names, panel, release:DIR')
     p.add_argument('--seeds', default='1-10', help="e.g. '1-10' or '3,5,8'")
     p.add_argument('--duration', type=float, default=120.0)
-    p.add_argument('--side', choices=[s.value for s in Side], default=Side.AGAINST.value)
     p.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
                    help='override a soccer_strategy.constants value')
+    return p
+
+
+def parse_trace(p: argparse.ArgumentParser,
+                argv: list[str] | None) -> tuple[argparse.Namespace, list[str], list[int]]:
+    """The arguments, the opponents and the seeds (a usage error for bad ones); the
+    constants set."""
     a = p.parse_args(argv)
     try:
         opponents = opponent_list(a.opponent)
@@ -155,6 +162,13 @@ def main(argv: list[str] | None = None) -> int:
         set_constants(a.set)
     except ValueError as e:
         p.error(str(e))
+    return a, opponents, seeds
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = trace_parser(__doc__, 'keeper_pushers')
+    p.add_argument('--side', choices=[s.value for s in Side], default=Side.AGAINST.value)
+    a, opponents, seeds = parse_trace(p, argv)
     for opp in opponents:
         for seed in seeds:
             print(trace_match(seed, opp, a.duration, Side(a.side)), flush=True)

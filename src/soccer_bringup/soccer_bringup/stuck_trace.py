@@ -11,7 +11,6 @@ robots were doing. This is how the stuck-ball share's causes in docs/strategy.md
 """
 from __future__ import annotations
 
-import argparse
 import math
 from collections import Counter, defaultdict
 from collections.abc import Sequence
@@ -21,8 +20,8 @@ from enum import StrEnum
 
 from soccer_msgs_py.geometry import FIELD
 
-from .goal_trace import TOUCH, Frame, Recorder, seed_range
-from .selfplay import Serial, match_config, opponent_list, play, set_constants
+from .goal_trace import TOUCH, Frame, Recorder, parse_trace, trace_parser
+from .selfplay import Serial, match_config, play, set_constants
 from .stuck import StuckMeter
 
 WALL_ZONE = 0.10      # m: a ball centre this near a wall is "at" it (a robot's width)
@@ -177,22 +176,10 @@ def _trace_job(job: tuple) -> tuple[dict, list[Episode]]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
-    p.add_argument('--opponent', default='panel',
-                   help='comma-separated: policy names, panel, release:DIR')
-    p.add_argument('--seeds', default='1-10', help="e.g. '1-10' or '3,5,8'")
-    p.add_argument('--duration', type=float, default=120.0)
+    p = trace_parser(__doc__, 'panel')
     p.add_argument('--episodes', action='store_true', help='list every episode too')
     p.add_argument('--jobs', type=int, default=1, help='matches played at once (processes)')
-    p.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
-                   help='override a soccer_strategy.constants value')
-    a = p.parse_args(argv)
-    try:
-        opponents = opponent_list(a.opponent)
-        seeds = seed_range(a.seeds)
-        set_constants(a.set)
-    except ValueError as e:
-        p.error(str(e))
+    a, opponents, seeds = parse_trace(p, argv)
     jobs = [(seed, opp, a.duration, a.set) for opp in opponents for seed in seeds]
     with ProcessPoolExecutor(max_workers=a.jobs) if a.jobs > 1 else Serial() as ex:
         traced = list(ex.map(_trace_job, jobs))
