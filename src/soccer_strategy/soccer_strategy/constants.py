@@ -171,7 +171,8 @@ PUSH_THROUGH = True
 PUSH_REACH = 0.14
 # Ours (roles.slip_past): a pinned ball with an opponent touching it (centres nearer than
 # SLIP_TOUCH) within acos(SLIP_AHEAD_COS) of the push's way is pushed across its face.
-# Off until measured (docs/strategy.md, fifth round).
+# Off: self-play +17 on the tuning seeds, full stack -16 on held-out seeds 401-420 (not
+# kept; docs/strategy.md, fifth round).
 SLIP_PAST = False
 SLIP_TOUCH = 0.10             # robot radius + ball radius and 2.9 cm of play
 SLIP_AHEAD_COS = 0.5          # 60 deg
