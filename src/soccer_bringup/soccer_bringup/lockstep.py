@@ -250,6 +250,11 @@ class LockstepMatch:
                     self._make(name, team)
             else:
                 self._start_external(team, checkout)
+        if self.external is not None:
+            # On the graph is not yet matched: the first image and /clock must reach its
+            # nodes (both teams' visions read the image; its four processes run on /clock).
+            self.external.wait_matched(self.sim.readers, (len(Team), len(STACK_NODES)),
+                                       self._spin_a_little)
         if self.cfg.record:
             from soccer_recording.record import Recorder
             self.recorder = Recorder(self.observer, self.cfg.record)
@@ -271,13 +276,10 @@ class LockstepMatch:
                                   else self.rf_port_opponent)
         bin_dir = Opponent(OpponentKind.STACK, checkout=checkout).bin_dir
         self.external = ExternalStack(team, bin_dir, params, self.domain, self.cfg.log_dir)
-        def spin() -> None:
-            self.executor.spin_once(timeout_sec=0.05)
+        self.external.wait_ready(self.observer, self._spin_a_little)
 
-        self.external.wait_ready(self.observer, spin)
-        # On the graph is not yet matched: the first image and /clock must reach its nodes
-        # (both teams' visions read the image; its four processes run on /clock).
-        self.external.wait_matched(self.sim.readers, (len(Team), len(STACK_NODES)), spin)
+    def _spin_a_little(self) -> None:
+        self.executor.spin_once(timeout_sec=0.05)
 
     # --- play ------------------------------------------------------------------------------
     @property
