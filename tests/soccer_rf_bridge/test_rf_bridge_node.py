@@ -359,8 +359,11 @@ def test_socket_exact_frames_paced_fresh_then_stop_frames(ros_context, ros_domai
         assert set(per_packet) == {1.0}
     else:
         assert per_packet and max(per_packet) > 1.5, per_packet
+    # At least one status (one a second) shows the link in use at half the rate the far end
+    # measured: packets run as low as a third of the baud rate, so no fixed figure.
     busy_status = [s for s in cmd_status
-                   if float({kv.key: kv.value for kv in s.status[0].values}['bytes_per_s']) > 200]
+                   if float({kv.key: kv.value for kv in s.status[0].values}['bytes_per_s'])
+                   > 0.5 * rate]
     assert busy_status, 'no status showed the link in use'
     assert 'rejected' not in err
 
