@@ -115,7 +115,7 @@ def test_soccer_match_with_a_second_stack_as_processes(tmp_path, ros_domain):
 def test_tournament_against_another_checkout_with_sides_swapped(tmp_path):
     """`soccer-tournament --opponent stack:ROOT --swap-sides`: the other checkout's programs
     as processes beside the runner, blue in the first match and yellow in the second; both
-    stacks answer every image and the colour table counts both sides."""
+    stacks answer the images and the colour table counts both sides."""
     out = tmp_path / 't.json'
     cmd = [str(Path(sys.executable).parent / 'soccer-tournament'), '--opponent', f'stack:{ROOT}',
            '--matches', '2', '--duration', '2', '--swap-sides', '--jobs', '1', '--json', str(out)]
@@ -126,7 +126,12 @@ def test_tournament_against_another_checkout_with_sides_swapped(tmp_path):
     assert sides[1]['home_team'] == 'blue' and sides[2]['home_team'] == 'yellow'
     for m in sides.values():
         assert m['error'] is None
-        assert m['frames']['strategy'] == 50 and m['yellow']['frames']['strategy'] == 50
+        # This checkout's stack (in-process) answers every image. The other one's may miss
+        # the first: the runner waits until the image, /clock and its strategy's status are
+        # matched, but cannot see whether that stack's own processes have matched one another.
+        inside, other = ((m['frames'], m['yellow']['frames']) if m['home_team'] == 'blue'
+                         else (m['yellow']['frames'], m['frames']))
+        assert inside['strategy'] == 50 and other['strategy'] >= 49, (inside, other)
     # This checkout in-process, the other one's processes on the other colour.
     assert sides[1]['teams']['yellow']['checkout'] == str(ROOT)
     assert sides[2]['teams']['blue']['checkout'] == str(ROOT)

@@ -252,8 +252,9 @@ class LockstepMatch:
                 self._start_external(team, checkout)
         if self.external is not None:
             # On the graph is not yet matched: the first image and /clock must reach its
-            # nodes (both teams' visions read the image; its four processes run on /clock).
-            self.external.wait_matched(self.sim.readers, (len(Team), len(STACK_NODES)),
+            # nodes (both teams' visions read the image; its four processes run on /clock),
+            # and its strategy's status must reach the observer that waits for it.
+            self.external.wait_matched(self._external_readers, (len(Team), len(STACK_NODES), 1),
                                        self._spin_a_little)
         if self.cfg.record:
             from soccer_recording.record import Recorder
@@ -277,6 +278,14 @@ class LockstepMatch:
         bin_dir = Opponent(OpponentKind.STACK, checkout=checkout).bin_dir
         self.external = ExternalStack(team, bin_dir, params, self.domain, self.cfg.log_dir)
         self.external.wait_ready(self.observer, self._spin_a_little)
+
+    def _external_readers(self) -> tuple[int, int, int]:
+        """Matched: the simulator's image and /clock readers, and the publishers of the
+        other stack's strategy status seen by its observer."""
+        obs = self.observer if self.external.team == Team.BLUE else self.yellow_observer
+        status = [sub.get_publisher_count() for sub in obs.subscriptions
+                  if sub.topic_name.endswith(topics.STRATEGY_STATUS)]
+        return (*self.sim.readers(), min(status, default=0))
 
     def _spin_a_little(self) -> None:
         self.executor.spin_once(timeout_sec=0.05)
