@@ -54,10 +54,10 @@ class ExternalStack:
 
     def wait_matched(self, readers: Callable[[], tuple[int, ...]], need: tuple[int, ...],
                      spin: Callable[[], Any], timeout: float = MATCH_TIMEOUT_S) -> None:
-        """Spins until `readers()` (the simulator's matched subscriptions) reach `need`;
-        RuntimeError if a node dies or they do not in time."""
+        """Spins until `readers()` (counts of matched endpoints between the runner and this
+        stack) reach `need`; RuntimeError if a node dies or they do not in time."""
         self._spin_until(lambda: all(h >= n for h, n in zip(readers(), need)), spin, timeout,
-                         lambda: f'did not subscribe to the simulator in {timeout:.0f} s: '
+                         lambda: f'is not matched to the runner after {timeout:.0f} s: '
                                  f'readers {readers()}, need {need}')
 
     def _spin_until(self, done: Callable[[], bool], spin: Callable[[], Any], timeout: float,

@@ -59,14 +59,14 @@ class Recorder:
             opponents=tuple(world.opponents), plays=plays))
 
 
-def _count_upto(frames: list[Frame], t: float) -> int:
+def count_upto(frames: list[Frame], t: float) -> int:
     """How many frames (in time order) are at or before t."""
     return bisect.bisect_right(frames, t + 1e-9, key=lambda f: f.time)
 
 
 def frame_before(frames: list[Frame], t: float) -> Frame | None:
     """The last frame at or before t (None before the first)."""
-    k = _count_upto(frames, t)
+    k = count_upto(frames, t)
     return frames[k - 1] if k else None
 
 
@@ -82,7 +82,7 @@ def nearest(frame: Frame, n: int = NEAREST) -> list[tuple[str, float]]:
 def last_touch(frames: list[Frame], t: float) -> tuple[str, float] | None:
     """The robot nearest the ball in the last frame before t where one touched it, and
     that frame's time (None: none touched it in the frames given)."""
-    for f in reversed(frames[:_count_upto(frames, t)]):
+    for f in reversed(frames[:count_upto(frames, t)]):
         name, d = (nearest(f, 1) or [('', math.inf)])[0]
         if d <= TOUCH:
             return name, f.time

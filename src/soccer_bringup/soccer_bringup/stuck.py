@@ -14,8 +14,6 @@ class StuckMeter:
     spot where each began."""
 
     def __init__(self) -> None:
-        self.stuck = 0.0
-        self.episodes = 0
         self.spans: list[tuple[float, float]] = []   # (start, end) of each episode
         self._anchor: tuple[float, float, float] | None = None
         self._last_t = 0.0
@@ -29,10 +27,17 @@ class StuckMeter:
 
     def _close(self) -> None:
         if self._anchor is not None and self._last_t - self._anchor[0] >= STUCK_TIME - 1e-9:
-            self.stuck += self._last_t - self._anchor[0]
-            self.episodes += 1
             self.spans.append((self._anchor[0], self._last_t))
         self._anchor = None
+
+    @property
+    def stuck(self) -> float:
+        """Seconds in the episodes closed so far."""
+        return sum(end - start for start, end in self.spans)
+
+    @property
+    def episodes(self) -> int:
+        return len(self.spans)
 
     def finish(self) -> float:
         """The stuck time so far, the episode under way included if long enough."""

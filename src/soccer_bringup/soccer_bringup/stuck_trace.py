@@ -15,12 +15,12 @@ import math
 from collections import Counter, defaultdict
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import StrEnum
 
 from soccer_msgs_py.geometry import FIELD
 
-from .goal_trace import TOUCH, Frame, Recorder, parse_trace, trace_parser
+from .goal_trace import TOUCH, Frame, Recorder, count_upto, parse_trace, trace_parser
 from .selfplay import Serial, match_config, play, set_constants
 from .stuck import StuckMeter
 
@@ -60,14 +60,12 @@ def zone(x: float, y: float) -> Zone:
     return Zone.OPEN
 
 
-def touching(frame: Frame) -> tuple[bool, bool]:
-    """(one of ours touches the ball, one of theirs does)."""
+def touching(frame: Frame) -> tuple[list[int], bool]:
+    """(our robots touching the ball, whether one of theirs does)."""
     bx, by = frame.ball
-
-    def near(points: Sequence[Sequence[float]]) -> bool:
-        return any(math.hypot(p[0] - bx, p[1] - by) <= TOUCH for p in points)
-
-    return near(frame.home), near(frame.opponents)
+    ours = [i for i, (x, y, _) in enumerate(frame.home) if math.hypot(x - bx, y - by) <= TOUCH]
+    theirs = any(math.hypot(x - bx, y - by) <= TOUCH for x, y in frame.opponents)
+    return ours, theirs
 
 
 @dataclass(frozen=True)
@@ -92,22 +90,15 @@ def episodes(frames: list[Frame], free_ball_times: Sequence[float] = ()) -> list
         meter.add(f.time, *f.ball)
     meter.finish()
     out: list[Episode] = []
-    k = 0
     for start, end in meter.spans:
-        while k < len(frames) and frames[k].time < start - 1e-9:
-            k += 1
-        span = [f for f in frames[k:] if f.time <= end + 1e-9]
+        span = frames[count_upto(frames, start - 2e-9):count_upto(frames, end)]
         ours = theirs = 0
         plays: Counter = Counter()
         for f in span:
-            o, t = touching(f)
-            ours += o
-            theirs += t
-            if o:
-                bx, by = f.ball
-                for i, (x, y, _) in enumerate(f.home):
-                    if math.hypot(x - bx, y - by) <= TOUCH and i in f.plays:
-                        plays[f.plays[i][1:]] += 1
+            home, opp = touching(f)
+            ours += bool(home)
+            theirs += opp
+            plays.update(f.plays[i][1:] for i in home if i in f.plays)
         n = max(1, len(span))
         held = (ours / n >= CONTACT_SHARE, theirs / n >= CONTACT_SHARE)
         contact = {(True, True): Contact.BOTH, (True, False): Contact.OURS,
@@ -123,12 +114,10 @@ class Tally:
     """Stuck seconds of many matches of one opponent, by zone and contact."""
     play_s: float = 0.0
     matches: int = 0
-
-    def __post_init__(self) -> None:
-        self.cells: dict[tuple[Zone, Contact], float] = defaultdict(float)
-        self.free_s = 0.0
-        self.count = 0
-        self.plays: Counter = Counter()
+    free_s: float = 0.0
+    count: int = 0
+    cells: dict[tuple[Zone, Contact], float] = field(default_factory=lambda: defaultdict(float))
+    plays: Counter = field(default_factory=Counter)
 
     def add(self, duration: float, eps: list[Episode]) -> None:
         self.play_s += duration

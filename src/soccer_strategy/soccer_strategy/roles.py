@@ -390,9 +390,11 @@ def slip_past(world: WorldModel, push: Point) -> Point:
     side nearer `push`; when neither is, toward the middle in their half and toward the side
     wall in ours): two robots shoving a ball head-on hold it still, one pushing it sideways
     lets it squirt out."""
+    if not C.SLIP_PAST:
+        return push
     ball = world.ball.centre
     opp, d = world.nearest_opponent_to_ball()
-    if not C.SLIP_PAST or opp is None or d > C.SLIP_TOUCH:
+    if opp is None or d > C.SLIP_TOUCH:
         return push
     if min(FIELD.half_length - abs(ball[0]), FIELD.half_width - abs(ball[1])) < C.SLIP_WALL:
         return push    # at a wall: no robot gets between it and the ball to push it off
