@@ -145,7 +145,7 @@ def test_page_draws_the_match_with_the_ground_truth_and_stop_stops_the_robots(co
     # Discovery between the processes: until the page draws our three robots.
     assert match.play_until(lambda: len((_drawn(page) or {}).get('home', [])) == 3, 500)
     tr = _view(page, 'transform')
-    samples = []
+    samples, rings = [], []
     for _ in range(6):
         match.play(8)
         # What was drawn last and the canvas's pixels, read in one go (the page draws on).
@@ -160,8 +160,11 @@ def test_page_draws_the_match_with_the_ground_truth_and_stop_stops_the_robots(co
             assert r['py'] == pytest.approx(tr['oy'] - r['y'] * tr['scale'], abs=0.01)
             # ... and the canvas has the robot's blue there: most of a ring inside its cover
             # on the side away from its labels (one point may lie under its heading line).
-            blue = sum(c[2] > 180 and c[0] < 100 for c in r['ring'])
-            assert blue >= 3, r
+            rings.append((sum(c[2] > 180 and c[0] < 100 for c in r['ring']), r))
+    # A robot touching the ball or an opponent may have them drawn over it: nearly all rings,
+    # not every one, show its blue.
+    blue = [r for n, r in rings if n >= 3]
+    assert len(blue) >= len(rings) - len(rings) // 6, [r for n, r in rings if n < 3]
     # The robots drawn moved, as the ground truth did.
     first, last = samples[0], samples[-1]
     moved = [math.hypot(a['x'] - b['x'], a['y'] - b['y'])
