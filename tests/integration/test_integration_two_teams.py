@@ -126,12 +126,12 @@ def test_tournament_against_another_checkout_with_sides_swapped(tmp_path):
     assert sides[1]['home_team'] == 'blue' and sides[2]['home_team'] == 'yellow'
     for m in sides.values():
         assert m['error'] is None
-        # This checkout's stack (in-process) answers every image. The other one's may miss
-        # the first: the runner waits until the image, /clock and its strategy's status are
-        # matched, but cannot see whether that stack's own processes have matched one another.
+        # Both stacks answer every image: the other one's processes have answered the
+        # kick-off image (the runner's handshake) before the first frame, this one's in-process.
         inside, other = ((m['frames'], m['yellow']['frames']) if m['home_team'] == 'blue'
                          else (m['yellow']['frames'], m['frames']))
-        assert inside['strategy'] == 50 and other['strategy'] >= 49, (inside, other)
+        assert inside['strategy'] == 50 and other['strategy'] == 50, (inside, other)
+        assert inside['vision'] == 50 and other['vision'] == 50, (inside, other)
     # This checkout in-process, the other one's processes on the other colour.
     assert sides[1]['teams']['yellow']['checkout'] == str(ROOT)
     assert sides[2]['teams']['blue']['checkout'] == str(ROOT)

@@ -259,6 +259,23 @@ def test_advance_to_ns_slices_a_frame_and_publishes_frames_it_reaches(lockstep):
     assert clocks == sorted(clocks) and clocks[-1] == 125_000_000
 
 
+def test_publish_now_repeats_the_current_frame_without_time_passing(lockstep):
+    """A runner's handshake: the kick-off frame (time 0) goes out as often as asked, with its
+    /clock, time does not move, it is not counted, and the first real frame comes on time."""
+    sim, probe, ex = lockstep
+    sim.publish_now()
+    sim.publish_now()
+    assert spin_until(ex, lambda: len(probe.got['truth']) >= 2 and len(probe.got['image']) >= 2
+                      and len(probe.got['clock']) >= 2, 30.0)
+    assert sim.world.time_ns == 0 and sim.frames == 0
+    step(sim, probe, ex)
+    assert spin_until(ex, lambda: len(probe.got['image']) >= 3, 30.0)
+    assert [stamp_to_ns(m.header.stamp) for m in probe.got['truth']] == [0, 0, 40_000_000]
+    assert [stamp_to_ns(m.header.stamp) for m in probe.got['image']] == [0, 0, 40_000_000]
+    assert [stamp_to_ns(m.clock) for m in probe.got['clock']][:2] == [0, 0]
+    assert sim.frames == 1
+
+
 def test_time_starts_only_once_the_image_has_its_readers(ros_context):
     """start_image_subscribers: no simulated time passes (no frame is lost) until that many
     readers of the image are matched; then it runs on the wall clock."""

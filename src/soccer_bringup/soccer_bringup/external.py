@@ -22,6 +22,7 @@ from .teams import NAMESPACES, STACK_NODES, Team, child_label, stack_ros_args
 
 READY_TIMEOUT_S = 90.0     # a loaded 2-core machine: imports and discovery of four processes
 MATCH_TIMEOUT_S = 20.0     # from on the graph to matched: discovery's last step
+HANDSHAKE_REPEAT_S = 0.5   # the kick-off image again when the stack has not answered it
 
 
 class ExternalStack:
@@ -59,6 +60,28 @@ class ExternalStack:
         self._spin_until(lambda: all(h >= n for h, n in zip(readers(), need)), spin, timeout,
                          lambda: f'is not matched to the runner after {timeout:.0f} s: '
                                  f'readers {readers()}, need {need}')
+
+    def handshake(self, answered: Callable[[], bool], publish: Callable[[], Any],
+                  spin: Callable[[], Any], timeout: float = MATCH_TIMEOUT_S,
+                  repeat: float = HANDSHAKE_REPEAT_S) -> int:
+        """Before the match clock starts: `publish()` (the kick-off image) every `repeat`
+        seconds until `answered()` (its strategy has answered it), so that the stack's own
+        processes are matched to one another (vision to strategy, which the runner cannot
+        see) before the first frame counts; RuntimeError if a node dies or it never answers.
+        Returns how many times the image went out."""
+        end = time.monotonic() + timeout
+        sent = 0
+        while not answered():
+            if time.monotonic() >= end:
+                raise RuntimeError(f'the {self.team.value} stack did not answer the kick-off '
+                                   f'image in {timeout:.0f} s ({sent} sent; logs in '
+                                   f'{self.log_dir})')
+            publish()
+            sent += 1
+            again = time.monotonic() + repeat
+            self._spin_until(lambda t=again: answered() or time.monotonic() >= t, spin,
+                             repeat + 1.0, lambda: 'did not answer the kick-off image')
+        return sent
 
     def _spin_until(self, done: Callable[[], bool], spin: Callable[[], Any], timeout: float,
                     why: Callable[[], str]) -> None:

@@ -69,6 +69,7 @@ from .teams import (
 )
 
 RF_SYNC_TIMEOUT_S = 0.2  # wall seconds to wait for the bridge's bytes in the receiver
+HANDSHAKE_DRAIN_S = 0.2  # wall seconds for late answers to a repeated kick-off image
 
 
 class CallbackTimer:
@@ -245,17 +246,13 @@ class LockstepMatch:
         # The sim first: its RF receivers must listen before the bridges connect.
         self.sim = self._make(NodeName.SIM)
         for team, checkout in self.stacks.items():
+            if checkout is not None:
+                self._start_external(team, checkout)
+        # This checkout's nodes once the other stack is playing: they never see its handshake.
+        for team, checkout in self.stacks.items():
             if checkout is None:
                 for name in STACK_NODES:
                     self._make(name, team)
-            else:
-                self._start_external(team, checkout)
-        if self.external is not None:
-            # On the graph is not yet matched: the first image and /clock must reach its
-            # nodes (both teams' visions read the image; its four processes run on /clock),
-            # and its strategy's status must reach the observer that waits for it.
-            self.external.wait_matched(self._external_readers, (len(Team), len(STACK_NODES), 1),
-                                       self._spin_a_little)
         if self.cfg.record:
             from soccer_recording.record import Recorder
             self.recorder = Recorder(self.observer, self.cfg.record)
@@ -278,12 +275,30 @@ class LockstepMatch:
         bin_dir = Opponent(OpponentKind.STACK, checkout=checkout).bin_dir
         self.external = ExternalStack(team, bin_dir, params, self.domain, self.cfg.log_dir)
         self.external.wait_ready(self.observer, self._spin_a_little)
+        # On the graph is not yet matched: the image and /clock must reach its nodes (its
+        # vision reads the image, its four processes run on /clock) and its strategy's status
+        # the observer that waits for it; then the kick-off image until its strategy answers
+        # it (its processes matched to one another, which the runner cannot see).
+        self.external.wait_matched(self._external_readers, (1, len(STACK_NODES), 1),
+                                   self._spin_a_little)
+        obs = self._external_observer()
+        start_ns = self.sim.world.time_ns
+        self.external.handshake(lambda: obs.strategy_answered(start_ns), self.sim.publish_now,
+                                self._spin_a_little)
+        end = time.monotonic() + HANDSHAKE_DRAIN_S   # its answers to repeats still on the way
+        while time.monotonic() < end:
+            self._spin_a_little()
+        for o in (self.observer, self.yellow_observer):
+            if o is not None:
+                o.reset()
+
+    def _external_observer(self) -> Any:
+        return self.observer if self.external.team == Team.BLUE else self.yellow_observer
 
     def _external_readers(self) -> tuple[int, int, int]:
         """Matched: the simulator's image and /clock readers, and the publishers of the
         other stack's strategy status seen by its observer."""
-        obs = self.observer if self.external.team == Team.BLUE else self.yellow_observer
-        status = [sub.get_publisher_count() for sub in obs.subscriptions
+        status = [sub.get_publisher_count() for sub in self._external_observer().subscriptions
                   if sub.topic_name.endswith(topics.STRATEGY_STATUS)]
         return (*self.sim.readers(), min(status, default=0))
 

@@ -45,20 +45,8 @@ class MatchMonitor(Node):
                  **kwargs: Any) -> None:
         super().__init__(NodeName.MATCH_MONITOR.value, **kwargs)
         self.wall = time.monotonic
-        self.sim_time = 0.0
-        self.goals = GoalLog()
-        self.image_stamps: list[int] = []
-        self.truth_stamps: list[int] = []
-        self.vision_stamps: list[int] = []
-        self.strategy_stamps: list[int] = []
-        self._strategy_set: set[int] = set()
-        self.counts = {'sim': 0, 'vision': 0, 'planner': 0, 'strategy': 0, 'commands': 0,
-                       'rf_status': 0}
-        self.vision_lat = StampMatcher()
-        self.compute_lat = StampMatcher()
-        self.rf_status: dict[str, dict[str, str]] = {}
-        self.rf_history: list[dict[str, dict[str, str]]] = []
         self._keep = keep_stamps
+        self.reset()
         # Raw where a stamp or a count is all the monitor needs (no deserialising: the
         # monitor shares the machine with the nodes it measures).
         self.create_subscription(PoseArray, topics.SIM_GROUND_TRUTH, self._on_truth, ANY_SUB,
@@ -79,6 +67,22 @@ class MatchMonitor(Node):
                                      raw=True)
             self.create_subscription(UInt8MultiArray, topics.robot_command(n), self._on_command,
                                      ANY_SUB, raw=True)
+
+    def reset(self) -> None:
+        """Forgets everything seen (a runner's start-up handshake is not part of the match)."""
+        self.sim_time = 0.0
+        self.goals = GoalLog()
+        self.image_stamps: list[int] = []
+        self.truth_stamps: list[int] = []
+        self.vision_stamps: list[int] = []
+        self.strategy_stamps: list[int] = []
+        self._strategy_set: set[int] = set()
+        self.counts = {'sim': 0, 'vision': 0, 'planner': 0, 'strategy': 0, 'commands': 0,
+                       'rf_status': 0}
+        self.vision_lat = StampMatcher()
+        self.compute_lat = StampMatcher()
+        self.rf_status: dict[str, dict[str, str]] = {}
+        self.rf_history: list[dict[str, dict[str, str]]] = []
 
     # --- callbacks -----------------------------------------------------------------------
     def _on_clock(self, data: bytes) -> None:

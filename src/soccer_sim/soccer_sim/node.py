@@ -225,6 +225,12 @@ class SimNode(Node):
         self._advance_to(self._next_frame_ns)
         self._publish_frame()
 
+    def publish_now(self) -> None:
+        """/clock and the image, camera_info, ground truth and score of the current time
+        again, time not advanced and the frame not counted (a runner's start-up handshake)."""
+        self._publish_clock()
+        self._publish_frame(count=False)
+
     def advance_to_ns(self, t_ns: int) -> None:
         """Advances sim time to t_ns (for a runner that slices frames): /clock every
         clock_period, and a camera frame at every frame time reached on the way."""
@@ -300,10 +306,11 @@ class SimNode(Node):
         if self._pub_clock.get_subscription_count() > 0:
             self._pub_clock.publish(cdr.encode_clock(cdr.ns_to_stamp(self.world.time_ns)))
 
-    def _publish_frame(self) -> None:
+    def _publish_frame(self, count: bool = True) -> None:
         w = self.world
         ns = w.time_ns
-        self._next_frame_ns = ns + self._frame_ns
+        if count:
+            self._next_frame_ns = ns + self._frame_ns
         rgb = self.renderer.render(w)
         self._pub_image.publish(image_to_cdr(rgb, ns))
         self._pub_info.publish(cdr.with_stamp(self._info_cdr, cdr.ns_to_stamp(ns)))
@@ -313,7 +320,7 @@ class SimNode(Node):
         poses += [(r.x, r.y, r.theta) for r in w.opponent_poses()]
         self._pub_truth.publish(poses_to_cdr(poses, ns))
         self._publish_score()
-        self.frames += 1
+        self.frames += count
 
     def _publish_score(self) -> None:
         h, o = self.world.score
