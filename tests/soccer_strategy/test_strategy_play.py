@@ -11,7 +11,7 @@ from soccer_msgs_py.geometry import FIELD
 from soccer_msgs_py.types import Ball, Command, RobotPose, WorldSnapshot
 from soccer_strategy import constants as C
 from soccer_strategy import roles as Ro
-from soccer_strategy.behaviours import Behaviour, keeper_path_command
+from soccer_strategy.behaviours import Behaviour, BehaviourManager, keeper_path_command
 from soccer_strategy.movement import flipped, go_to
 from soccer_strategy.strategy import Strategy
 from soccer_strategy.world_model import WorldTracker
@@ -214,3 +214,63 @@ def test_no_role_is_chosen_while_the_behaviour_is_locked():
         s.update(snap(t=0.04 * k, home=home, ball=(0.40, 0.10)), {}, 0.04 * k)
     assert calls[0] == 0.0
     assert all(t >= C.SHOOT_TIME - 1e-9 for t in calls[1:])
+
+
+@pytest.mark.parametrize('give_way', (False, True))
+def test_a_robot_touching_a_wall_ball_from_the_wrong_side_steps_off_instead_of_spinning(
+        monkeypatch, give_way):
+    """At their end wall beside the goal Take Corner pushes the ball toward the mouth (-y
+    here); our robot touches it from the mouth's side. With CORNER_GIVE_WAY it goes off the
+    wall and back along that push (to come again from behind the ball), else it spins."""
+    monkeypatch.setattr(C, 'CORNER_GIVE_WAY', give_way)
+    ball = (FIELD.half_length - 0.03, 0.29)
+    home = [(-0.8, 0, math.pi / 2), (ball[0] - 0.04, 0.23, -1.0), (-0.2, -0.3, 0)]
+    m = model(home=home, ball=ball, opponents=[(ball[0] - 0.03, 0.37)])
+    assert Ro.corner_push(m) == (0.0, -1.0)
+    req = Ro.role_take_corner(m.robots[1], m, {})
+    if not give_way:
+        assert req.kind == Behaviour.TURN
+        return
+    assert req.kind == Behaviour.GO_TO and not req.direct
+    tx, ty = req.target
+    assert ball[0] - tx == pytest.approx(C.GIVE_WAY_OFF)       # off the end wall, into the field
+    assert ty - ball[1] == pytest.approx(C.GIVE_WAY_BACK)      # back along the push
+    # There it no longer gives way: it makes for the point behind the ball.
+    there = model(home=[home[0], (tx, ty, 0.0), home[2]], ball=ball)
+    again = Ro.role_take_corner(there.robots[1], there, {})
+    assert again.kind == Behaviour.GO_TO and again.target != pytest.approx(req.target)
+
+
+@pytest.mark.parametrize('p, n', [((0.3, FIELD.half_width - 0.02), (0.0, -1.0)),
+                                  ((-0.4, -FIELD.half_width + 0.02), (0.0, 1.0)),
+                                  ((FIELD.half_length - 0.02, 0.3), (-1.0, 0.0)),
+                                  ((-FIELD.half_length + 0.02, -0.3), (1.0, 0.0))])
+def test_wall_normal_points_into_the_field_from_the_nearest_wall(p, n):
+    assert Ro.wall_normal(p) == n
+
+
+@pytest.mark.parametrize('shove', (False, True))
+def test_a_shove_drives_straight_at_full_power_up_to_its_angle(monkeypatch, shove):
+    """Push-through's Go to Destination runs both wheels at full power with its target up to
+    SHOVE_ANGLE off the front or the back (an arc's slower inner wheel shoves less)."""
+    monkeypatch.setattr(C, 'SHOVE', shove)
+    ball = (0.6, FIELD.half_width - 0.03)
+    off = math.radians(30)
+    assert C.FORWARD_ANGLE < off < C.SHOVE_ANGLE
+    for heading, straight in ((off, 8), (math.pi + off, 2)):
+        home = [(-0.8, 0, math.pi / 2), (0.52, ball[1] - 0.03, heading), (-0.2, -0.3, 0)]
+        m = pinned(ball, home)
+        req = Ro.push_through(m.robots[1], m, (1.0, 0.0))
+        assert req is not None and req.shove
+        bm = BehaviourManager()
+        bm.select(req, m.robots[1], m, 0.0)
+        cmd = bm.command(m.robots[1], m, None, 0.0)
+        bearing = math.atan2(req.target[1] - m.robots[1].centre[1],
+                             req.target[0] - m.robots[1].centre[0])
+        rel = abs(math.remainder(bearing - heading, math.tau))
+        rel = min(rel, math.pi - rel)                  # off the front or the back
+        assert C.FORWARD_ANGLE < rel < C.SHOVE_ANGLE          # off by more than 4.3.2's cone
+        if shove:
+            assert cmd == Command(straight, C.FULL_POWER)
+        else:
+            assert cmd.way in ((7, 9) if straight == 8 else (1, 3))   # an arc

@@ -151,6 +151,13 @@ TURN_REACH = 0.12             # ours: a spinning robot hits a ball this near (ce
 CORNER_WALL_MARGIN = 0.05     # ours: targets stay this far inside the walls (5.2.2.5)
 CORNER_BEHIND = 0.075         # ours: the Ball in Corner point this far behind the ball
 CORNER_PUSH_BACK = 0.30       # ours: within this of their end a side-wall ball goes back
+# Ours: a Take Corner robot touching a wall ball from the wrong side steps off the wall and
+# back (GIVE_WAY_OFF from the wall's line through the ball, GIVE_WAY_BACK against the push)
+# instead of spinning: a round robot's spin barely moves a ball (pymunk's robot-ball
+# friction is 0.03), and while it spins the opponent on the ball pushes unopposed.
+CORNER_GIVE_WAY = False
+GIVE_WAY_OFF = 0.14
+GIVE_WAY_BACK = 0.10
 TAKE_ENEMY_BEHIND = 0.10      # ours: Take Ball target distance from the ball (5.2.2.7)
 LABEL_HYSTERESIS = 0.05      # ours: labels by side keep within this of y = 0 (5.3)
 # Ours: an opponent this near the ball (centres) takes it (5.3), when it is also nearer than
@@ -178,6 +185,12 @@ SLIP_TOUCH = 0.10             # robot radius + ball radius and 2.9 cm of play
 SLIP_AHEAD_COS = 0.5          # 60 deg
 SLIP_TIE = 0.2                # |cos| below this: neither side is nearer the push
 SLIP_WALL = 0.05              # m: a ball centre this near a wall is against it (no slip)
+# Ours: push-through drives straight on at full power on both wheels with the target up to
+# SHOVE_ANGLE off its front (or back), not on an arc: an arc's slower inner wheel is a
+# weaker shove, and at a wall the target is always a little off (the robot touches the ball
+# from the field side).
+SHOVE = False
+SHOVE_ANGLE = math.radians(40)
 PIN_DISTANCE = 0.04           # "pinned": within this of one spot ...
 PIN_TIME = 1.0                # ... for this long (s)
 WAIT_H1 = 0.30                # ours: Wait Ball target h1 ahead of the ball (5.2.2.8)

@@ -66,11 +66,13 @@ def run_fast(robot: RobotModel, world: WorldModel) -> bool:
     return all(dist(c, o) >= C.RUN_FAST_CLEAR_ROBOT for o in others)
 
 
-def way_for(heading: float, bearing: float, fast: bool) -> Command:
-    """Parts two and three (Figures 4.12 to 4.14) for a target direction `bearing`."""
+def way_for(heading: float, bearing: float, fast: bool,
+            straight: float = C.FORWARD_ANGLE) -> Command:
+    """Parts two and three (Figures 4.12 to 4.14) for a target direction `bearing`; within
+    `straight` of the heading both wheels run at full power."""
     d = normalize_angle(bearing - heading)  # > 0: the target is to the left
     c = abs(d)
-    if c < C.FORWARD_ANGLE:
+    if c < straight:
         return Command(8, C.FULL_POWER)
     if c >= C.BACKWARD_ANGLE:
         return Command(2, C.FULL_POWER)
@@ -105,15 +107,18 @@ def steer_point(robot: RobotModel, path: Sequence[Point] | None, goal: Point) ->
 
 
 def go_to(robot: RobotModel, world: WorldModel, path: Sequence[Point] | None, goal: Point,
-          arrive: float = C.ARRIVE_DISTANCE, reverse: bool = True) -> Command:
+          arrive: float = C.ARRIVE_DISTANCE, reverse: bool = True,
+          straight: float = C.FORWARD_ANGLE) -> Command:
     """Go to Destination's command for this image. With `reverse` a target more than
     REVERSE_ANGLE off the heading is driven to backwards (ours: turning round first cost the
-    robots a third of their commands)."""
+    robots a third of their commands); within `straight` of the front (or back) it is driven
+    to at full power on both wheels."""
     if dist(robot.centre, goal) < arrive:
         return STOP_COMMAND
     p = steer_point(robot, path, goal)
     bearing = angle_to(robot.centre, p)
     fast = run_fast(robot, world)
     if reverse and abs(normalize_angle(bearing - robot.heading)) > C.REVERSE_ANGLE:
-        return flipped(way_for(normalize_angle(robot.heading + math.pi), bearing, fast))
-    return way_for(robot.heading, bearing, fast)
+        return flipped(way_for(normalize_angle(robot.heading + math.pi), bearing, fast,
+                               straight))
+    return way_for(robot.heading, bearing, fast, straight)

@@ -420,7 +420,25 @@ def push_through(robot: RobotModel, world: WorldModel, push: Point) -> B.Request
         return None
     u = unit((v[0] + push[0], v[1] + push[1]))
     t = (ball[0] + C.DRAG_AHEAD * u[0], ball[1] + C.DRAG_AHEAD * u[1])
-    return B.Request(Behaviour.GO_TO, target=clamp_inside(t, C.BALL_RADIUS), direct=True)
+    return B.Request(Behaviour.GO_TO, target=clamp_inside(t, C.BALL_RADIUS), direct=True,
+                     shove=True)
+
+
+def wall_normal(p: Point) -> Point:
+    """The unit normal into the field of the wall nearest p."""
+    end_gap = FIELD.half_length - abs(p[0])
+    side_gap = FIELD.half_width - abs(p[1])
+    if end_gap < side_gap:
+        return (-math.copysign(1.0, p[0]), 0.0)
+    return (0.0, -math.copysign(1.0, p[1]))
+
+
+def give_way_point(ball: Point, push: Point) -> Point:
+    """Ours (CORNER_GIVE_WAY): where a robot touching a wall ball from the wrong side goes:
+    off the wall and back along `push`, from where it comes again behind the ball."""
+    n = wall_normal(ball)
+    return clamp_inside((ball[0] + C.GIVE_WAY_OFF * n[0] - C.GIVE_WAY_BACK * push[0],
+                         ball[1] + C.GIVE_WAY_OFF * n[1] - C.GIVE_WAY_BACK * push[1]))
 
 
 def role_take_corner(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request:
@@ -453,6 +471,8 @@ def role_take_corner(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Req
             return B.Request(Behaviour.GO_TO, target=through, direct=True)
         return B.Request(Behaviour.DO_ANGLE, face=Face.BALL)
     if d < C.TURN_REACH * 0.8:
+        if C.CORNER_GIVE_WAY:
+            return B.Request(Behaviour.GO_TO, target=give_way_point(ball, push))
         # Touching it from the wrong side: spin so the robot's side sweeps it along `push`.
         mem['turned'] = True
         rel = (ball[0] - robot.centre[0], ball[1] - robot.centre[1])
