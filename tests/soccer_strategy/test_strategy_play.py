@@ -11,8 +11,8 @@ from soccer_msgs_py.geometry import FIELD
 from soccer_msgs_py.types import Ball, Command, RobotPose, WorldSnapshot
 from soccer_strategy import constants as C
 from soccer_strategy import roles as Ro
-from soccer_strategy.behaviours import Behaviour, BehaviourManager, keeper_path_command
-from soccer_strategy.movement import flipped, go_to
+from soccer_strategy.behaviours import Behaviour, keeper_path_command
+from soccer_strategy.movement import flipped, go_to, way_for
 from soccer_strategy.strategy import Strategy
 from soccer_strategy.world_model import WorldTracker
 
@@ -250,27 +250,44 @@ def test_wall_normal_points_into_the_field_from_the_nearest_wall(p, n):
 
 
 @pytest.mark.parametrize('shove', (False, True))
-def test_a_shove_drives_straight_at_full_power_up_to_its_angle(monkeypatch, shove):
-    """Push-through's Go to Destination runs both wheels at full power with its target up to
-    SHOVE_ANGLE off the front or the back (an arc's slower inner wheel shoves less)."""
+def test_a_shove_is_held_on_its_line(monkeypatch, shove):
+    """SHOVE: straight on only within SHOVE_DEADBAND, an arc slowing the inner wheel in
+    proportion to the angle up to ARC_MAX_ANGLE; without it 4.3.2's 15-deg cone."""
     monkeypatch.setattr(C, 'SHOVE', shove)
-    ball = (0.6, FIELD.half_width - 0.03)
-    off = math.radians(30)
-    assert C.FORWARD_ANGLE < off < C.SHOVE_ANGLE
-    for heading, straight in ((off, 8), (math.pi + off, 2)):
-        home = [(-0.8, 0, math.pi / 2), (0.52, ball[1] - 0.03, heading), (-0.2, -0.3, 0)]
-        m = pinned(ball, home)
+    deg = math.radians
+    assert way_for(0.0, deg(1), False, shove=True) == Command(8, C.FULL_POWER)
+    left = way_for(0.0, deg(10), False, shove=True)       # target to the left: 7
+    right = way_for(0.0, deg(-4), False, shove=True)
+    if shove:
+        assert left == Command(7, C.FULL_POWER - round(C.SHOVE_GAIN * 10))
+        assert right == Command(9, C.FULL_POWER - round(C.SHOVE_GAIN * 4))
+        assert way_for(0.0, deg(50), False, shove=True) == Command(7, C.SHOVE_MIN_POWER)
+    else:
+        assert left == right == Command(8, C.FULL_POWER)
+    # Beyond the arcs it turns on the spot either way; not a shove: 4.3.2's cone.
+    assert way_for(0.0, deg(70), False, shove=True).way == 4
+    assert way_for(0.0, deg(10), False) == Command(8, C.FULL_POWER)
+
+
+def test_a_wall_ball_is_shoved_parallel_to_the_wall_with_the_body_against_it(monkeypatch):
+    monkeypatch.setattr(C, 'WALL_SHOVE', True)
+    hw = FIELD.half_width
+    ball = (0.3, hw - C.BALL_RADIUS - 0.001)
+    wall_line = hw - C.ROBOT_RADIUS - C.WALL_SHOVE_GAP
+    for robot in ((0.23, hw - 0.06, 0.3), (0.24, hw - 0.10, 0.8)):   # on the wall, off it
+        m = pinned(ball, [(-0.8, 0, math.pi / 2), robot, (-0.2, -0.3, 0)])
         req = Ro.push_through(m.robots[1], m, (1.0, 0.0))
-        assert req is not None and req.shove
-        bm = BehaviourManager()
-        bm.select(req, m.robots[1], m, 0.0)
-        cmd = bm.command(m.robots[1], m, None, 0.0)
-        bearing = math.atan2(req.target[1] - m.robots[1].centre[1],
-                             req.target[0] - m.robots[1].centre[0])
-        rel = abs(math.remainder(bearing - heading, math.tau))
-        rel = min(rel, math.pi - rel)                  # off the front or the back
-        assert C.FORWARD_ANGLE < rel < C.SHOVE_ANGLE          # off by more than 4.3.2's cone
-        if shove:
-            assert cmd == Command(straight, C.FULL_POWER)
-        else:
-            assert cmd.way in ((7, 9) if straight == 8 else (1, 3))   # an arc
+        assert req is not None and req.shove and req.direct
+        assert req.target == pytest.approx((ball[0] + C.DRAG_AHEAD, wall_line))
+    # Level with the ball (straight off the wall): the push's way; behind it against the
+    # push: no shove.
+    m = pinned(ball, [(-0.8, 0, math.pi / 2), (0.3, hw - 0.1, 1.5), (-0.2, -0.3, 0)])
+    assert Ro.push_through(m.robots[1], m, (-1.0, 0.0)).target[0] < ball[0]
+    m = pinned(ball, [(-0.8, 0, math.pi / 2), (0.37, hw - 0.06, 0.0), (-0.2, -0.3, 0)])
+    assert Ro.push_through(m.robots[1], m, (1.0, 0.0)) is None
+    # At an end wall the same along it.
+    end = (FIELD.half_length - C.BALL_RADIUS - 0.001, -0.35)
+    m = pinned(end, [(-0.8, 0, math.pi / 2), (end[0] - 0.03, -0.42, 1.5), (-0.2, -0.3, 0)])
+    req = Ro.push_through(m.robots[1], m, (0.0, 1.0))
+    line = FIELD.half_length - C.ROBOT_RADIUS - C.WALL_SHOVE_GAP
+    assert req.target == pytest.approx((line, end[1] + C.DRAG_AHEAD))

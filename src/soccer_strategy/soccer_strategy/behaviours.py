@@ -73,7 +73,7 @@ class Request:
     tolerance: float | None = None       # Do Angle is done this near its heading (None: default)
     power: int | None = None             # Keeper Path at this power (None: 5.2.1.10's by h)
     hold: bool = False                   # a press against the ball: no progress is not a stall
-    shove: bool = False                  # Go to Destination: straight on at full power (SHOVE)
+    shove: bool = False                  # Go to Destination held on its line (SHOVE)
 
 
 def opponent_turn_region(robot: RobotModel, ball: Point) -> str:
@@ -198,9 +198,8 @@ class BehaviourManager:
                 run.finished = True
                 return STOP_COMMAND
             # The planner routes round the ball; dragging it (Defend) must go through it.
-            straight = C.SHOVE_ANGLE if req.shove and C.SHOVE else C.FORWARD_ANGLE
             return go_to(robot, world, None if req.direct else path, req.target, req.arrive,
-                         straight=straight)
+                         shove=req.shove)
         if k == Behaviour.DO_ANGLE:
             bearing = self._bearing(req.face, robot, world)
             cmd = turn_on_spot(robot.heading, bearing,

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-from soccer_msgs_py.geometry import BALL, FIELD
+from soccer_msgs_py.geometry import BALL, COVER, FIELD
 
 # Thesis 4.2: the 320 px image width holds the 40 cells of 8 px across the field's length.
 METRES_PER_PIXEL = FIELD.length / 320.0
@@ -147,6 +147,7 @@ KEEPER_CLEAR_PASS = 0.075       # passing the ball this far to its side (centres
 KEEPER_CLEAR_LATERAL = 0.03     # "behind the ball" within this sideways
 KEEPER_CLEAR_OPPONENT = 0.15    # no clearance with an opponent this near the ball (centres)
 BALL_RADIUS = BALL.diameter / 2.0   # the shared geometry (43 mm ball)
+ROBOT_RADIUS = COVER.body_size / 2.0  # the shared geometry (a 10 cm round robot)
 TURN_REACH = 0.12             # ours: a spinning robot hits a ball this near (centres)
 CORNER_WALL_MARGIN = 0.05     # ours: targets stay this far inside the walls (5.2.2.5)
 CORNER_BEHIND = 0.075         # ours: the Ball in Corner point this far behind the ball
@@ -185,12 +186,19 @@ SLIP_TOUCH = 0.10             # robot radius + ball radius and 2.9 cm of play
 SLIP_AHEAD_COS = 0.5          # 60 deg
 SLIP_TIE = 0.2                # |cos| below this: neither side is nearer the push
 SLIP_WALL = 0.05              # m: a ball centre this near a wall is against it (no slip)
-# Ours: push-through drives straight on at full power on both wheels with the target up to
-# SHOVE_ANGLE off its front (or back), not on an arc: an arc's slower inner wheel is a
-# weaker shove, and at a wall the target is always a little off (the robot touches the ball
-# from the field side).
+# Ours: push-through's shove is held on its line: straight on within SHOVE_DEADBAND, else
+# an arc whose inner wheel runs SHOVE_GAIN power steps per degree slower (not below
+# SHOVE_MIN_POWER) up to ARC_MAX_ANGLE. At a wall (a ball centre within WALL_SHOVE_BAND of
+# it) the shove runs parallel to the wall, the robot touching it (WALL_SHOVE). In the
+# simulator a robot 10 deg into the wall moved a ball held by a 60 %-speed opponent at
+# 1.7 cm/s, one held parallel at 20-25 cm/s (docs/strategy.md, sixth round).
 SHOVE = False
-SHOVE_ANGLE = math.radians(40)
+SHOVE_DEADBAND = math.radians(2)
+SHOVE_GAIN = 0.5
+SHOVE_MIN_POWER = 5
+WALL_SHOVE = False
+WALL_SHOVE_BAND = 0.04
+WALL_SHOVE_GAP = 0.002        # m between the shoving robot's body and the wall
 PIN_DISTANCE = 0.04           # "pinned": within this of one spot ...
 PIN_TIME = 1.0                # ... for this long (s)
 WAIT_H1 = 0.30                # ours: Wait Ball target h1 ahead of the ball (5.2.2.8)

@@ -66,13 +66,24 @@ def run_fast(robot: RobotModel, world: WorldModel) -> bool:
     return all(dist(c, o) >= C.RUN_FAST_CLEAR_ROBOT for o in others)
 
 
-def way_for(heading: float, bearing: float, fast: bool,
-            straight: float = C.FORWARD_ANGLE) -> Command:
-    """Parts two and three (Figures 4.12 to 4.14) for a target direction `bearing`; within
-    `straight` of the heading both wheels run at full power."""
+def shove_power(c: float) -> int:
+    """Ours (SHOVE): the inner wheel's power for a shove |c| off the heading, proportional
+    to it down to SHOVE_MIN_POWER."""
+    return max(C.SHOVE_MIN_POWER, round(C.FULL_POWER - C.SHOVE_GAIN * math.degrees(c)))
+
+
+def way_for(heading: float, bearing: float, fast: bool, shove: bool = False) -> Command:
+    """Parts two and three (Figures 4.12 to 4.14) for a target direction `bearing`. A `shove`
+    (ours) is held on its line: within SHOVE_DEADBAND straight on, up to ARC_MAX_ANGLE on
+    an arc whose inner wheel slows in proportion to the angle (4.3.2's 15-deg cone leaves
+    a robot shoving a wall ball 10 deg into the wall, where its drive goes into the wall)."""
     d = normalize_angle(bearing - heading)  # > 0: the target is to the left
     c = abs(d)
-    if c < straight:
+    if shove and C.SHOVE and c <= C.ARC_MAX_ANGLE:
+        if c < C.SHOVE_DEADBAND:
+            return Command(8, C.FULL_POWER)
+        return Command(7 if d > 0 else 9, shove_power(c))
+    if c < C.FORWARD_ANGLE:
         return Command(8, C.FULL_POWER)
     if c >= C.BACKWARD_ANGLE:
         return Command(2, C.FULL_POWER)
@@ -108,11 +119,10 @@ def steer_point(robot: RobotModel, path: Sequence[Point] | None, goal: Point) ->
 
 def go_to(robot: RobotModel, world: WorldModel, path: Sequence[Point] | None, goal: Point,
           arrive: float = C.ARRIVE_DISTANCE, reverse: bool = True,
-          straight: float = C.FORWARD_ANGLE) -> Command:
+          shove: bool = False) -> Command:
     """Go to Destination's command for this image. With `reverse` a target more than
     REVERSE_ANGLE off the heading is driven to backwards (ours: turning round first cost the
-    robots a third of their commands); within `straight` of the front (or back) it is driven
-    to at full power on both wheels."""
+    robots a third of their commands); a `shove` is held on its line (way_for)."""
     if dist(robot.centre, goal) < arrive:
         return STOP_COMMAND
     p = steer_point(robot, path, goal)
@@ -120,5 +130,5 @@ def go_to(robot: RobotModel, world: WorldModel, path: Sequence[Point] | None, go
     fast = run_fast(robot, world)
     if reverse and abs(normalize_angle(bearing - robot.heading)) > C.REVERSE_ANGLE:
         return flipped(way_for(normalize_angle(robot.heading + math.pi), bearing, fast,
-                               straight))
-    return way_for(robot.heading, bearing, fast, straight)
+                               shove))
+    return way_for(robot.heading, bearing, fast, shove)

@@ -15,6 +15,7 @@ from soccer_msgs_py.geometry import FIELD, normalize_angle
 from . import behaviours as B
 from . import constants as C
 from .behaviours import Behaviour, Face
+from .movement import wall_distance
 from .world_model import (
     ENEMY_GOAL,
     HOME_GOAL,
@@ -418,6 +419,8 @@ def push_through(robot: RobotModel, world: WorldModel, push: Point) -> B.Request
     v = unit_to(robot.centre, ball)
     if v[0] * push[0] + v[1] * push[1] < -0.2:
         return None
+    if C.WALL_SHOVE and wall_distance(ball) < C.WALL_SHOVE_BAND:
+        return wall_shove(robot, ball, push)
     u = unit((v[0] + push[0], v[1] + push[1]))
     t = (ball[0] + C.DRAG_AHEAD * u[0], ball[1] + C.DRAG_AHEAD * u[1])
     return B.Request(Behaviour.GO_TO, target=clamp_inside(t, C.BALL_RADIUS), direct=True,
@@ -439,6 +442,27 @@ def give_way_point(ball: Point, push: Point) -> Point:
     n = wall_normal(ball)
     return clamp_inside((ball[0] + C.GIVE_WAY_OFF * n[0] - C.GIVE_WAY_BACK * push[0],
                          ball[1] + C.GIVE_WAY_OFF * n[1] - C.GIVE_WAY_BACK * push[1]))
+
+
+def wall_shove(robot: RobotModel, ball: Point, push: Point) -> B.Request | None:
+    """Ours (WALL_SHOVE): a ball at a wall is shoved along it, the robot driving parallel to
+    the wall with its body against it, on from where it is (push's way when it is level with
+    the ball); None when that is against `push`."""
+    n = wall_normal(ball)
+    tangent = (-n[1], n[0])
+    v = unit_to(robot.centre, ball)
+    s = v[0] * tangent[0] + v[1] * tangent[1]
+    if abs(s) < 0.3:
+        s = push[0] * tangent[0] + push[1] * tangent[1]
+    along = tangent if s >= 0 else (-tangent[0], -tangent[1])
+    if along[0] * push[0] + along[1] * push[1] < -0.2:
+        return None
+    gap = wall_distance(ball)
+    off = C.ROBOT_RADIUS + C.WALL_SHOVE_GAP - gap      # from the ball's line to the robot's
+    t = (ball[0] + C.DRAG_AHEAD * along[0] + off * n[0],
+         ball[1] + C.DRAG_AHEAD * along[1] + off * n[1])
+    return B.Request(Behaviour.GO_TO, target=clamp_inside(t, C.ROBOT_RADIUS), direct=True,
+                     shove=True)
 
 
 def role_take_corner(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request:
