@@ -6,7 +6,7 @@ import math
 import pytest
 
 from soccer_msgs_py import rf_protocol
-from soccer_msgs_py.geometry import BALL, FIELD
+from soccer_msgs_py.geometry import BALL, COVER, FIELD
 from soccer_sim.world import SimConfig, SimWorld
 
 CFG = SimConfig(seed=1, opponent='idle', kickoff_jitter=0.0)
@@ -300,3 +300,45 @@ def test_free_ball_can_be_turned_off_and_is_checked():
     assert w.ball_position == pytest.approx((0.80, -0.60), abs=1e-6) and not w.free_balls
     with pytest.raises(ValueError):
         SimConfig(free_ball_after=-1.0)
+
+
+def wall_shove(heading_deg: float, steer: bool, opp_power: int = 6, seconds: float = 3.0) -> float:
+    """A ball against the +y side wall between our robot 1 (its -x side) and their robot 1
+    (its +x side, driving at it at `opp_power`), both robots against the wall; ours at
+    power 10 from `heading_deg` (+: into the wall), held parallel to the wall when `steer`
+    (7/9 with the inner wheel slowed 0.5 power per degree, not below 5). The ball's speed
+    along the wall (m/s, + toward their side)."""
+    w = SimWorld(SimConfig(seed=1, opponent='radio', kickoff_jitter=0.0, free_ball_after=0.0))
+    br, rr = BALL.radius, COVER.body_size / 2.0
+    by = FIELD.half_width - br - 0.0005
+    ry = FIELD.half_width - rr - 0.0005
+    w.place_ball(0.0, by)
+    w.place_robot('home', 1, -(br + rr + 0.001), ry, math.radians(heading_deg))
+    w.place_robot('opponent', 1, br + rr + 0.001, ry, math.pi)
+    for team, sx in (('home', -1.0), ('opponent', 1.0)):
+        w.place_robot(team, 0, sx * 0.8, 0.0, 0.0)
+        w.place_robot(team, 2, sx * 0.5, -0.5, 0.0)
+    x0, t = w.ball_position[0], 0.0
+    while t < seconds - 1e-9:
+        e = math.degrees(w.home_poses()[1].theta)
+        if not steer or abs(e) < 2.0:
+            way, power = 8, 10
+        else:
+            way, power = (9 if e > 0 else 7), max(5, round(10 - 0.5 * abs(e)))
+        w.receive_frame(1, way, power)
+        w.receive_frame(1, 8, opp_power, 'opponent')
+        w.step(0.04)
+        t += 0.04
+    return (w.ball_position[0] - x0) / seconds
+
+
+def test_a_wall_ball_is_shoved_along_the_wall_only_by_a_robot_parallel_to_it():
+    """Why the strategy's WALL_SHOVE holds its robot parallel to the wall: the robots cannot
+    slip sideways, so one driving 10 deg into the wall spends its push on the wall. Against a
+    60 %-speed opponent, parallel and steered: well over the stuck meter's 2.5 cm/s; angled:
+    under it. Against an equal opponent nothing moves it."""
+    parallel = wall_shove(0.0, steer=True)
+    assert parallel > 0.10
+    assert wall_shove(10.0, steer=True) > 0.10               # steered back parallel
+    assert abs(wall_shove(10.0, steer=False)) < 0.025       # held 10 deg into the wall
+    assert abs(wall_shove(0.0, steer=True, opp_power=10)) < 0.025
