@@ -61,3 +61,27 @@ def test_episodes_are_sorted_by_place_and_by_who_touches_the_ball():
     (-0.8, -0.6, S.Zone.OUR_CORNER)])
 def test_zones(x, y, want):
     assert S.zone(x, y) is want
+
+
+def test_a_ball_shoved_slowly_along_a_wall_is_a_creep_and_one_held_still_is_not():
+    """2 cm/s along the side wall with a robot of each team on it is an episode (under the
+    meter's 5 cm in 2 s) that moved: a creep with both teams on it."""
+    hw = FIELD.half_width
+    fs, t = [], 0.0
+    for _ in range(round(2.4 / DT)):
+        x = 0.02 * t
+        ball = (x, hw - 0.03)
+        fs.append(Frame(time=t, ball=ball, home=((x - TOUCH + 0.01, ball[1], 0.0), FAR, FAR),
+                        opponents=((x + TOUCH - 0.01, ball[1]),),
+                        plays=dict.fromkeys(range(3), PLAY)))
+        t += DT
+    still = [Frame(f.time + t, (0.3, 0.0), (FAR,) * 3, (), f.plays) for f in fs]
+    eps = S.episodes(fs + still)
+    assert len(eps) == 2
+    assert eps[0].creep and eps[0].contact is S.Contact.BOTH
+    assert eps[0].moved == pytest.approx(0.02 * (fs[-1].time - fs[0].time), abs=1e-6)
+    assert not eps[1].creep and eps[1].moved == 0.0
+    tally = S.Tally()
+    tally.add(fs[-1].time + t, eps)
+    assert tally.creep_s == tally.creep_both_s == pytest.approx(eps[0].seconds)
+    assert f'{100 * eps[0].seconds / (fs[-1].time + t):.1f} % with both teams' in tally.table('x')

@@ -28,6 +28,9 @@ WALL_ZONE = 0.10      # m: a ball centre this near a wall is "at" it (a robot's 
 CORNER_ZONE = 0.20    # m from both walls: in the corner
 CONTACT_SHARE = 0.3   # a team touching the ball in this share of an episode's images holds it
 FREE_BALL_SLACK = 0.1  # s between an episode's end and the free ball that ended it
+# An episode whose ball moved this far from its first image to its last is a creep (a shove
+# won too slowly for the meter's 5 cm in 2 s), not a ball held still.
+CREEP_MOVED = 0.03
 
 
 class Zone(StrEnum):
@@ -77,6 +80,11 @@ class Episode:
     contact: Contact
     free_ball: bool
     plays: Counter   # (role, behaviour) of our robots touching the ball, in images
+    moved: float = 0.0   # m from the ball's first position to its last
+
+    @property
+    def creep(self) -> bool:
+        return self.moved >= CREEP_MOVED
 
     @property
     def seconds(self) -> float:
@@ -104,8 +112,9 @@ def episodes(frames: list[Frame], free_ball_times: Sequence[float] = ()) -> list
         contact = {(True, True): Contact.BOTH, (True, False): Contact.OURS,
                    (False, True): Contact.THEIRS, (False, False): Contact.NOBODY}[held]
         spot = span[0].ball if span else (math.nan, math.nan)
+        moved = math.dist(span[0].ball, span[-1].ball) if span else 0.0
         free = any(-FREE_BALL_SLACK <= t - end <= FREE_BALL_SLACK + 0.1 for t in free_ball_times)
-        out.append(Episode(start, end, spot, zone(*spot), contact, free, plays))
+        out.append(Episode(start, end, spot, zone(*spot), contact, free, plays, moved))
     return out
 
 
@@ -118,6 +127,8 @@ class Tally:
     count: int = 0
     cells: dict[tuple[Zone, Contact], float] = field(default_factory=lambda: defaultdict(float))
     plays: Counter = field(default_factory=Counter)
+    creep_s: float = 0.0
+    creep_both_s: float = 0.0
 
     def add(self, duration: float, eps: list[Episode]) -> None:
         self.play_s += duration
@@ -127,6 +138,9 @@ class Tally:
             self.free_s += e.seconds if e.free_ball else 0.0
             self.count += 1
             self.plays.update(e.plays)
+            if e.creep:
+                self.creep_s += e.seconds
+                self.creep_both_s += e.seconds if e.contact is Contact.BOTH else 0.0
 
     @property
     def stuck_s(self) -> float:
@@ -144,6 +158,9 @@ class Tally:
             row = [self.cells.get((z, c), 0.0) * pct for c in Contact]
             lines.append(f'  {z.value:<16}' + ''.join(f'{v:8.1f}' for v in row)
                          + f'{sum(row):8.1f}')
+        lines.append(f'  creeping (the ball moved {100 * CREEP_MOVED:.0f} cm or more): '
+                     f'{self.creep_s * pct:.1f} % of play, {self.creep_both_s * pct:.1f} % with '
+                     f'both teams on it')
         total = sum(self.plays.values())
         if total:
             top = ', '.join(f'{r} / {b} {100 * n / total:.0f} %'
@@ -182,7 +199,8 @@ def main(argv: list[str] | None = None) -> int:
                 for e in eps:
                     print(f'{opp} seed {seed} {e.start:6.1f}-{e.end:6.1f} s '
                           f'({e.spot[0]:+.2f}, {e.spot[1]:+.2f}) {e.zone.value}, '
-                          f'{e.contact.value}{", free ball" if e.free_ball else ""}')
+                          f'{e.contact.value}, moved {100 * e.moved:.0f} cm'
+                          f'{", free ball" if e.free_ball else ""}')
         print(tally.table(opp), flush=True)
     return 0
 
