@@ -320,7 +320,9 @@ def test_take_corner_goes_behind_faces_and_drives_along_the_wall():
     assert req.kind == Behaviour.GO_TO and req.direct and req.target[0] > ball[0] + 0.2
 
 
-def test_take_corner_turn_when_touching_then_forward_turn_when_stuck():
+def test_take_corner_turn_when_touching_then_forward_turn_when_stuck(monkeypatch):
+    """5.2.2.5 as written (our default gives way instead: CORNER_GIVE_WAY, tested beside it)."""
+    monkeypatch.setattr(C, 'CORNER_GIVE_WAY', False)
     ball = (-0.6, 0.66)
     wt = WorldTracker()
     # Touching the ball from the far side (+x): Turn, sweeping it along +x.

@@ -156,7 +156,7 @@ CORNER_PUSH_BACK = 0.30       # ours: within this of their end a side-wall ball 
 # back (GIVE_WAY_OFF from the wall's line through the ball, GIVE_WAY_BACK against the push)
 # instead of spinning: a round robot's spin barely moves a ball (pymunk's robot-ball
 # friction is 0.03), and while it spins the opponent on the ball pushes unopposed.
-CORNER_GIVE_WAY = False
+CORNER_GIVE_WAY = True
 GIVE_WAY_OFF = 0.14
 GIVE_WAY_BACK = 0.10
 TAKE_ENEMY_BEHIND = 0.10      # ours: Take Ball target distance from the ball (5.2.2.7)
@@ -192,11 +192,11 @@ SLIP_WALL = 0.05              # m: a ball centre this near a wall is against it 
 # it) the shove runs parallel to the wall, the robot touching it (WALL_SHOVE). In the
 # simulator a robot 10 deg into the wall moved a ball held by a 60 %-speed opponent at
 # 1.7 cm/s, one held parallel at 20-25 cm/s (docs/strategy.md, sixth round).
-SHOVE = False
+SHOVE = True
 SHOVE_DEADBAND = math.radians(2)
 SHOVE_GAIN = 0.5
 SHOVE_MIN_POWER = 5
-WALL_SHOVE = False
+WALL_SHOVE = True
 WALL_SHOVE_BAND = 0.04
 WALL_SHOVE_GAP = 0.002        # m between the shoving robot's body and the wall
 PIN_DISTANCE = 0.04           # "pinned": within this of one spot ...
