@@ -191,7 +191,9 @@ SLIP_WALL = 0.05              # m: a ball centre this near a wall is against it 
 # SHOVE_MIN_POWER) up to ARC_MAX_ANGLE. At a wall (a ball centre within WALL_SHOVE_BAND of
 # it) the shove runs parallel to the wall, the robot touching it (WALL_SHOVE). In the
 # simulator a robot 10 deg into the wall moved a ball held by a 60 %-speed opponent at
-# 1.7 cm/s, one held parallel at 20-25 cm/s (docs/strategy.md, sixth round).
+# 1.7 cm/s, one held parallel at 20-25 cm/s. With CORNER_GIVE_WAY, full stack on held-out
+# seeds 501-520: stuck 36.0 -> 31.9 %, goals even in paired matches (docs/strategy.md,
+# sixth round).
 SHOVE = True
 SHOVE_DEADBAND = math.radians(2)
 SHOVE_GAIN = 0.5
