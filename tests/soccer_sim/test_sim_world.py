@@ -7,7 +7,9 @@ import pytest
 
 from soccer_msgs_py import rf_protocol
 from soccer_msgs_py.geometry import BALL, COVER, FIELD
+from soccer_msgs_py.types import Command
 from soccer_sim.world import SimConfig, SimWorld
+from soccer_strategy.movement import way_for
 
 CFG = SimConfig(seed=1, opponent='idle', kickoff_jitter=0.0)
 V = CFG.top_speed
@@ -306,7 +308,7 @@ def wall_shove(heading_deg: float, steer: bool, opp_power: int = 6, seconds: flo
     """A ball against the +y side wall between our robot 1 (its -x side) and their robot 1
     (its +x side, driving at it at `opp_power`), both robots against the wall; ours at
     power 10 from `heading_deg` (+: into the wall), held parallel to the wall when `steer`
-    (7/9 with the inner wheel slowed 0.5 power per degree, not below 5). The ball's speed
+    (the strategy's shove steering, movement.way_for with SHOVE). The ball's speed
     along the wall (m/s, + toward their side)."""
     w = SimWorld(SimConfig(seed=1, opponent='radio', kickoff_jitter=0.0, free_ball_after=0.0))
     br, rr = BALL.radius, COVER.body_size / 2.0
@@ -320,12 +322,9 @@ def wall_shove(heading_deg: float, steer: bool, opp_power: int = 6, seconds: flo
         w.place_robot(team, 2, sx * 0.5, -0.5, 0.0)
     x0, t = w.ball_position[0], 0.0
     while t < seconds - 1e-9:
-        e = math.degrees(w.home_poses()[1].theta)
-        if not steer or abs(e) < 2.0:
-            way, power = 8, 10
-        else:
-            way, power = (9 if e > 0 else 7), max(5, round(10 - 0.5 * abs(e)))
-        w.receive_frame(1, way, power)
+        cmd = way_for(w.home_poses()[1].theta, 0.0, False, shove=True) if steer \
+            else Command(8, 10)
+        w.receive_frame(1, cmd.way, cmd.power)
         w.receive_frame(1, 8, opp_power, 'opponent')
         w.step(0.04)
         t += 0.04

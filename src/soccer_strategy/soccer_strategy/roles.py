@@ -363,6 +363,15 @@ def _stuck_sequence(robot: RobotModel, world: WorldModel, mem: Memory,
     return B.Request(final, side=side)
 
 
+def wall_normal(p: Point) -> Point:
+    """The unit normal into the field of the wall nearest p."""
+    end_gap = FIELD.half_length - abs(p[0])
+    side_gap = FIELD.half_width - abs(p[1])
+    if end_gap < side_gap:
+        return (-math.copysign(1.0, p[0]), 0.0)
+    return (0.0, -math.copysign(1.0, p[1]))
+
+
 def corner_push(world: WorldModel) -> Point:
     """Ball in Corner (5.2.2.5): which way to send a ball lying at a wall.
 
@@ -372,15 +381,12 @@ def corner_push(world: WorldModel) -> Point:
     up the field, unless it is near their corner, where it is pushed back toward midfield
     (a ball pushed into a square corner cannot be got out again)."""
     bx, by = world.ball.centre
-    hl, hw = FIELD.half_length, FIELD.half_width
-    end_gap = hl - abs(bx)
-    side_gap = hw - abs(by)
     sy = math.copysign(1.0, by)
-    if end_gap < side_gap:  # at an end wall
+    if wall_normal((bx, by))[0] != 0.0:  # at an end wall
         if bx > 0:
             return (0.0, -sy)                    # along their end wall toward the goal
         return (0.0, sy)                          # along ours, away from our goal
-    if bx > hl - C.CORNER_PUSH_BACK:
+    if bx > FIELD.half_length - C.CORNER_PUSH_BACK:
         return (-1.0, 0.0)
     return (1.0, 0.0)
 
@@ -420,20 +426,11 @@ def push_through(robot: RobotModel, world: WorldModel, push: Point) -> B.Request
     if v[0] * push[0] + v[1] * push[1] < -0.2:
         return None
     if C.WALL_SHOVE and wall_distance(ball) < C.WALL_SHOVE_BAND:
-        return wall_shove(robot, ball, push)
+        return wall_shove(ball, push, v)
     u = unit((v[0] + push[0], v[1] + push[1]))
     t = (ball[0] + C.DRAG_AHEAD * u[0], ball[1] + C.DRAG_AHEAD * u[1])
     return B.Request(Behaviour.GO_TO, target=clamp_inside(t, C.BALL_RADIUS), direct=True,
                      shove=True)
-
-
-def wall_normal(p: Point) -> Point:
-    """The unit normal into the field of the wall nearest p."""
-    end_gap = FIELD.half_length - abs(p[0])
-    side_gap = FIELD.half_width - abs(p[1])
-    if end_gap < side_gap:
-        return (-math.copysign(1.0, p[0]), 0.0)
-    return (0.0, -math.copysign(1.0, p[1]))
 
 
 def give_way_point(ball: Point, push: Point) -> Point:
@@ -444,13 +441,12 @@ def give_way_point(ball: Point, push: Point) -> Point:
                          ball[1] + C.GIVE_WAY_OFF * n[1] - C.GIVE_WAY_BACK * push[1]))
 
 
-def wall_shove(robot: RobotModel, ball: Point, push: Point) -> B.Request | None:
+def wall_shove(ball: Point, push: Point, v: Point) -> B.Request | None:
     """Ours (WALL_SHOVE): a ball at a wall is shoved along it, the robot driving parallel to
-    the wall with its body against it, on from where it is (push's way when it is level with
-    the ball); None when that is against `push`."""
+    the wall with its body against it, on from where it is (`v`, robot -> ball; push's way
+    when it is level with the ball); None when that is against `push`."""
     n = wall_normal(ball)
     tangent = (-n[1], n[0])
-    v = unit_to(robot.centre, ball)
     s = v[0] * tangent[0] + v[1] * tangent[1]
     if abs(s) < 0.3:
         s = push[0] * tangent[0] + push[1] * tangent[1]
