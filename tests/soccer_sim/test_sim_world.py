@@ -9,7 +9,7 @@ from soccer_msgs_py import rf_protocol
 from soccer_msgs_py.geometry import BALL, COVER, FIELD
 from soccer_msgs_py.types import Command
 from soccer_sim.world import SimConfig, SimWorld
-from soccer_strategy.movement import way_for
+from soccer_strategy.movement import hold_line, way_for
 
 CFG = SimConfig(seed=1, opponent='idle', kickoff_jitter=0.0)
 V = CFG.top_speed
@@ -341,3 +341,52 @@ def test_a_wall_ball_is_shoved_along_the_wall_only_by_a_robot_parallel_to_it():
     assert wall_shove(10.0, steer=True) > 0.10               # steered back parallel
     assert abs(wall_shove(10.0, steer=False)) < 0.025       # held 10 deg into the wall
     assert abs(wall_shove(0.0, steer=True, opp_power=10)) < 0.025
+
+
+def post_press(assist: bool, pushers: int, seconds: float = 8.0) -> float:
+    """A ball on our end wall 5 cm beyond the +y post, between our keeper (its goal-mouth
+    side, both against the wall, facing +y) and `pushers` opponents in a row (the other side,
+    facing -y, at 60 % power); the keeper at power 10 held parallel to the wall (the
+    strategy's press, movement.hold_line), with `assist` a team-mate at its back
+    doing the same (KEEPER_ASSIST). The ball's travel along the wall (m, + away from the
+    goal)."""
+    w = SimWorld(SimConfig(seed=1, opponent='radio', kickoff_jitter=0.0, free_ball_after=0.0))
+    br, rr = BALL.radius, COVER.body_size / 2.0
+    gx = -FIELD.half_length
+    bx, by = gx + br + 0.0005, FIELD.goal_width / 2.0 + 0.05
+    x = gx + rr + 0.0005                          # a robot's centre touching the end wall
+    contact = math.sqrt((br + rr + 0.001) ** 2 - (x - bx) ** 2)
+    w.place_ball(bx, by)
+    w.place_robot('home', 0, x, by - contact, math.pi / 2)
+    if assist:
+        w.place_robot('home', 1, x, by - contact - 2 * rr - 0.002, math.pi / 2)
+    else:
+        w.place_robot('home', 1, 0.3, 0.3, 0.0)
+    w.place_robot('home', 2, 0.3, -0.3, 0.0)
+    w.place_robot('opponent', 0, 0.8, 0.0, 0.0)
+    for k in (1, 2):
+        if k <= pushers:
+            w.place_robot('opponent', k, x, by + contact + (k - 1) * (2 * rr + 0.002), -math.pi / 2)
+        else:
+            w.place_robot('opponent', k, 0.5, -0.5, 0.0)
+    y0, t = w.ball_position[1], 0.0
+    ours = (0, 1) if assist else (0,)
+    while t < seconds - 1e-9:
+        for i in ours:
+            cmd = hold_line(w.home_poses()[i].theta, math.pi / 2)
+            w.receive_frame(i, cmd.way, cmd.power)
+        for k in range(1, pushers + 1):
+            w.receive_frame(k, 8, 6, 'opponent')
+        w.step(0.04)
+        t += 0.04
+    assert not w.goals
+    return w.ball_position[1] - y0
+
+
+def test_two_pushers_in_a_row_outpush_a_keeper_alone_but_not_one_with_a_mate_behind_it():
+    """Why KEEPER_ASSIST: a keeper at full power holds one 60 % pusher at the post, but two
+    in a row (1.2 robots' push against 1) drive it and the ball toward the mouth; a team-mate
+    pushing the keeper's back turns that round."""
+    assert post_press(assist=False, pushers=1) > 0.10
+    assert post_press(assist=False, pushers=2) < -0.03
+    assert post_press(assist=True, pushers=2) > 0.10

@@ -292,6 +292,118 @@ def test_keeper_presses_a_ball_at_its_post_side_and_is_never_backed_off(monkeypa
     assert not Ro.role_keeper(m.robots[0], m, {}).hold
 
 
+def test_the_keepers_press_is_held_parallel_to_its_line(monkeypatch):
+    """KEEPER_PRESS_PARALLEL: the press asks for the shove law, which keeps the keeper's
+    heading on the goal line (+-90 deg) toward the post rather than steering it back onto its
+    line: nose turned up the field by 15 deg, the wheel on the field side slows; facing the
+    other way, the same backwards; off, 5.2.1.10's law as before."""
+    monkeypatch.setattr(C, 'KEEPER_PRESS', True)
+    monkeypatch.setattr(C, 'KEEPER_PRESS_PARALLEL', True)
+    kx = FIELD.home_goal_x + C.KEEPER_LINE
+    gx = FIELD.home_goal_x
+    target = (kx, C.KEEPER_PRESS_Y_MAX)
+
+    def keeper(x, heading_deg):
+        return model(home=[(x, 0.15, math.radians(heading_deg)), (0, -0.3, 0), (0, 0.3, 0)],
+                     ball=(gx + 0.04, 0.21), opponents=[(-0.80, 0.29)]).robots[0]
+
+    m = model(home=[(kx, 0.15, math.pi / 2), (0, -0.3, 0), (0, 0.3, 0)],
+              ball=(gx + 0.04, 0.21), opponents=[(-0.80, 0.29)])
+    assert Ro.role_keeper(m.robots[0], m, {}).shove
+    assert B.keeper_path_command(keeper(gx + 0.05, 90), target, 10, shove=True) == Command(8, 10)
+    # Turned 15 deg up the field: 5.2.1.10's steering toward its line drives straight on.
+    assert B.keeper_path_command(keeper(gx + 0.05, 75), target, 10) == Command(8, 10)
+    turned = B.keeper_path_command(keeper(gx + 0.05, 75), target, 10, shove=True)
+    assert turned.way == 7 and 0 < turned.power < 10        # left, back toward +90 deg
+    assert B.keeper_path_command(keeper(gx + 0.05, -90), target, 10, shove=True) == Command(2, 10)
+    back = B.keeper_path_command(keeper(gx + 0.05, -105), target, 10, shove=True)
+    assert back.way in (1, 3) and back.power < 10
+    # The mirror image: toward the other post, 15 deg up the field the other way.
+    low = (kx, -C.KEEPER_PRESS_Y_MAX)
+    assert B.keeper_path_command(keeper(gx + 0.05, -75), low, 10, shove=True).way == 9
+    monkeypatch.setattr(C, 'KEEPER_PRESS_PARALLEL', False)
+    assert B.keeper_path_command(keeper(gx + 0.05, 75), target, 10, shove=True) == \
+        B.keeper_path_command(keeper(gx + 0.05, 75), target, 10)
+
+
+
+def test_n1_comes_to_the_back_of_a_pressing_keeper_and_pushes_it(monkeypatch):
+    """KEEPER_ASSIST: the keeper presses a ball at our end wall against an opponent; N1
+    (Defend or Take Enemy) goes to the keeper's goal-mouth side, touching it, and from there
+    drives into it along the goal line, never backed off. Not without an opponent at the
+    ball, not when the keeper is on the ball's post side, not when off."""
+    monkeypatch.setattr(C, 'KEEPER_PRESS', True)
+    monkeypatch.setattr(C, 'KEEPER_ASSIST', True)
+    kx = FIELD.home_goal_x + C.KEEPER_LINE
+    gx = FIELD.home_goal_x
+    keeper = (kx, 0.15, math.pi / 2)
+    ball, opp = (gx + 0.03, 0.21), (-0.80, 0.29)
+    back_y = 0.15 - 2 * C.ROBOT_RADIUS - C.ASSIST_GAP
+    for role in (Ro.role_defend, Ro.role_take_enemy):
+        far = model(home=[keeper, (-0.55, 0.25, 0.0), (0, -0.3, 0)], ball=ball,
+                    opponents=[opp])
+        req = role(far.robots[1], far, {})
+        assert req.kind == Behaviour.GO_TO and not req.direct
+        assert req.target == pytest.approx((kx, back_y))
+        there = model(home=[keeper, (kx + 0.01, back_y, math.pi / 2), (0, -0.3, 0)], ball=ball,
+                      opponents=[opp])
+        req = role(there.robots[1], there, {})
+        assert req.kind == Behaviour.GO_TO and req.direct and req.shove and req.hold
+        assert req.target[0] == pytest.approx(kx) and req.target[1] > 0.15 + 0.2
+    # The mirror image: the other post, pushed toward -y.
+    low = model(home=[(kx, -0.15, -math.pi / 2), (kx, -back_y, -math.pi / 2), (0, 0.3, 0)],
+                ball=(gx + 0.03, -0.21), opponents=[(-0.80, -0.29)])
+    req = Ro.role_defend(low.robots[1], low, {})
+    assert req.direct and req.target[1] < -0.15 - 0.2
+    # Only the nearer of the two field players goes.
+    both = model(home=[keeper, (-0.55, 0.25, 0.0), (-0.70, 0.0, 0.0)], ball=ball,
+                 opponents=[opp])
+    assert Ro.row_assist(both.robots[1], both) is None
+    assert Ro.row_assist(both.robots[2], both).target == pytest.approx((kx, back_y))
+    # No assist: no opponent at the ball, the keeper on the ball's post side, the player
+    # touching the ball itself, or switched off.
+    for kw in (dict(home=[keeper, (-0.55, 0.25, 0.0), (0, -0.3, 0)], ball=ball,
+                    opponents=[(0.5, 0.5)]),
+               dict(home=[(kx, 0.27, math.pi / 2), (-0.55, 0.25, 0.0), (0, -0.3, 0)],
+                    ball=ball, opponents=[(-0.80, 0.12)]),
+               dict(home=[keeper, (-0.79, 0.23, 0.0), (0, -0.3, 0)], ball=ball,
+                    opponents=[opp])):
+        m = model(**kw)
+        assert Ro.row_assist(m.robots[1], m) is None
+    m = model(home=[keeper, (-0.55, 0.25, 0.0), (0, -0.3, 0)], ball=ball, opponents=[opp])
+    assert Ro.row_assist(m.robots[0], m) is None          # the keeper does not assist itself
+    monkeypatch.setattr(C, 'KEEPER_ASSIST', False)
+    assert Ro.row_assist(m.robots[1], m) is None
+
+
+def test_n2_comes_to_the_back_of_a_team_mate_shoving_along_a_side_wall(monkeypatch):
+    """ROW_ASSIST: N1 shoves a ball along the +y side wall into an opponent; N2 (Wait Ball)
+    goes behind N1 along the wall, in line, and drives into it; the keeper does not go."""
+    monkeypatch.setattr(C, 'ROW_ASSIST', True)
+    monkeypatch.setattr(C, 'FOLLOW_UP', True)
+    wall_y = FIELD.half_width
+    ball = (0.3, wall_y - 0.025)
+    n1 = (0.3 - 0.07, wall_y - 0.055, 0.0)
+    opp = [(0.3 + 0.07, wall_y - 0.055)]
+    row = 2 * C.ROBOT_RADIUS + C.ASSIST_GAP
+    m = model(home=[(FIELD.home_goal_x + C.KEEPER_LINE, 0.0, math.pi / 2), n1, (-0.1, 0.1, 0.0)],
+              ball=ball, opponents=opp)
+    req = Ro.role_wait_ball(m.robots[2], m, {})
+    assert req.kind == Behaviour.GO_TO and req.target == pytest.approx((n1[0] - row, n1[1]))
+    there = model(home=[m.robots[0].centre + (math.pi / 2,), n1,
+                        (n1[0] - row + 0.005, n1[1] - 0.01, 0.1)], ball=ball, opponents=opp)
+    req = Ro.role_wait_ball(there.robots[2], there, {})
+    assert req.direct and req.shove and req.hold and req.target[0] > n1[0] + 0.2
+    assert Ro.row_assist(m.robots[0], m) is None     # the keeper
+    # Off the wall: no assist.
+    off = model(home=[m.robots[0].centre + (math.pi / 2,), (n1[0], n1[1] - 0.08, 0.0),
+                      (-0.1, 0.1, 0.0)], ball=(ball[0], ball[1] - 0.08),
+                opponents=[(opp[0][0], opp[0][1] - 0.08)])
+    assert Ro.row_assist(off.robots[2], off) is None
+    monkeypatch.setattr(C, 'ROW_ASSIST', False)
+    assert Ro.row_assist(m.robots[2], m) is None
+
+
 @pytest.mark.parametrize('ball,push', [
     ((-0.6, 0.66), (1.0, 0.0)),      # our side wall: up the field
     ((0.3, -0.66), (1.0, 0.0)),      # their half, far from their corner: up the field

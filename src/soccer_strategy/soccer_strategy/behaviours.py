@@ -23,7 +23,15 @@ from soccer_msgs_py.geometry import normalize_angle
 from soccer_msgs_py.types import STOP_COMMAND, Command
 
 from . import constants as C
-from .movement import arc_power, fast_power, flipped, go_to, power_for_angle, turn_on_spot
+from .movement import (
+    arc_power,
+    fast_power,
+    flipped,
+    go_to,
+    hold_line,
+    power_for_angle,
+    turn_on_spot,
+)
 from .world_model import ENEMY_GOAL, Point, RobotModel, WorldModel, angle_to, dist, unit_to
 
 
@@ -92,13 +100,20 @@ OPPONENT_TURN_WAY = {'A1': 4, 'A2': 6, 'B1': 6, 'B2': 4}
 FORWARD_OPPONENT_TURN_WAY = {'A1': 7, 'A2': 9, 'B1': 9, 'B2': 7}
 
 
-def keeper_path_command(robot: RobotModel, target: Point, power: int | None = None) -> Command:
+def keeper_path_command(robot: RobotModel, target: Point, power: int | None = None,
+                        shove: bool = False) -> Command:
     """5.2.1.10: 8 when the target is ahead along the robot's heading, else 2; power 3 near.
     Ours: a keeper knocked off its line steers back onto it on the way (7/9 forwards, 3/1
     backwards) toward a point on the line KEEPER_STEER_AHEAD beyond it, and turns on the spot
-    only when more than KEEPER_TURN_ANGLE off."""
+    only when more than KEEPER_TURN_ANGLE off. A `shove` (a press, KEEPER_PRESS_PARALLEL)
+    is held parallel to the goal line toward the target, at full power, forwards or back."""
     x, y = robot.centre
     dx, dy = target[0] - x, target[1] - y
+    if shove and C.KEEPER_PRESS_PARALLEL:
+        bearing = math.copysign(math.pi / 2, dy)
+        back = abs(normalize_angle(robot.heading - bearing)) > math.pi / 2
+        cmd = hold_line(normalize_angle(robot.heading + (math.pi if back else 0.0)), bearing)
+        return flipped(cmd) if back else cmd
     ahead = dx * math.cos(robot.heading) + dy * math.sin(robot.heading)
     h = abs(ahead)
     if power is None:
@@ -213,7 +228,7 @@ class BehaviourManager:
             return Command(run.way or 7, C.FORWARD_TURN_POWER)
         if k == Behaviour.KEEPER_PATH:
             assert req.target is not None
-            return keeper_path_command(robot, req.target, req.power)
+            return keeper_path_command(robot, req.target, req.power, req.shove)
         if k == Behaviour.BACK_OFF:
             return Command(run.way or 2, C.FULL_POWER)
         return STOP_COMMAND

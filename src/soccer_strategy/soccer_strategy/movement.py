@@ -72,6 +72,18 @@ def shove_power(c: float) -> int:
     return max(C.SHOVE_MIN_POWER, round(C.FULL_POWER - C.SHOVE_GAIN * math.degrees(c)))
 
 
+def hold_line(heading: float, bearing: float) -> Command:
+    """The shove law (ours): straight on within SHOVE_DEADBAND of `bearing`, else an arc whose
+    inner wheel slows in proportion to the angle; beyond ARC_MAX_ANGLE, Figure 4.14's turn."""
+    d = normalize_angle(bearing - heading)
+    c = abs(d)
+    if c < C.SHOVE_DEADBAND:
+        return Command(8, C.FULL_POWER)
+    if c <= C.ARC_MAX_ANGLE:
+        return Command(7 if d > 0 else 9, shove_power(c))
+    return Command(4 if d > 0 else 6, power_for_angle(c))
+
+
 def way_for(heading: float, bearing: float, fast: bool, shove: bool = False) -> Command:
     """Parts two and three (Figures 4.12 to 4.14) for a target direction `bearing`. A `shove`
     (ours) is held on its line: within SHOVE_DEADBAND straight on, up to ARC_MAX_ANGLE on
@@ -80,9 +92,7 @@ def way_for(heading: float, bearing: float, fast: bool, shove: bool = False) -> 
     d = normalize_angle(bearing - heading)  # > 0: the target is to the left
     c = abs(d)
     if shove and C.SHOVE and c <= C.ARC_MAX_ANGLE:
-        if c < C.SHOVE_DEADBAND:
-            return Command(8, C.FULL_POWER)
-        return Command(7 if d > 0 else 9, shove_power(c))
+        return hold_line(heading, bearing)
     if c < C.FORWARD_ANGLE:
         return Command(8, C.FULL_POWER)
     if c >= C.BACKWARD_ANGLE:

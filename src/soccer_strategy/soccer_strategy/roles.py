@@ -253,7 +253,11 @@ def drive_through(ball: Point, aim: Point) -> B.Request:
 
 
 def role_defend(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request:
-    """5.2.2.3, Figure 5.13: behind the ball, face it, then drag it toward the enemy goal."""
+    """5.2.2.3, Figure 5.13: behind the ball, face it, then drag it toward the enemy goal.
+    Ours: first, a team-mate's shove at a wall is helped (row_assist)."""
+    assist = row_assist(robot, world)
+    if assist is not None:
+        return assist
     ball = world.ball.centre
     aim = take_score_aim(world)
     if C.PUSH_THROUGH and world.ball.pinned and dist(robot.centre, ball) < C.PUSH_REACH:
@@ -316,7 +320,72 @@ def keeper_press(robot: RobotModel, world: WorldModel, kx: float) -> B.Request |
         return None   # not touching, or on the keeper's centre side (Keeper Place's job)
     s = math.copysign(1.0, by)
     target = (kx, s * min(abs(by) + C.KEEPER_PRESS_BEYOND, C.KEEPER_PRESS_Y_MAX))
-    return B.Request(Behaviour.KEEPER_PATH, target=target, power=C.FULL_POWER, hold=True)
+    return B.Request(Behaviour.KEEPER_PATH, target=target, power=C.FULL_POWER, hold=True,
+                     shove=True)
+
+
+def shoving_mate(robot: RobotModel, world: WorldModel) -> tuple[RobotModel, Point] | None:
+    """A team-mate of `robot` shoving a wall ball along the wall into an opponent: touching the
+    ball, itself against that wall, the opponent at the ball on its far side, the way Ball in
+    Corner sends such a ball (corner_push; the keeper's press at our end wall is one). With
+    the way it shoves; None when there is none, or when `robot` touches the ball itself."""
+    if not world.ball.active:
+        return None
+    ball = world.ball.centre
+    if wall_distance(ball) > C.WALL_SHOVE_BAND or dist(robot.centre, ball) <= C.ASSIST_REACH:
+        return None
+    opp, d_opp = world.nearest_opponent_to_ball()
+    if opp is None or d_opp > C.ASSIST_OPPONENT:
+        return None
+    n = wall_normal(ball)
+    reach = FIELD.half_length if n[0] else FIELD.half_width
+    tangent = (-n[1], n[0])
+    for m in world.robots:
+        if m.id == robot.id or not m.active or dist(m.centre, ball) > C.ASSIST_REACH:
+            continue
+        if m.centre[0] * n[0] + m.centre[1] * n[1] + reach > C.ROBOT_RADIUS + C.ASSIST_WALL_GAP:
+            continue     # not against the ball's wall
+        s = (ball[0] - m.centre[0]) * tangent[0] + (ball[1] - m.centre[1]) * tangent[1]
+        along = tangent if s > 0 else (-tangent[0], -tangent[1])
+        push = corner_push(world)
+        if (opp[0] - ball[0]) * along[0] + (opp[1] - ball[1]) * along[1] > 0 and \
+                along[0] * push[0] + along[1] * push[1] > 0:
+            return m, along
+    return None
+
+
+def in_keeper_area(p: Point) -> bool:
+    """Where role_keeper keeps to its line (within KEEPER_HOLD_X of it, off the posts)."""
+    kx = FIELD.home_goal_x + C.KEEPER_LINE
+    return abs(p[0] - kx) < C.KEEPER_HOLD_X and abs(p[1]) < FIELD.goal_width / 2.0 + 0.06
+
+
+def row_assist(robot: RobotModel, world: WorldModel) -> B.Request | None:
+    """Ours (KEEPER_ASSIST, ROW_ASSIST): to the back of a team-mate shoving a wall ball
+    (shoving_mate), in line along the wall, then into it: two pushes against the opponent's.
+    Only the player nearest that point goes (a keeper in its area never does)."""
+    found = shoving_mate(robot, world)
+    if found is None:
+        return None
+    mate, along = found
+    if not (C.KEEPER_ASSIST if in_keeper_area(mate.centre) else C.ROW_ASSIST):
+        return None
+    mx, my = mate.centre
+    row = 2.0 * C.ROBOT_RADIUS + C.ASSIST_GAP
+    back = clamp_inside((mx - row * along[0], my - row * along[1]), C.ROBOT_RADIUS)
+    mine = dist(robot.centre, back)
+    for o in world.robots:
+        if o.id not in (robot.id, mate.id) and o.active and not in_keeper_area(o.centre) \
+                and dist(o.centre, back) < mine:
+            return None
+    rel = (mx - robot.centre[0], my - robot.centre[1])
+    ahead = rel[0] * along[0] + rel[1] * along[1]
+    lateral = abs(rel[0] * along[1] - rel[1] * along[0])
+    if ahead > 0 and dist(robot.centre, mate.centre) < row + C.ASSIST_GAP and \
+            lateral < C.ASSIST_LATERAL:
+        return B.Request(Behaviour.GO_TO, direct=True, shove=True, hold=True,
+                         target=(mx + C.DRAG_AHEAD * along[0], my + C.DRAG_AHEAD * along[1]))
+    return B.Request(Behaviour.GO_TO, target=back, arrive=C.ASSIST_LATERAL)
 
 
 def role_keeper(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request:
@@ -506,7 +575,11 @@ def role_take_corner(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Req
 
 def role_take_enemy(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request:
     """5.2.2.7, Figures 5.19, 5.20: to the Take Ball point (behind the ball as seen from the
-    opponent, clear of it), Opponent Turn; stuck: Do Angle then Forward Opponent Turn."""
+    opponent, clear of it), Opponent Turn; stuck: Do Angle then Forward Opponent Turn.
+    Ours: first, a team-mate's shove at a wall is helped (row_assist)."""
+    assist = row_assist(robot, world)
+    if assist is not None:
+        return assist
     ball = world.ball.centre
     opp, _ = world.nearest_opponent_to_ball()
     if C.PUSH_THROUGH and world.ball.pinned and dist(robot.centre, ball) < C.PUSH_REACH:
@@ -555,7 +628,11 @@ def follow_up(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request:
 def role_wait_ball(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request:
     """5.2.2.8, Figures 5.21, 5.22: to the waiting point, face the enemy goal, stop. The point
     is kept while the ball stays in its safe area. Ours: in their half (ball beyond
-    FOLLOW_UP_X) it follows up instead (follow_up)."""
+    FOLLOW_UP_X) it follows up instead (follow_up); first, a team-mate's shove at a wall is
+    helped (row_assist)."""
+    assist = row_assist(robot, world)
+    if assist is not None:
+        return assist
     ball = world.ball.centre
     if C.FOLLOW_UP and ball[0] > C.FOLLOW_UP_X:
         return follow_up(robot, world, mem)
