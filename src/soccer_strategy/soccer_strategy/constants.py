@@ -59,17 +59,18 @@ KEEPER_PRESS_X = 0.10
 KEEPER_PRESS_REACH = 0.11     # centre to centre: touching, with a few cm of play
 KEEPER_PRESS_BEYOND = 0.05
 KEEPER_PRESS_Y_MAX = 0.22     # the goal's half width and 2 cm: the body still covers the post
-# Ours: the press is held parallel to the goal line (the shove law, SHOVE) rather than steered
-# back onto the keeper's line: the ball touches the keeper off its axis, on the wall side, and
-# turns its nose up the field; held so, it drives away from the wall and two pushers in a
-# row shoved it and the ball past the post (self-play traces, keeper_pushers).
+# Ours, off: the press held parallel to the goal line (movement.hold_line) rather than steered
+# back onto the keeper's line, which leaves a keeper whose nose the ball turned up the field
+# driving away from the wall (self-play traces, keeper_pushers). Off because self-play seeds
+# 1-20 let in 34 goals with it against 21 (docs/strategy.md, "Seventh round").
 KEEPER_PRESS_PARALLEL = False
-# Ours: two pushers in a row (keeper_pushers, all_chase) outpush one robot of ours (two at
+# Ours, off: two pushers in a row (keeper_pushers, all_chase) outpush one robot of ours (two at
 # 60 % of our speed against one at 100 %), a robot as fast as ours stalls it. A team-mate
 # shoving a wall ball along the wall into an opponent (the keeper's press is one) gets the
 # nearest free player at its back, in line along the wall ASSIST_GAP from touching it, then
 # driving into it (roles.row_assist): KEEPER_ASSIST for the keeper (N1), ROW_ASSIST for a
-# field player (N2, N1). Only with an opponent within ASSIST_OPPONENT of the ball.
+# field player (N2, N1). Only with an opponent within ASSIST_OPPONENT of the ball. Both off:
+# self-play seeds 1-20, with the parallel press -14 goals; ROW_ASSIST alone +2 ("Seventh round").
 KEEPER_ASSIST = False
 ROW_ASSIST = False
 ASSIST_REACH = 0.11           # centre to centre: the mate touches the ball (KEEPER_PRESS_REACH)

@@ -340,6 +340,7 @@ def shoving_mate(robot: RobotModel, world: WorldModel) -> tuple[RobotModel, Poin
     n = wall_normal(ball)
     reach = FIELD.half_length if n[0] else FIELD.half_width
     tangent = (-n[1], n[0])
+    push = corner_push(world)
     for m in world.robots:
         if m.id == robot.id or not m.active or dist(m.centre, ball) > C.ASSIST_REACH:
             continue
@@ -347,7 +348,6 @@ def shoving_mate(robot: RobotModel, world: WorldModel) -> tuple[RobotModel, Poin
             continue     # not against the ball's wall
         s = (ball[0] - m.centre[0]) * tangent[0] + (ball[1] - m.centre[1]) * tangent[1]
         along = tangent if s > 0 else (-tangent[0], -tangent[1])
-        push = corner_push(world)
         if (opp[0] - ball[0]) * along[0] + (opp[1] - ball[1]) * along[1] > 0 and \
                 along[0] * push[0] + along[1] * push[1] > 0:
             return m, along
