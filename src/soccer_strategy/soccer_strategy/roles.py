@@ -354,16 +354,18 @@ def shoving_mate(robot: RobotModel, world: WorldModel) -> tuple[RobotModel, Poin
     return None
 
 
-def in_keeper_area(p: Point) -> bool:
-    """Where role_keeper keeps to its line (within KEEPER_HOLD_X of it, off the posts)."""
+def in_keeper_area(p: Point, hold: float = C.KEEPER_HOLD_X) -> bool:
+    """Where role_keeper keeps to its line (within `hold` of it, off the posts)."""
     kx = FIELD.home_goal_x + C.KEEPER_LINE
-    return abs(p[0] - kx) < C.KEEPER_HOLD_X and abs(p[1]) < FIELD.goal_width / 2.0 + 0.06
+    return abs(p[0] - kx) < hold and abs(p[1]) < FIELD.goal_width / 2.0 + 0.06
 
 
 def row_assist(robot: RobotModel, world: WorldModel) -> B.Request | None:
     """Ours (KEEPER_ASSIST, ROW_ASSIST): to the back of a team-mate shoving a wall ball
     (shoving_mate), in line along the wall, then into it: two pushes against the opponent's.
     Only the player nearest that point goes (a keeper in its area never does)."""
+    if not (C.KEEPER_ASSIST or C.ROW_ASSIST):
+        return None     # it runs in three roles every cycle: nothing to look for
     found = shoving_mate(robot, world)
     if found is None:
         return None
@@ -403,8 +405,7 @@ def role_keeper(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request:
     # Ours: a keeper knocked off its line by up to KEEPER_HOLD_X slides back onto it along the
     # way (Keeper Path steers) instead of leaving it to turn up the field.
     hold = C.KEEPER_HOLD_X if C.KEEPER_STEER else 0.05
-    in_area = abs(x - kx) < hold and abs(y) < FIELD.goal_width / 2.0 + 0.06
-    if not in_area:
+    if not in_keeper_area(robot.centre, hold):
         return B.Request(
             Behaviour.GO_TO, target=(kx, min(max(y, -FIELD.goal_width / 2), FIELD.goal_width / 2))
         )
