@@ -1,6 +1,8 @@
 """Self-play's radio model against the 2400-baud link it stands for."""
 from __future__ import annotations
 
+import json
+
 import pytest
 
 from soccer_bringup.config import MatchConfig
@@ -59,3 +61,25 @@ def test_selfplay_plays_a_short_match_with_either_radio_model():
         # A minute: the first goal against idle comes at 24-38 s, by the link model.
         r = sp.play(MatchConfig(seed=1, opponent='idle', duration=60.0), link=link)
         assert r['score'][0] >= 1 and r['score'][1] == 0, (link, r)
+
+
+def test_a_home_policy_plays_in_place_of_our_strategy(tmp_path, capsys):
+    sp = load_selfplay()
+    r = sp.play(MatchConfig(seed=1, opponent='idle', duration=60.0), home='chasers_fast')
+    assert r['score'][0] >= 1 and r['score'][1] == 0, r
+    assert 'strategy_score' not in r           # no strategy played
+    out = tmp_path / 'm.json'
+    assert sp.main(['--home', 'keeper_pushers', '--opponent', 'keeper_pushers', '--matches', '2',
+                    '--duration', '5', '--json', str(out)]) == 0
+    results = json.loads(out.read_text())
+    assert [m['seed'] for m in results] == [1, 2]
+    assert all(0.0 <= m['stuck_s'] <= 5.0 for m in results)
+    release = tmp_path / 'release'
+    (release / '.venv' / 'bin').mkdir(parents=True)
+    (release / '.venv' / 'bin' / 'python').touch()
+    for bad, why in ((['--home', 'no_such_policy'], 'no_such_policy'),
+                     (['--home', 'idle', '--trace'], '--trace'),
+                     (['--home', 'idle', '--opponent', f'release:{release}'], 'release')):
+        with pytest.raises(SystemExit):
+            sp.main(bad)
+        assert why in capsys.readouterr().err

@@ -118,20 +118,26 @@ class RfLink:
 def play(cfg: MatchConfig, keeper_id: int = 0, trace: Counter | None = None,
          latency_frames: int = LATENCY_FRAMES, link: Link = Link.RF,
          config: dict | None = None, frame_format: str = DEFAULT_FORMAT.value,
-         opponent: str | None = None, observer: Observer | None = None) -> dict:
+         opponent: str | None = None, observer: Observer | None = None,
+         home: str = '') -> dict:
     """One match of cfg's seed, opponent and duration (the rest of MatchConfig is the ROS
     stack's); returns score, goals, the time of the first home goal and the time the ball was
     stuck. `config`: SimConfig fields. `release:DIR` as the opponent: that checkout's strategy
     plays yellow (soccer_bringup.release); MatchConfig does not take that name, so it comes as
     `opponent`, which overrides cfg's. `observer(world, output)` sees every image's ground
-    truth and the strategy's answer to it (soccer_bringup.goal_trace)."""
+    truth and the strategy's answer to it (soccer_bringup.goal_trace). `home`: a policy name
+    that plays blue in place of our strategy (a reference match between scripted teams)."""
     seed, duration = cfg.seed, cfg.duration
     opponent = opponent or cfg.opponent
     release = opponent.startswith(PREFIX)
     if release and Link(link) != Link.RF:
         raise ValueError('a release opponent plays through the rf link')
+    if release and home:
+        raise ValueError('a release opponent plays against our strategy, not a home policy')
     w = SimWorld(SimConfig(seed=seed, opponent=COMMANDED if release else opponent,
-                           **(config or {})))
+                           home_policy=home, **(config or {})))
+    if home:
+        return _scripted(w, seed, opponent, duration)
     worker = ReleaseWorker(opponent[len(PREFIX):]) if release else None
     try:
         return _play(w, worker, seed, opponent, duration, keeper_id, trace, latency_frames, link,
@@ -183,10 +189,25 @@ def _play(w: SimWorld, worker: ReleaseWorker | None, seed: int, opponent: str, d
             radio.advance(FRAME_PERIOD_S)
         else:
             w.step(FRAME_PERIOD_S)
+    return _result(w, seed, opponent, duration, stuck) | {'strategy_score': list(strategy.score)}
+
+
+def _scripted(w: SimWorld, seed: int, opponent: str, duration: float) -> dict:
+    """A match of two policies: nothing but the world, imaged (and metered) at the camera
+    rate."""
+    stuck = StuckMeter()
+    while w.time < duration - 1e-9:
+        x, y = w.ball_position
+        stuck.add(w.time, x, y)
+        w.step(FRAME_PERIOD_S)
+    return _result(w, seed, opponent, duration, stuck)
+
+
+def _result(w: SimWorld, seed: int, opponent: str, duration: float, stuck: StuckMeter) -> dict:
     home_goals = [g['time'] for g in w.goals if g['team'] == 'home']
     return {'seed': seed, 'opponent': opponent, 'score': list(w.score), 'goals': list(w.goals),
             'first_home_goal': home_goals[0] if home_goals else None,
-            'strategy_score': list(strategy.score), 'free_balls': len(w.free_balls),
+            'free_balls': len(w.free_balls),
             'free_ball_times': [fb['time'] for fb in w.free_balls],
             'stuck_s': round(stuck.finish(), 3), 'duration': duration}
 
@@ -224,12 +245,12 @@ def match_config(seed: int, opponent: str, duration: float) -> MatchConfig:
 
 
 def _run(job: tuple) -> dict:
-    sets, seed, opp, duration, keeper_id, with_trace, latency_frames, link, fmt = job
+    sets, seed, opp, duration, keeper_id, with_trace, latency_frames, link, fmt, home = job
     set_constants(sets)
     trace: Counter | None = Counter() if with_trace else None
     t0 = time.perf_counter()
     r = play(match_config(seed, opp, duration), keeper_id, trace, latency_frames, Link(link),
-             frame_format=fmt, opponent=opp)
+             frame_format=fmt, opponent=opp, home=home)
     r['wall_s'] = time.perf_counter() - t0
     r['trace'] = dict(trace) if trace is not None else None
     return r
@@ -266,14 +287,24 @@ def main(argv: list[str] | None = None) -> int:
                    default=DEFAULT_FORMAT.value, help="with --link rf: the bridge's frame_format")
     p.add_argument('--json', help='write every match result here')
     p.add_argument('--trace', action='store_true', help='print how often each role/behaviour ran')
+    p.add_argument('--home', default='', metavar='POLICY',
+                   help='a simulator policy plays blue instead of our strategy, at the '
+                        "opponents' speed: the reference of two scripted teams (e.g. a panel "
+                        "policy against itself, an even match)")
     a = p.parse_args(argv)
     try:
         opponents = opponent_list(a.opponent)
         set_constants(a.set)
+        if a.home:
+            load_policy(a.home)
+        if a.home and any(o.startswith(PREFIX) for o in opponents):
+            raise ValueError('--home plays policies only: a release plays against our strategy')
+        if a.home and a.trace:
+            raise ValueError('--trace counts our roles: there are none with --home')
     except ValueError as e:
         p.error(str(e))
     jobs = [(a.set, a.seed + k, opp, a.duration, a.keeper_id, a.trace, a.latency_frames, a.link,
-             a.frame_format) for opp in opponents for k in range(a.matches)]
+             a.frame_format, a.home) for opp in opponents for k in range(a.matches)]
     width = max(8, *(len(o) for o in opponents))
     print(f'{"opponent":<{width}} {"seed":>4} {"for":>4} {"against":>7} {"first goal (s)":>14} '
           f'{"stuck %":>7} {"wall (s)":>8}')

@@ -80,10 +80,16 @@ class SimConfig:
     # robots staying where they are. 0 turns the rule off.
     free_ball_after: float = 10.0
     free_ball_radius: float = 0.05
+    # The blue team driven by a policy plug-in too, at the opponents' speed, instead of by its
+    # radio: a match between two scripted teams, the reference for any figure of the panel
+    # (a policy against itself is an even match). '' = the radio.
+    home_policy: str = ''
 
     def __post_init__(self) -> None:
         if self.opponent != RADIO:
             load_policy(self.opponent)   # a ValueError that names the known ones
+        if self.home_policy:
+            load_policy(self.home_policy)
         for name in ('physics_dt', 'top_speed', 'track', 'motor_tau', 'robot_mass', 'ball_mass'):
             if not getattr(self, name) > 0:
                 raise ValueError(f'{name} must be positive, got {getattr(self, name)}')
@@ -190,10 +196,13 @@ class SimWorld:
         self._space.add(self._ball, ball_shape)
         # The opponents' policy draws from the world's generator, after the kickoff jitter.
         self.opponent_policy: OpponentPolicy | None = None
+        self.home_policy: OpponentPolicy | None = None
+        ctx = PolicyContext(top_speed=c.top_speed, max_speed=c.top_speed * c.opponent_speed,
+                            track=c.track, robot_radius=r, ball_radius=br, rng=self._rng)
         if c.opponent != RADIO:
-            ctx = PolicyContext(top_speed=c.top_speed, max_speed=c.top_speed * c.opponent_speed,
-                                track=c.track, robot_radius=r, ball_radius=br, rng=self._rng)
             self.opponent_policy = load_policy(c.opponent)(ctx)
+        if c.home_policy:
+            self.home_policy = load_policy(c.home_policy)(ctx)
         self.kickoff()
 
     # --- building -------------------------------------------------------------------------
@@ -217,8 +226,9 @@ class SimWorld:
         self.place_ball(0.0, 0.0)
         self._still_since = None
         self._restart_at = None
-        if self.opponent_policy is not None:
-            self.opponent_policy.reset()
+        for policy in (self.opponent_policy, self.home_policy):
+            if policy is not None:
+                policy.reset()
 
     def put_ball(self, x: float, y: float) -> tuple[float, float]:
         """A person puts the ball at rest at (x, y), moved onto the field if outside it; a
@@ -335,19 +345,21 @@ class SimWorld:
         dt = self._pdt_ns / 1e9
         start_ns = self._steps * self._pdt_ns  # start of this substep
         now = start_ns / 1e9
-        policy = self.opponent_policy
-        # the robots on a radio (the yellow ones too with `radio`: no policy) run their last
-        # good frame for 100 ms, through the same table and motor model
+        # the robots on a radio (those of a team without a policy) run their last good frame
+        # for 100 ms, through the same table and motor model
         k = self.config.top_speed / rf_protocol.MAX_POWER
-        for r in self.home if policy is not None else self.home + self.opponents:
-            if start_ns < r.expiry_ns:
-                left, right = rf_protocol.wheels(*r.command)
-            else:
-                left, right = 0, 0
-            r.target = (left * k, right * k)
-        if policy is not None:
-            for r, (left, right) in zip(self.opponents, policy.wheels(self._team_view(now))):
-                r.target = (float(left), float(right))
+        for team, robots, policy in ((HOME, self.home, self.home_policy),
+                                     (OPPONENT, self.opponents, self.opponent_policy)):
+            if policy is not None:
+                for r, (left, right) in zip(robots, policy.wheels(self._team_view(now, team))):
+                    r.target = (float(left), float(right))
+                continue
+            for r in robots:
+                if start_ns < r.expiry_ns:
+                    left, right = rf_protocol.wheels(*r.command)
+                else:
+                    left, right = 0, 0
+                r.target = (left * k, right * k)
         alpha = 1.0 - math.exp(-dt / self.config.motor_tau)
         for r in self.home + self.opponents:
             self._drive(r, alpha)
@@ -433,15 +445,17 @@ class SimWorld:
         return spots[0]
 
     # --- opponents ------------------------------------------------------------------------
-    def _team_view(self, now: float) -> TeamView:
-        """What the opponents' policy sees: the true state, the yellow team's robots as own
-        (headings unwrapped, as the built-in policies always had them)."""
+    def _team_view(self, now: float, team: str = OPPONENT) -> TeamView:
+        """What a team's policy sees: the true state, that team's robots as own (headings
+        unwrapped, as the built-in policies always had them); the blue team attacks +x."""
         def view(r: _Robot) -> RobotView:
             b = r.body
             x, y = b.position
             vx, vy = b.velocity
             return RobotView(float(x), float(y), float(b.angle), float(vx),
                              float(vy), float(b.angular_velocity))
-        return TeamView(time=now, own=tuple(view(r) for r in self.opponents),
-                        others=tuple(view(r) for r in self.home), ball=self.ball_position,
-                        ball_velocity=self.ball_velocity, field=self.config.field)
+        own, others = self._team(team), self.home if team == OPPONENT else self.opponents
+        return TeamView(time=now, own=tuple(view(r) for r in own),
+                        others=tuple(view(r) for r in others), ball=self.ball_position,
+                        ball_velocity=self.ball_velocity, field=self.config.field,
+                        attack_sign=1.0 if team == HOME else -1.0)
