@@ -64,15 +64,17 @@ KEEPER_PRESS_Y_MAX = 0.22     # the goal's half width and 2 cm: the body still c
 # driving away from the wall (self-play traces, keeper_pushers). Off because self-play seeds
 # 1-20 let in 34 goals with it against 21 (docs/strategy.md, "Seventh round").
 KEEPER_PRESS_PARALLEL = False
-# Ours, off: two pushers in a row (keeper_pushers, all_chase) outpush one robot of ours (two at
-# 60 % of our speed against one at 100 %), a robot as fast as ours stalls it. A team-mate
-# shoving a wall ball along the wall into an opponent (the keeper's press is one) gets the
-# nearest free player at its back, in line along the wall ASSIST_GAP from touching it, then
-# driving into it (roles.row_assist): KEEPER_ASSIST for the keeper (N1), ROW_ASSIST for a
-# field player (N2, N1). Only with an opponent within ASSIST_OPPONENT of the ball. Both off:
-# self-play seeds 1-20, with the parallel press -14 goals; ROW_ASSIST alone +2 ("Seventh round").
+# Ours: two pushers in a row (keeper_pushers, all_chase) outpush one robot of ours (two at 60 %
+# of our speed against one at 100 %), a robot as fast as ours stalls it. A team-mate shoving
+# a wall ball along the wall into an opponent (the keeper's press is one) gets the nearest free
+# player at its back, in line along the wall ASSIST_GAP from touching it, then driving into it
+# (roles.row_assist): KEEPER_ASSIST for the keeper (N1), ROW_ASSIST for a field player (N2,
+# N1). Only with an opponent within ASSIST_OPPONENT of the ball. KEEPER_ASSIST off (self-play
+# seeds 1-20, with the parallel press: -14 goals). ROW_ASSIST on: more goals and less stuck
+# time on each of the five seed sets it was paired on, fewer goals against all_chase
+# (docs/strategy.md, "Seventh round", "Eighth round").
 KEEPER_ASSIST = False
-ROW_ASSIST = False
+ROW_ASSIST = True
 ASSIST_REACH = 0.11           # centre to centre: the mate touches the ball (KEEPER_PRESS_REACH)
 ASSIST_WALL_GAP = 0.03        # the mate's body this near the ball's wall
 ASSIST_GAP = 0.01
