@@ -34,6 +34,11 @@ def test_a_policy_against_itself_plays_the_mirror_image_of_its_own_team():
 
 def test_a_home_policy_attacks_plus_x_and_ignores_the_radio():
     w = SimWorld(SimConfig(seed=1, opponent='idle', home_policy='chasers_fast'))
+    x0 = w.home_poses()[1].x
+    for _ in range(20):                 # half a second of full-power reverse frames to robot 1
+        w.receive_frame(1, 2, 10)
+        w.step(0.025)
+    assert w.home_poses()[1].x > x0 + 0.05   # on the radio it would be 24 cm back by now
     for _ in range(1500):               # 60 s
         w.receive_frame(1, 2, 10)       # a radio frame to reverse: the policy drives instead
         w.step(0.04)

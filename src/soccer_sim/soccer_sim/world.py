@@ -194,7 +194,8 @@ class SimWorld:
         ball_shape = pymunk.Circle(self._ball, br)
         ball_shape.elasticity, ball_shape.friction = c.ball_elasticity, 0.1
         self._space.add(self._ball, ball_shape)
-        # The opponents' policy draws from the world's generator, after the kickoff jitter.
+        # The policies (yellow's, and blue's with home_policy) share the world's generator,
+        # drawn after the kickoff jitter.
         self.opponent_policy: OpponentPolicy | None = None
         self.home_policy: OpponentPolicy | None = None
         ctx = PolicyContext(top_speed=c.top_speed, max_speed=c.top_speed * c.opponent_speed,

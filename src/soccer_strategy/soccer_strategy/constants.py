@@ -70,9 +70,9 @@ KEEPER_PRESS_PARALLEL = False
 # player at its back, in line along the wall ASSIST_GAP from touching it, then driving into it
 # (roles.row_assist): KEEPER_ASSIST for the keeper (N1), ROW_ASSIST for a field player (N2,
 # N1). Only with an opponent within ASSIST_OPPONENT of the ball. KEEPER_ASSIST off (self-play
-# seeds 1-20, with the parallel press: -14 goals). ROW_ASSIST on: more goals and less stuck
-# time on each of the five seed sets it was paired on, fewer goals against all_chase
-# (docs/strategy.md, "Seventh round", "Eighth round").
+# seeds 1-20, with the parallel press: -14 goals). ROW_ASSIST on: a better goal difference on
+# each of the seven seed sets it was paired on and less stuck time on the six panel ones,
+# fewer goals against all_chase (docs/strategy.md, "Seventh round", "Eighth round").
 KEEPER_ASSIST = False
 ROW_ASSIST = True
 ASSIST_REACH = 0.11           # centre to centre: the mate touches the ball (KEEPER_PRESS_REACH)
