@@ -7,7 +7,7 @@ import math
 import pytest
 
 from soccer_msgs_py.camera import FRAME_PERIOD_S
-from soccer_msgs_py.geometry import FIELD
+from soccer_msgs_py.geometry import BALL, COVER, FIELD
 from soccer_msgs_py.types import STOP_COMMAND, Ball, Command, RobotPose, WorldSnapshot
 from soccer_strategy import behaviours as B
 from soccer_strategy import constants as C
@@ -666,16 +666,19 @@ def run(s, worlds, paths=None):
     return [s.update(w, paths or {}, w.stamp) for w in worlds]
 
 
-def test_goal_counts_score_waits_200ms_then_formation():
+@pytest.mark.parametrize('ready', [False, True])
+@pytest.mark.parametrize('side', [1.0, -1.0], ids=['ours', 'theirs'])
+def test_goal_counts_score_waits_200ms_then_formation(side, ready, monkeypatch):
+    monkeypatch.setattr(C, 'KICKOFF_READY', ready)
     s = Strategy()
     t = 0.0
     home = [(-0.6, 0.2, 0.0), (0.3, -0.3, 0.0), (0.3, 0.3, 0.0)]
-    s.update(snap(t=t, home=home, ball=(0.85, 0.0)), {}, t)
+    s.update(snap(t=t, home=home, ball=(0.85 * side, 0.0)), {}, t)
     outs = []
     for k in range(1, 20):
         t = k * DT
-        outs.append((t, s.update(snap(t=t, home=home, ball=(0.95, 0.0)), {}, t)))
-    assert s.score == [1, 0]
+        outs.append((t, s.update(snap(t=t, home=home, ball=(0.95 * side, 0.0)), {}, t)))
+    assert s.score == ([1, 0] if side > 0 else [0, 1])
     t_goal = outs[0][0]
     for t, o in outs:
         roles = {r.role for r in o.status.robots.values()}
@@ -683,12 +686,48 @@ def test_goal_counts_score_waits_200ms_then_formation():
             assert roles == {Role.WAIT} and all(c == STOP_COMMAND for c in o.commands.values())
         else:
             assert roles == {Role.FORMATION}
-    # Formation: the keeper heads for our goal centre, the others for midfield.
+    # Formation: the keeper heads for our goal centre, the others for midfield; after a goal
+    # against us with KICKOFF_READY robot 1 (as near the centre as robot 2, the lower id)
+    # waits behind the centre spot instead.
     last = outs[-1][1]
     assert last.goals[0] == pytest.approx((FIELD.home_goal_x + C.KEEPER_LINE, 0.0))
     assert last.goals[2] == pytest.approx((C.FORMATION_MID_X, C.FORMATION_MID_Y))
-    assert last.goals[1] == pytest.approx((C.FORMATION_MID_X, -C.FORMATION_MID_Y))
-    assert last.status.score == (1, 0)
+    kickoff = ready and side < 0
+    lower = (-C.KICKOFF_BEHIND, 0.0) if kickoff else (C.FORMATION_MID_X, -C.FORMATION_MID_Y)
+    assert last.goals[1] == pytest.approx(lower)
+    assert last.status.score == tuple(s.score)
+
+
+def test_kickoff_taker_is_the_field_player_nearest_the_spot_and_waits_facing_their_goal(
+        monkeypatch):
+    monkeypatch.setattr(C, 'KICKOFF_READY', True)
+    spot = (-C.KICKOFF_BEHIND, 0.0)
+    # The ball is in our goal; robot 2 is the nearer to the spot, the keeper nearer still.
+    home = [(-0.05, 0.05, 0.0), (0.7, -0.4, 0.0), (0.3, 0.5, 0.0)]
+    m = model(home=home, ball=(-0.95, 0.0))
+    assert Ro.kickoff_taker(0, m) == 2
+    assert Ro.formation_point(2, 0, m, kickoff=True) == pytest.approx(spot)
+    assert Ro.formation_point(2, 0, m) == pytest.approx((C.FORMATION_MID_X, C.FORMATION_MID_Y))
+    assert Ro.formation_point(1, 0, m, kickoff=True) == pytest.approx(
+        (C.FORMATION_MID_X, -C.FORMATION_MID_Y))
+    # The spot leaves room for the ball the referee puts on the centre spot.
+    assert COVER.body_size / 2 + BALL.radius < C.KICKOFF_BEHIND
+    role = Ro.make_formation(0)
+    far = model(home=[home[0], home[1], (0.3, 0.5, 0.0)], ball=(-0.95, 0.0))
+    assert role(far.robots[2], far, {}) == B.Request(Behaviour.GO_TO, target=spot)
+    there = model(home=[home[0], home[1], (spot[0], spot[1], 0.0)], ball=(-0.95, 0.0))
+    assert role(there.robots[2], there, {}).kind == Behaviour.STOP
+    turned = model(home=[home[0], home[1], (spot[0], spot[1], math.pi / 2)], ball=(-0.95, 0.0))
+    assert role(turned.robots[2], turned, {}).kind == Behaviour.DO_ANGLE
+    # The side is read when the role starts: the ball on the centre spot later keeps it.
+    mem: dict = {}
+    role(far.robots[2], far, mem)
+    placed = model(home=[home[0], home[1], (0.3, 0.5, 0.0)], ball=(0.0, 0.0))
+    assert role(placed.robots[2], placed, mem) == B.Request(Behaviour.GO_TO, target=spot)
+    assert role(placed.robots[2], placed, {}).target != spot
+    # A robot that is out (not seen) is never the taker.
+    gone = model(home=[home[0], home[1], None], ball=(-0.95, 0.0))
+    assert Ro.kickoff_taker(0, gone) == 1
 
 
 @pytest.mark.parametrize('ball', [None, (math.nan, math.nan)])

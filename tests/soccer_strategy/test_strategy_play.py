@@ -100,6 +100,41 @@ def test_keeper_leaves_a_ball_an_opponent_pushes_in_at_the_post_to_its_body():
     assert Ro.keeper_clearance(m.robots[0], m, KX) is not None
 
 
+@pytest.mark.parametrize('role', [Ro.role_defend, Ro.role_take_enemy, Ro.role_take_corner],
+                         ids=lambda f: f.__name__)
+def test_field_players_leave_the_ball_in_our_mouth_to_the_keeper(role, monkeypatch):
+    """The ball lying just inside our goal line behind the keeper, an opponent beside it at the
+    post: a field player's point behind that ball is in our goal, past the keeper. It waits
+    in front of the keep area instead, level with the ball and clear of the keeper."""
+    monkeypatch.setattr(C, 'KEEPER_ROOM', True)
+    ball = (FIELD.home_goal_x + 0.004, -0.138)
+    keeper = (KX + 0.03, -0.138, math.pi / 2)
+    home = [keeper, (-0.72, -0.07, 2.5), (-0.3, 0.3, 0.0)]
+    m = pinned(ball, home, opponents=[(-0.84, -0.22)], seconds=2.2)
+    req = role(m.robots[1], m, {})
+    assert req.kind == Behaviour.GO_TO
+    assert req.target == pytest.approx((FIELD.home_goal_x + C.KEEPER_ROOM_X, ball[1]))
+    assert math.dist(req.target, keeper[:2]) > 2 * C.ROBOT_RADIUS + 0.05
+    assert Ro.keeper_ball(m.robots[1], m)
+    # Off, the defender goes for the ball, into the keep area beside our keeper.
+    monkeypatch.setattr(C, 'KEEPER_ROOM', False)
+    if role is Ro.role_defend:
+        old = role(m.robots[1], m, {})
+        assert old.target[0] < FIELD.home_goal_x + C.KEEP_AREA_DEPTH
+
+
+@pytest.mark.parametrize('ball,keeper', [
+    ((FIELD.home_goal_x + 0.004, 0.30), (KX, 0.15)),      # beside the goal: not the mouth
+    ((KX + 0.01, 0.05), (KX, 0.15)),                      # in front of the keeper's line
+    ((FIELD.home_goal_x + 0.004, 0.05), (-0.4, 0.15)),    # no keeper in its area
+])
+def test_a_ball_the_keeper_cannot_hold_is_played_as_before(ball, keeper, monkeypatch):
+    monkeypatch.setattr(C, 'KEEPER_ROOM', True)
+    m = model(home=[(*keeper, math.pi / 2), (-0.6, -0.1, math.pi), (-0.3, 0.3, 0.0)], ball=ball)
+    assert not Ro.keeper_ball(m.robots[1], m)
+    assert Ro.keeper_room(m.robots[1], m) is None
+
+
 def test_a_pinned_ball_is_driven_through_not_circled():
     # Ball pinned at their side wall, our robot behind it toward midfield.
     ball = (0.6, FIELD.half_width - 0.03)

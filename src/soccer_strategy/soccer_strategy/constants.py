@@ -167,6 +167,11 @@ KEEPER_CLEAR_SIDE_MARGIN = 0.045  # keeper centre this far inside the goal's sid
 KEEPER_CLEAR_PASS = 0.075       # passing the ball this far to its side (centres)
 KEEPER_CLEAR_LATERAL = 0.03     # "behind the ball" within this sideways
 KEEPER_CLEAR_OPPONENT = 0.15    # no clearance with an opponent this near the ball (centres)
+# Ours (roles.keeper_room): a ball in our mouth behind the keeper's line is the keeper's; the
+# field players' roles wait for it this far in front of the goal line (the keep area's depth
+# and a robot's half), where chasing it pressed the keeper into the goal.
+KEEPER_ROOM = True
+KEEPER_ROOM_X = KEEP_AREA_DEPTH + COVER.body_size / 2.0
 BALL_RADIUS = BALL.diameter / 2.0   # the shared geometry (43 mm ball)
 ROBOT_RADIUS = COVER.body_size / 2.0  # the shared geometry (a 10 cm round robot)
 TURN_REACH = 0.12             # ours: a spinning robot hits a ball this near (centres)
@@ -238,6 +243,13 @@ ROBOT_SHOOT_SPEED = 0.6       # ours: robot speed at way 8 power 10 (m/s), for 5
 FORMATION_MID_X = -0.18       # ours: "the middle side of the field" (5.2.2.6)
 FORMATION_MID_Y = 0.35        # ours
 GOAL_JUMP = 0.40              # ours: a ball that jumps this far to the centre spot was reset
+# Ours: after a goal the referee puts the ball on the centre spot (the simulator: 1 s later,
+# robots where they are). With this on, after a goal against us the field player nearer the
+# centre waits in formation KICKOFF_BEHIND behind the spot facing the enemy goal (the other
+# keeps its formation point), so the restart's first push is ours. After our own goal the
+# thesis's side points stay: from their half a robot would cross the spot as the ball lands.
+KICKOFF_READY = False
+KICKOFF_BEHIND = 0.12         # m to the spot: a robot and a ball (0.0715) apart + 5 cm
 
 # --- safety (thesis 3.3.3 and INTERFACES.md) ------------------------------------------------
 # Ours: our robots' poses are extrapolated this far before choosing their commands (node

@@ -254,7 +254,11 @@ def drive_through(ball: Point, aim: Point) -> B.Request:
 
 def role_defend(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request:
     """5.2.2.3, Figure 5.13: behind the ball, face it, then drag it toward the enemy goal.
-    Ours: first, a team-mate's shove at a wall is helped (row_assist)."""
+    Ours: the keeper's ball is left to it (keeper_room); a team-mate's shove at a wall is
+    helped (row_assist)."""
+    room = keeper_room(robot, world)
+    if room is not None:
+        return room
     assist = row_assist(robot, world)
     if assist is not None:
         return assist
@@ -305,6 +309,32 @@ def keeper_clearance(robot: RobotModel, world: WorldModel, kx: float) -> B.Reque
     side = -1.0 if by >= 0 else 1.0
     beside = (deep, min(max(by + side * C.KEEPER_CLEAR_PASS, -lim), lim))
     return B.Request(Behaviour.GO_TO, target=beside, direct=True, arrive=C.ARRIVE_DISTANCE / 2)
+
+
+def keeper_ball(robot: RobotModel, world: WorldModel) -> bool:
+    """Ours (KEEPER_ROOM): the ball lies in our goal mouth behind the keeper's line (where
+    keeper_clearance looks) and a team-mate of `robot` keeps the goal: the keeper's ball."""
+    if not C.KEEPER_ROOM or not world.ball.active:
+        return False
+    bx, by = world.ball.centre
+    kx = FIELD.home_goal_x + C.KEEPER_LINE
+    if bx > kx - C.KEEPER_CLEAR_BEHIND_LINE or abs(by) > FIELD.goal_width / 2.0 + C.BALL_RADIUS:
+        return False
+    return any(o.id != robot.id and o.active and in_keeper_area(o.centre) for o in world.robots)
+
+
+def keeper_room(robot: RobotModel, world: WorldModel) -> B.Request | None:
+    """Ours (KEEPER_ROOM): a field player leaves the keeper's ball to the keeper and waits in
+    front of the keep area, level with the ball. Its point behind that ball is inside our
+    goal, so chasing it pressed the keeper from behind, and the keeper, touching the ball,
+    pushed it over the line (7 of 21 goals against on seeds 21-40 came after the ball had lain
+    in the mouth for 3 to 6 s, our defender leaning on our keeper)."""
+    if not keeper_ball(robot, world):
+        return None
+    half = FIELD.goal_width / 2.0
+    by = world.ball.centre[1]
+    return B.Request(Behaviour.GO_TO,
+                     target=(FIELD.home_goal_x + C.KEEPER_ROOM_X, min(max(by, -half), half)))
 
 
 def keeper_press(robot: RobotModel, world: WorldModel, kx: float) -> B.Request | None:
@@ -534,7 +564,11 @@ def wall_shove(ball: Point, push: Point, v: Point) -> B.Request | None:
 def role_take_corner(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request:
     """5.2.2.5, Figures 5.16, 5.17: to the Ball in Corner point behind the ball, face it and
     drive it along the wall (Go to Destination through the ball); Turn when close to the ball
-    but not placed; ball stuck for 2 s: Do Angle to face it, then Forward Turn."""
+    but not placed; ball stuck for 2 s: Do Angle to face it, then Forward Turn. Ours: the
+    keeper's ball is left to it (keeper_room)."""
+    room = keeper_room(robot, world)
+    if room is not None:
+        return room
     ball = world.ball.centre
     d = dist(robot.centre, ball)
     push = corner_push(world)
@@ -577,7 +611,11 @@ def role_take_corner(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Req
 def role_take_enemy(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request:
     """5.2.2.7, Figures 5.19, 5.20: to the Take Ball point (behind the ball as seen from the
     opponent, clear of it), Opponent Turn; stuck: Do Angle then Forward Opponent Turn.
-    Ours: first, a team-mate's shove at a wall is helped (row_assist)."""
+    Ours: the keeper's ball is left to it (keeper_room); a team-mate's shove at a wall is
+    helped (row_assist)."""
+    room = keeper_room(robot, world)
+    if room is not None:
+        return room
     assist = row_assist(robot, world)
     if assist is not None:
         return assist
@@ -654,20 +692,43 @@ def role_wait_shoot(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Requ
     return B.Request(Behaviour.SHOOT) if ok else B.Request(Behaviour.STOP)
 
 
-def formation_point(robot_id: int, keeper_id: int, world: WorldModel) -> Point:
+def formation_point(robot_id: int, keeper_id: int, world: WorldModel,
+                    kickoff: bool = False) -> Point:
     """Formation Points (5.2.2.6): the keeper to our goal line's centre, the other two to the
-    middle of the field, robot 2 on the upper (+y) side as in the director's labels (5.3)."""
+    middle of the field, robot 2 on the upper (+y) side as in the director's labels (5.3).
+    With `kickoff` (ours) the field player nearest the kickoff spot waits there instead."""
     if robot_id == keeper_id:
         return (FIELD.home_goal_x + C.KEEPER_LINE, 0.0)
     others = sorted(r.id for r in world.robots if r.id != keeper_id)
     upper = others[-1] if others else robot_id
+    if kickoff and robot_id == kickoff_taker(keeper_id, world):
+        return kickoff_spot()
     return (C.FORMATION_MID_X, C.FORMATION_MID_Y if robot_id == upper else -C.FORMATION_MID_Y)
+
+
+def kickoff_spot() -> Point:
+    """Where the kickoff taker waits: behind the centre spot, on the line to the enemy goal."""
+    return (-C.KICKOFF_BEHIND, 0.0)
+
+
+def kickoff_taker(keeper_id: int, world: WorldModel) -> int | None:
+    """The active field player nearest the kickoff spot (the lower id on a tie): it waits
+    there for the restart. As it closes in and the other keeps away, the choice holds
+    through the formation."""
+    field_players = [r for r in world.robots if r.id != keeper_id and r.active]
+    if not field_players:
+        return None
+    return min(field_players, key=lambda r: (dist(r.centre, kickoff_spot()), r.id)).id
 
 
 def make_formation(keeper_id: int) -> Callable[[RobotModel, WorldModel, Memory], B.Request]:
     def role_formation(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request:
-        """5.2.2.6, Figure 5.18: to the formation point, face the enemy goal, stop."""
-        t = formation_point(robot.id, keeper_id, world)
+        """5.2.2.6, Figure 5.18: to the formation point, face the enemy goal, stop. With
+        KICKOFF_READY, after a goal against us (the ball in our goal when the role starts)
+        one field player waits behind the centre spot for the restart."""
+        kickoff = mem.setdefault('kickoff', C.KICKOFF_READY and world.ball.active
+                                 and world.ball.centre[0] < 0.0)
+        t = formation_point(robot.id, keeper_id, world, kickoff)
         if dist(robot.centre, t) > C.ARRIVE_DISTANCE * 1.5:
             return B.Request(Behaviour.GO_TO, target=t)
         if not faces(robot, ENEMY_GOAL, C.DO_ANGLE_TOLERANCE * 1.5):
