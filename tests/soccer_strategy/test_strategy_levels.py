@@ -334,6 +334,9 @@ def test_n1_comes_to_the_back_of_a_pressing_keeper_and_pushes_it(monkeypatch):
     ball, not when the keeper is on the ball's post side, not when off."""
     monkeypatch.setattr(C, 'KEEPER_PRESS', True)
     monkeypatch.setattr(C, 'KEEPER_ASSIST', True)
+    # As measured (seventh round): KEEPER_ROOM, later, leaves this ball (at the post, partly
+    # in the mouth) to the keeper alone.
+    monkeypatch.setattr(C, 'KEEPER_ROOM', False)
     kx = FIELD.home_goal_x + C.KEEPER_LINE
     gx = FIELD.home_goal_x
     keeper = (kx, 0.15, math.pi / 2)

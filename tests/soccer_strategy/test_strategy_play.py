@@ -135,6 +135,37 @@ def test_a_ball_the_keeper_cannot_hold_is_played_as_before(ball, keeper, monkeyp
     assert Ro.keeper_room(m.robots[1], m) is None
 
 
+def test_keeper_stands_in_front_of_a_ball_on_its_line_instead_of_on_it(monkeypatch):
+    """A ball lying just over our goal line in the mouth with an opponent beside it (no
+    clearance): the keeper's place on its line would overlap the ball, and getting there
+    pushes the ball in. With KEEPER_SHIELD it is in front of the ball, clear of it, and a
+    keeper standing there stops; the same ball rolling there (not pinned) is met on the
+    line as before."""
+    touch = C.ROBOT_RADIUS + C.BALL_RADIUS
+    ball = (FIELD.home_goal_x + 0.004, -0.138)
+    home = [(KX + 0.03, -0.138, math.pi / 2), (-0.63, -0.12, 0.0), (-0.3, 0.3, 0.0)]
+    monkeypatch.setattr(C, 'KEEPER_SHIELD', True)
+    rolling = model(home=home, ball=ball, opponents=[(-0.84, -0.22)])
+    assert Ro.keeper_place(rolling) == pytest.approx((KX, ball[1]))
+    m = pinned(ball, home, opponents=[(-0.84, -0.22)])
+    monkeypatch.setattr(C, 'KEEPER_SHIELD', False)
+    on_line = Ro.keeper_place(m)
+    assert on_line == pytest.approx((KX, ball[1])) and math.dist(on_line, ball) < touch
+    monkeypatch.setattr(C, 'KEEPER_SHIELD', True)
+    place = Ro.keeper_place(m)
+    assert place[1] == pytest.approx(ball[1])
+    assert math.dist(place, ball) == pytest.approx(touch + C.KEEPER_SHIELD_GAP)
+    assert Ro.in_keeper_area(place)
+    there = pinned(ball, [(*place, math.pi / 2), *home[1:]], opponents=[(-0.84, -0.22)])
+    assert Ro.role_keeper(there.robots[0], there, {}).kind == Behaviour.STOP
+    # A ball in front of the line: the place is on the line as before.
+    ahead = model(home=home, ball=(KX + 0.05, -0.1), opponents=[(0.5, 0.3)])
+    assert Ro.keeper_place(ahead)[0] == pytest.approx(KX)
+    # Deeper in the mouth with no opponent near, the clearance still comes first.
+    free = model(home=home, ball=(FIELD.home_goal_x - 0.01, -0.05), opponents=[(0.5, 0.3)])
+    assert Ro.role_keeper(free.robots[0], free, {}).direct
+
+
 def test_a_pinned_ball_is_driven_through_not_circled():
     # Ball pinned at their side wall, our robot behind it toward midfield.
     ball = (0.6, FIELD.half_width - 0.03)

@@ -213,7 +213,20 @@ def keeper_place(world: WorldModel) -> Point:
                 else (kx, by)
             )
         y = p[1] if p is not None else by
+        if ball.pinned and shielded(ball.centre):
+            # Ours: (kx, by) would be on the ball, and getting there pushes it in.
+            front = bx + C.ROBOT_RADIUS + C.BALL_RADIUS + C.KEEPER_SHIELD_GAP
+            return (max(kx, front), min(max(y, -lim), lim))
     return (kx, min(max(y, -lim), lim))
+
+
+def shielded(ball: Point) -> bool:
+    """Ours (KEEPER_SHIELD): a ball on or behind the keeper's line in the mouth, off the posts
+    (Keeper Place's near post holds those). Lying there (pinned), the keeper stands in front
+    of it rather than on its line (through the ball), and does not press it when it is
+    behind its body."""
+    kx = FIELD.home_goal_x + C.KEEPER_LINE
+    return C.KEEPER_SHIELD and ball[0] <= kx + 0.01 and abs(ball[1]) <= C.KEEPER_POST_Y
 
 
 # --- the roles -------------------------------------------------------------------------------
@@ -344,6 +357,8 @@ def keeper_press(robot: RobotModel, world: WorldModel, kx: float) -> B.Request |
         return None
     bx, by = world.ball.centre
     x, y = robot.centre
+    if world.ball.pinned and shielded((bx, by)) and abs(by - y) < C.ROBOT_RADIUS:
+        return None   # behind the keeper's body: moving along the line would push it in
     if bx > kx + C.KEEPER_PRESS_X or abs(x - kx) > C.KEEPER_HOLD_X:
         return None
     if dist(robot.centre, (bx, by)) > C.KEEPER_PRESS_REACH or abs(by) < abs(y):
@@ -424,7 +439,7 @@ def role_keeper(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request:
     """5.2.2.4, Figures 5.14, 5.15: back to the keep area, parallel to the goal line, then to
     the Keeper Place point: Stop when there, Keeper Path when not."""
     target = keeper_place(world)
-    kx = target[0]
+    kx = min(target[0], FIELD.home_goal_x + C.KEEPER_LINE)   # the line, not a shield's point
     x, y = robot.centre
     clear = keeper_clearance(robot, world, kx)
     if clear is not None:
@@ -447,7 +462,8 @@ def role_keeper(robot: RobotModel, world: WorldModel, mem: Memory) -> B.Request:
     parallel = C.KEEPER_TURN_ANGLE if C.KEEPER_STEER else C.KEEPER_PARALLEL
     if abs(normalize_angle(robot.heading - up)) > parallel:
         return B.Request(Behaviour.DO_ANGLE, face=up, tolerance=C.KEEPER_PARALLEL / 2)
-    if abs(target[1] - y) < C.KEEPER_DEADBAND and (not C.KEEPER_STEER or abs(x - kx) < 0.04):
+    if abs(target[1] - y) < C.KEEPER_DEADBAND and \
+            (not C.KEEPER_STEER or abs(x - target[0]) < 0.04):
         return B.Request(Behaviour.STOP)
     return B.Request(Behaviour.KEEPER_PATH, target=target)
 
