@@ -85,3 +85,20 @@ def test_a_ball_shoved_slowly_along_a_wall_is_a_creep_and_one_held_still_is_not(
     tally.add(fs[-1].time + t, eps)
     assert tally.creep_s == tally.creep_both_s == pytest.approx(eps[0].seconds)
     assert f'{100 * eps[0].seconds / (fs[-1].time + t):.1f} % with both teams' in tally.table('x')
+
+
+def test_a_home_policy_match_is_traced_as_its_own_meter_counts_it(capsys):
+    """--home: two scripted teams, no strategy. Every image reaches the trace (no plays), and
+    its episodes add up to the stuck seconds the match's own meter counted."""
+    seed, duration = 3, 40.0
+    result, eps = S.trace_match(seed, 'all_chase', duration, home='all_chase')
+    assert result['stuck_s'] > 0.0
+    assert sum(e.seconds for e in eps) == pytest.approx(result['stuck_s'], abs=0.05)
+    assert all(not e.plays for e in eps)
+    assert S.main(['--home', 'all_chase', '--opponent', 'all_chase', '--seeds', str(seed),
+                   '--duration', str(duration)]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith(f'all_chase: 1 matches, stuck {100 * result["stuck_s"] / duration:.1f} %')
+    for bad in (['--home', 'nobody'], ['--home', 'chasers', '--opponent', 'release:/nowhere']):
+        with pytest.raises(SystemExit):
+            S.main(bad + ['--seeds', '1'])

@@ -50,9 +50,9 @@ class Recorder:
     def __init__(self) -> None:
         self.frames: list[Frame] = []
 
-    def __call__(self, world: WorldSnapshot, out: StrategyOutput) -> None:
-        plays = {i: (str(s.label), str(s.role), str(s.behaviour))
-                 for i, s in out.status.robots.items()}
+    def __call__(self, world: WorldSnapshot, out: StrategyOutput | None) -> None:
+        plays = {} if out is None else {i: (str(s.label), str(s.role), str(s.behaviour))
+                                        for i, s in out.status.robots.items()}
         self.frames.append(Frame(
             time=world.stamp, ball=(world.ball.x, world.ball.y),
             home=tuple((p.x, p.y, p.theta) for p in world.home),

@@ -55,7 +55,7 @@ PANEL = ('chasers', 'chasers_fast', 'chasers_defender', 'keeper_pushers', 'all_c
 ALIASES = {'both': ('idle', 'chasers'), 'panel': PANEL}
 
 Deliver = Callable[[int, int, int], None]
-Observer = Callable[[WorldSnapshot, StrategyOutput], None]
+Observer = Callable[[WorldSnapshot, StrategyOutput | None], None]   # None: no strategy ran
 
 
 class Link(StrEnum):
@@ -126,7 +126,8 @@ def play(cfg: MatchConfig, keeper_id: int = 0, trace: Counter | None = None,
     plays yellow (soccer_bringup.release); MatchConfig does not take that name, so it comes as
     `opponent`, which overrides cfg's. `observer(world, output)` sees every image's ground
     truth and the strategy's answer to it (soccer_bringup.goal_trace). `home`: a policy name
-    that plays blue in place of our strategy (a reference match between scripted teams)."""
+    that plays blue in place of our strategy (a reference match between scripted teams; the
+    observer then gets None for the answer)."""
     seed, duration = cfg.seed, cfg.duration
     opponent = opponent or cfg.opponent
     release = opponent.startswith(PREFIX)
@@ -137,7 +138,7 @@ def play(cfg: MatchConfig, keeper_id: int = 0, trace: Counter | None = None,
     w = SimWorld(SimConfig(seed=seed, opponent=COMMANDED if release else opponent,
                            home_policy=home, **(config or {})))
     if home:
-        return _scripted(w, seed, opponent, duration)
+        return _scripted(w, seed, opponent, duration, observer)
     worker = ReleaseWorker(opponent[len(PREFIX):]) if release else None
     try:
         return _play(w, worker, seed, opponent, duration, keeper_id, trace, latency_frames, link,
@@ -192,13 +193,16 @@ def _play(w: SimWorld, worker: ReleaseWorker | None, seed: int, opponent: str, d
     return _result(w, seed, opponent, duration, stuck) | {'strategy_score': list(strategy.score)}
 
 
-def _scripted(w: SimWorld, seed: int, opponent: str, duration: float) -> dict:
+def _scripted(w: SimWorld, seed: int, opponent: str, duration: float,
+              observer: Observer | None = None) -> dict:
     """A match of two policies: nothing but the world, imaged (and metered) at the camera
     rate."""
     stuck = StuckMeter()
     while w.time < duration - 1e-9:
         x, y = w.ball_position
         stuck.add(w.time, x, y)
+        if observer is not None:
+            observer(w.ground_truth(), None)
         w.step(FRAME_PERIOD_S)
     return _result(w, seed, opponent, duration, stuck)
 

@@ -8,6 +8,10 @@ nobody). It also says how much of it ended in the referee's free ball and what o
 robots were doing. This is how the stuck-ball share's causes in docs/strategy.md are found.
 
     .venv/bin/soccer-stuck-trace --opponent panel --seeds 1-10
+    .venv/bin/soccer-stuck-trace --home chasers_fast --opponent panel --seeds 1-10
+
+With `--home POLICY` a policy plays blue in place of our strategy (soccer-selfplay's
+reference match of two scripted teams): "ours" is then that policy's team.
 """
 from __future__ import annotations
 
@@ -19,8 +23,10 @@ from dataclasses import dataclass, field
 from enum import StrEnum
 
 from soccer_msgs_py.geometry import FIELD
+from soccer_sim.policies import load_policy
 
 from .goal_trace import TOUCH, Frame, Recorder, count_upto, parse_trace, trace_parser
+from .release import PREFIX
 from .selfplay import Serial, match_config, play, set_constants
 from .stuck import StuckMeter
 
@@ -169,11 +175,14 @@ class Tally:
         return '\n'.join(lines)
 
 
-def trace_match(seed: int, opponent: str, duration: float,
-                sets: Sequence[str] = ()) -> tuple[dict, list[Episode]]:
+def trace_match(seed: int, opponent: str, duration: float, sets: Sequence[str] = (),
+                home: str = '') -> tuple[dict, list[Episode]]:
+    """One match's result and stuck episodes; `home`: a policy in place of our strategy (then
+    "ours" is that policy's team)."""
     set_constants(list(sets))    # again here: a worker process does not inherit them
     rec = Recorder()
-    result = play(match_config(seed, opponent, duration), opponent=opponent, observer=rec)
+    result = play(match_config(seed, opponent, duration), opponent=opponent, observer=rec,
+                  home=home)
     return result, episodes(rec.frames, result.get('free_ball_times', ()))
 
 
@@ -185,13 +194,22 @@ def main(argv: list[str] | None = None) -> int:
     p = trace_parser(__doc__, 'panel')
     p.add_argument('--episodes', action='store_true', help='list every episode too')
     p.add_argument('--jobs', type=int, default=1, help='matches played at once (processes)')
+    p.add_argument('--home', default='', metavar='POLICY',
+                   help='a policy plays blue in place of our strategy (the reference)')
     a, opponents, seeds = parse_trace(p, argv)
-    jobs = [(seed, opp, a.duration, a.set) for opp in opponents for seed in seeds]
+    if a.home:
+        try:
+            load_policy(a.home)
+        except ValueError as e:
+            p.error(str(e))
+        if any(o.startswith(PREFIX) for o in opponents):
+            p.error('a release opponent plays against our strategy, not a home policy')
+    jobs = [(seed, opp, a.duration, a.set, a.home) for opp in opponents for seed in seeds]
     with ProcessPoolExecutor(max_workers=a.jobs) if a.jobs > 1 else Serial() as ex:
         traced = list(ex.map(_trace_job, jobs))
     for opp in opponents:
         tally = Tally()
-        for (seed, o, _, _), (_, eps) in zip(jobs, traced):
+        for (seed, o, *_), (_, eps) in zip(jobs, traced):
             if o != opp:
                 continue
             tally.add(a.duration, eps)

@@ -169,9 +169,10 @@ KEEPER_CLEAR_LATERAL = 0.03     # "behind the ball" within this sideways
 KEEPER_CLEAR_OPPONENT = 0.15    # no clearance with an opponent this near the ball (centres)
 # Ours (roles.keeper_room): a ball in our mouth behind the keeper's line is the keeper's; the
 # field players' roles wait for it this far in front of the goal line (the keep area's depth
-# and a robot's half), where chasing it pressed the keeper into the goal. On: self-play +3 on
-# seeds 1-20, +16 on 541-560 (docs/strategy.md, "Ninth round").
-KEEPER_ROOM = True
+# and a robot's half), where chasing it pressed the keeper into the goal. Off: self-play +3 on
+# seeds 1-20 and +16 on 541-560, but -7 on the full stack and -5 against the release on the
+# fresh seeds 581-600 (docs/strategy.md, "Ninth round").
+KEEPER_ROOM = False
 KEEPER_ROOM_X = KEEP_AREA_DEPTH + COVER.body_size / 2.0
 # Ours (roles.keeper_place): with the ball lying (pinned) on or behind the keeper's line in
 # the mouth, the keeper's place is in front of it, this far from touching, not on its line
