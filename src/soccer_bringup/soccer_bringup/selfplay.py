@@ -216,6 +216,15 @@ def _result(w: SimWorld, seed: int, opponent: str, duration: float, stuck: Stuck
             'stuck_s': round(stuck.finish(), 3), 'duration': duration}
 
 
+def check_home(home: str, opponents: list[str]) -> None:
+    """A ValueError unless `home` is '' or a policy that can play these opponents."""
+    if not home:
+        return
+    load_policy(home)
+    if any(o.startswith(PREFIX) for o in opponents):
+        raise ValueError('--home plays policies only: a release plays against our strategy')
+
+
 def opponent_list(spec: str) -> list[str]:
     """Comma-separated names and aliases, each checked (a release needs its checkout)."""
     out: list[str] = []
@@ -299,10 +308,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         opponents = opponent_list(a.opponent)
         set_constants(a.set)
-        if a.home:
-            load_policy(a.home)
-        if a.home and any(o.startswith(PREFIX) for o in opponents):
-            raise ValueError('--home plays policies only: a release plays against our strategy')
+        check_home(a.home, opponents)
         if a.home and a.trace:
             raise ValueError('--trace counts our roles: there are none with --home')
     except ValueError as e:

@@ -23,11 +23,9 @@ from dataclasses import dataclass, field
 from enum import StrEnum
 
 from soccer_msgs_py.geometry import FIELD
-from soccer_sim.policies import load_policy
 
 from .goal_trace import TOUCH, Frame, Recorder, count_upto, parse_trace, trace_parser
-from .release import PREFIX
-from .selfplay import Serial, match_config, play, set_constants
+from .selfplay import Serial, check_home, match_config, play, set_constants
 from .stuck import StuckMeter
 
 WALL_ZONE = 0.10      # m: a ball centre this near a wall is "at" it (a robot's width)
@@ -197,13 +195,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument('--home', default='', metavar='POLICY',
                    help='a policy plays blue in place of our strategy (the reference)')
     a, opponents, seeds = parse_trace(p, argv)
-    if a.home:
-        try:
-            load_policy(a.home)
-        except ValueError as e:
-            p.error(str(e))
-        if any(o.startswith(PREFIX) for o in opponents):
-            p.error('a release opponent plays against our strategy, not a home policy')
+    try:
+        check_home(a.home, opponents)
+    except ValueError as e:
+        p.error(str(e))
     jobs = [(seed, opp, a.duration, a.set, a.home) for opp in opponents for seed in seeds]
     with ProcessPoolExecutor(max_workers=a.jobs) if a.jobs > 1 else Serial() as ex:
         traced = list(ex.map(_trace_job, jobs))

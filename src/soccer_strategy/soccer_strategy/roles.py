@@ -297,12 +297,10 @@ def keeper_clearance(robot: RobotModel, world: WorldModel, kx: float) -> B.Reque
     is pushed in by the opponents. The keeper, on the inner side of it, goes into the goal
     past it, behind it, and drives it out straight up the field."""
     ball = world.ball
-    if not ball.active:
+    if not ball.active or not behind_keeper_line(ball.centre, kx):
         return None
     bx, by = ball.centre
     half = FIELD.goal_width / 2.0
-    if bx > kx - C.KEEPER_CLEAR_BEHIND_LINE or abs(by) > half + C.BALL_RADIUS:
-        return None
     if C.KEEPER_NEAR_POST and abs(by) > C.KEEPER_POST_Y:
         return None     # at the post: the keeper holds it (keeper_place) rather than go round
     _, d_opp = world.nearest_opponent_to_ball()
@@ -324,14 +322,19 @@ def keeper_clearance(robot: RobotModel, world: WorldModel, kx: float) -> B.Reque
     return B.Request(Behaviour.GO_TO, target=beside, direct=True, arrive=C.ARRIVE_DISTANCE / 2)
 
 
+def behind_keeper_line(ball: Point, kx: float) -> bool:
+    """The ball in our goal mouth, KEEPER_CLEAR_BEHIND_LINE or more behind the keeper's line
+    x = kx: where the point behind it is inside our goal."""
+    return ball[0] <= kx - C.KEEPER_CLEAR_BEHIND_LINE and \
+        abs(ball[1]) <= FIELD.goal_width / 2.0 + C.BALL_RADIUS
+
+
 def keeper_ball(robot: RobotModel, world: WorldModel) -> bool:
     """Ours (KEEPER_ROOM): the ball lies in our goal mouth behind the keeper's line (where
     keeper_clearance looks) and a team-mate of `robot` keeps the goal: the keeper's ball."""
     if not C.KEEPER_ROOM or not world.ball.active:
         return False
-    bx, by = world.ball.centre
-    kx = FIELD.home_goal_x + C.KEEPER_LINE
-    if bx > kx - C.KEEPER_CLEAR_BEHIND_LINE or abs(by) > FIELD.goal_width / 2.0 + C.BALL_RADIUS:
+    if not behind_keeper_line(world.ball.centre, FIELD.home_goal_x + C.KEEPER_LINE):
         return False
     return any(o.id != robot.id and o.active and in_keeper_area(o.centre) for o in world.robots)
 
