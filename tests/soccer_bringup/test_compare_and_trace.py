@@ -95,3 +95,33 @@ def test_last_touch_is_the_last_robot_at_the_ball_before_the_goal():
     assert goal_trace.last_touch(frames, 0.08) == ('O0', 0.04)
     assert goal_trace.last_touch(frames, 0.02) == ('H0', 0.0)
     assert goal_trace.last_touch(frames[2:], 0.08) is None
+
+
+def test_sign_test_matches_the_binomial_by_hand():
+    # 8 better, 2 worse: P(X <= 2) for Bin(10, 1/2) = (1 + 10 + 45) / 1024, doubled.
+    assert compare.sign_test(8, 2) == pytest.approx(2 * 56 / 1024)
+    assert compare.sign_test(2, 8) == compare.sign_test(8, 2)
+    assert compare.sign_test(5, 5) == 1.0 and compare.sign_test(0, 0) == 1.0
+    # 10 of 10 one way: 2 / 1024.
+    assert compare.sign_test(10, 0) == pytest.approx(2 / 1024)
+
+
+def test_change_interval_is_the_summed_mean_with_the_sample_spread():
+    # Changes 1, -1, 2, 0: mean 0.5, sample sd sqrt(5/3); the sum 2 +- 1.96 * 2 * sd.
+    lo, hi = compare.change_interval([1, -1, 2, 0])
+    half = compare.Z95 * 2.0 * math.sqrt(5.0 / 3.0)
+    assert (lo, hi) == pytest.approx((2.0 - half, 2.0 + half))
+    assert compare.change_interval([3, 3, 3]) == (9.0, 9.0)     # no spread, no doubt
+    assert all(math.isnan(v) for v in compare.change_interval([1]))
+
+
+def test_runs_pool_with_commas_and_the_summary_counts_every_pair(tmp_path, capsys):
+    b1 = _write(tmp_path / 'b1.json', [{'opponent': 'x', 'seed': 1, 'score': [1, 0]}])
+    b2 = _write(tmp_path / 'b2.json', [{'opponent': 'x', 'seed': 2, 'score': [0, 0]}])
+    a1 = _write(tmp_path / 'a1.json', [{'opponent': 'x', 'seed': 1, 'score': [2, 0]},
+                                       {'opponent': 'x', 'seed': 2, 'score': [0, 1]}])
+    assert compare.main([f'{b1},{b2}', str(a1)]) == 0
+    out = capsys.readouterr().out
+    assert 'total change +0' in out and '1 better / 1 worse, p = 1.00' in out
+    with pytest.raises(ValueError, match='another file'):
+        compare.load_runs(f'{b1},{b1}')

@@ -5,13 +5,20 @@ Reads the `--json` files of `soccer-selfplay` (a list of matches) or `soccer-tou
 arms' goals and the goal difference's change, with how many paired matches got better or
 worse. Matches only one run played, or that failed, are left out and counted.
 
+Below the table, how sure the total is: the 95 % interval of the total change (from the
+spread of the paired matches' changes, normal approximation) and the sign test's two-sided
+p-value on better against worse (exact binomial, ties left out). Several runs on different
+seeds pool with commas (each side's files must not repeat a match).
+
     .venv/bin/soccer-compare base.json arm.json
+    .venv/bin/soccer-compare base_1.json,base_601.json arm_1.json,arm_601.json
 """
 from __future__ import annotations
 
 import argparse
 import json
-from dataclasses import dataclass, fields
+import math
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 Key = tuple[str, int]
@@ -44,6 +51,7 @@ class Row:
     arm_against: int = 0
     better: int = 0     # paired matches whose goal difference grew
     worse: int = 0
+    changes: list[int] = field(default_factory=list, repr=False)   # per paired match
 
     @property
     def change(self) -> int:
@@ -65,6 +73,7 @@ def compare(base: dict[Key, tuple[int, int]],
         d = (af - aa) - (bf - ba)
         r.better += d > 0
         r.worse += d < 0
+        r.changes.append(d)
     return list(rows.values()), len(base.keys() ^ arm.keys())
 
 
@@ -72,9 +81,54 @@ def total(rows: list[Row]) -> Row:
     """The rows summed (every counted field)."""
     out = Row('total')
     for f in fields(Row):
-        if f.name != 'opponent':
+        if f.name == 'changes':
+            out.changes = [c for r in rows for c in r.changes]
+        elif f.name != 'opponent':
             setattr(out, f.name, sum(getattr(r, f.name) for r in rows))
     return out
+
+
+def load_runs(paths: str) -> dict[Key, tuple[int, int]]:
+    """The matches of one or more comma-separated result files, pooled."""
+    out: dict[Key, tuple[int, int]] = {}
+    for p in (Path(s) for s in paths.split(',') if s):
+        for key, score in load_matches(p).items():
+            if key in out:
+                raise ValueError(f'{p}: {key[0]} seed {key[1]} is in another file too')
+            out[key] = score
+    return out
+
+
+Z95 = 1.959964      # the two-sided 95 % point of the normal distribution
+
+
+def change_interval(changes: list[int]) -> tuple[float, float]:
+    """The 95 % interval of the summed change: n * mean +- z * sqrt(n) * sample sd."""
+    n = len(changes)
+    if n < 2:
+        return (math.nan, math.nan)
+    mean = sum(changes) / n
+    sd = math.sqrt(sum((c - mean) ** 2 for c in changes) / (n - 1))
+    half = Z95 * math.sqrt(n) * sd
+    return (n * mean - half, n * mean + half)
+
+
+def sign_test(better: int, worse: int) -> float:
+    """Two-sided exact sign test: how likely a split at least this uneven is by chance."""
+    n = better + worse
+    if n == 0:
+        return 1.0
+    k = min(better, worse)
+    tail = sum(math.comb(n, i) for i in range(k + 1)) / 2.0 ** n
+    return min(1.0, 2.0 * tail)
+
+
+def format_summary(rows: list[Row]) -> str:
+    t = total(rows)
+    lo, hi = change_interval(t.changes)
+    p = sign_test(t.better, t.worse)
+    return (f'total change {t.change:+d}, 95 % interval {lo:+.0f} to {hi:+.0f}; '
+            f'sign test {t.better} better / {t.worse} worse, p = {p:.2f}')
 
 
 def format_rows(rows: list[Row]) -> str:
@@ -90,14 +144,15 @@ def format_rows(rows: list[Row]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
-    p.add_argument('base', type=Path, help="the reference run's --json file")
-    p.add_argument('arm', type=Path, help="the arm's --json file (same seeds)")
+    p.add_argument('base', help="the reference run's --json file (comma-separated: pooled)")
+    p.add_argument('arm', help="the arm's --json file(s), on the same seeds")
     a = p.parse_args(argv)
     try:
-        rows, unpaired = compare(load_matches(a.base), load_matches(a.arm))
+        rows, unpaired = compare(load_runs(a.base), load_runs(a.arm))
     except (OSError, ValueError, KeyError, TypeError) as e:
         p.error(str(e))
     print(format_rows(rows))
+    print(format_summary(rows))
     if unpaired:
         print(f'({unpaired} matches played in only one run, left out)')
     return 0
