@@ -25,6 +25,7 @@ setup(
             'soccer-goal-trace = soccer_bringup.goal_trace:main',
             'soccer-compare = soccer_bringup.compare:main',
             'soccer-stuck-trace = soccer_bringup.stuck_trace:main',
+            'soccer-pool = soccer_bringup.pool:main',
         ],
     },
 )

@@ -24,21 +24,29 @@ from pathlib import Path
 Key = tuple[str, int]
 
 
-def load_matches(path: Path) -> dict[Key, tuple[int, int]]:
-    """(opponent, seed) -> (for, against) of every match that played."""
+def read_results(path: Path) -> list[dict]:
+    """Every match of a selfplay (a list) or tournament (`{"matches": [...]}`) result file
+    that played (failed ones left out); a match twice is refused."""
     data = json.loads(path.read_text())
     matches = data['matches'] if isinstance(data, dict) else data
     if not isinstance(matches, list):
         raise ValueError(f'{path}: neither a selfplay nor a tournament result file')
-    out: dict[Key, tuple[int, int]] = {}
+    out, seen = [], set()
     for m in matches:
         if m.get('error') or 'score' not in m:
             continue
         key = (str(m['opponent']), int(m['seed']))
-        if key in out:
+        if key in seen:
             raise ValueError(f'{path}: {key[0]} seed {key[1]} twice')
-        out[key] = (int(m['score'][0]), int(m['score'][1]))
+        seen.add(key)
+        out.append(m)
     return out
+
+
+def load_matches(path: Path) -> dict[Key, tuple[int, int]]:
+    """(opponent, seed) -> (for, against) of every match that played."""
+    return {(str(m['opponent']), int(m['seed'])): (int(m['score'][0]), int(m['score'][1]))
+            for m in read_results(path)}
 
 
 @dataclass

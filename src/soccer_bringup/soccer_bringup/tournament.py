@@ -23,6 +23,7 @@ from typing import Any
 from soccer_msgs_py.types import Team
 
 from .config import MatchConfig, domain_in_use, parse_resolution
+from .goal_ratio import format_ratio
 from .standings import colour_table, format_colour_table
 from .teams import Opponent, OpponentKind
 
@@ -64,10 +65,16 @@ def table(results: list[dict], opponents: list[str]) -> list[dict]:
                      'wins': sum(r['score'][0] > r['score'][1] for r in rs),
                      'draws': sum(r['score'][0] == r['score'][1] for r in rs),
                      'losses': sum(r['score'][0] < r['score'][1] for r in rs),
-                     'free_balls': sum(len(r.get('free_balls') or ()) for r in rs),
+                     'free_balls': sum(_free_balls(r) for r in rs),
                      'stuck_share': _stuck_share(rs),
                      'errors': sum(1 for r in results if r['opponent'] == opp and r.get('error'))})
     return rows
+
+
+def _free_balls(r: dict) -> int:
+    """A match's free balls: the tournament lists them, self-play counts them."""
+    f = r.get('free_balls') or ()
+    return f if isinstance(f, int) else len(f)
 
 
 def _stuck_share(results: list[dict]) -> float | None:
@@ -80,7 +87,8 @@ def _stuck_share(results: list[dict]) -> float | None:
 def format_table(rows: list[dict]) -> str:
     wo = max([10, *(len(r['opponent']) for r in rows)])
     head = (f"{'opponent':<{wo}} {'matches':>7} {'for':>5} {'against':>7} {'wins':>5} "
-            f"{'draws':>5} {'losses':>6} {'free balls':>10} {'stuck %':>7}")
+            f"{'draws':>5} {'losses':>6} {'free balls':>10} {'stuck %':>7} "
+            f"{'for:against (95 %)':>19}")
     lines = [head, '-' * len(head)]
     for r in rows:
         lines.append(f"{r['opponent']:<{wo}} {r['matches']:>7} {r['goals_for']:>5} "
@@ -88,6 +96,7 @@ def format_table(rows: list[dict]) -> str:
                      f"{r['free_balls']:>10} "
                      + (f"{100 * r['stuck_share']:>7.1f}" if r.get('stuck_share') is not None
                         else f"{'-':>7}")
+                     + f" {format_ratio(r['goals_for'], r['goals_against']):>19}"
                      + (f"   ({r['errors']} failed)" if r['errors'] else ''))
     return '\n'.join(lines)
 
