@@ -9,6 +9,7 @@ import pytest
 from soccer_msgs_py import rf_protocol as rf
 from soccer_msgs_py.geometry import FIELD
 from soccer_msgs_py.types import Ball, Command, RobotPose, WorldSnapshot
+from soccer_strategy import behaviours as B
 from soccer_strategy import constants as C
 from soccer_strategy import roles as Ro
 from soccer_strategy.behaviours import Behaviour, keeper_path_command
@@ -357,3 +358,72 @@ def test_a_wall_ball_is_shoved_parallel_to_the_wall_with_the_body_against_it(mon
     req = Ro.push_through(m.robots[1], m, (0.0, 1.0))
     line = FIELD.half_length - C.ROBOT_RADIUS - C.WALL_SHOVE_GAP
     assert req.target == pytest.approx((line, end[1] + C.DRAG_AHEAD))
+
+
+CREASE_FRONT = FIELD.home_goal_x + C.CREASE_X
+
+
+@pytest.mark.parametrize('pos,exit_', [
+    ((-0.80, 0.05), (CREASE_FRONT + C.CREASE_MARGIN, 0.05)),                    # out the front
+    ((-0.84, -0.22), (-0.84, -(C.CREASE_HALF_WIDTH + C.CREASE_MARGIN))),         # out the side
+])
+def test_a_field_player_in_our_crease_leaves_it_the_nearest_way(pos, exit_, monkeypatch):
+    """With CREASE our field players keep out of the crease in front of our goal (no one
+    beside or behind the keeper): one inside drives to the nearest point outside its edge,
+    whatever its role asked for."""
+    monkeypatch.setattr(C, 'CREASE', True)
+    m = model(home=[(KX, 0.0, math.pi / 2), (*pos, 0.0), (-0.3, 0.3, 0.0)], ball=(-0.78, 0.0))
+    r = m.robots[1]
+    assert Ro.in_crease(r.centre)
+    asked = Ro.role_defend(r, m, {})
+    req = Ro.crease_guard(r, asked)
+    assert req.kind == Behaviour.GO_TO and req.target == pytest.approx(exit_)
+    assert not Ro.in_crease(req.target)
+    # The exit is the nearest of the two edges' points (brute force over the edge).
+    edge = [(CREASE_FRONT, y / 100) for y in range(-25, 26)] + \
+           [(x / 1000, s * C.CREASE_HALF_WIDTH) for x in range(-900, int(CREASE_FRONT * 1000))
+            for s in (-1, 1)]
+    nearest = min(math.dist(pos, e) for e in edge)
+    assert math.dist(pos, req.target) == pytest.approx(nearest + C.CREASE_MARGIN, abs=2e-3)
+    monkeypatch.setattr(C, 'CREASE', False)
+    assert Ro.crease_guard(r, asked) is asked
+
+
+def test_a_target_in_our_crease_is_moved_to_its_edge_and_others_are_left(monkeypatch):
+    monkeypatch.setattr(C, 'CREASE', True)
+    m = model(home=[(KX, 0.0, math.pi / 2), (-0.5, 0.1, math.pi), (-0.3, 0.3, 0.0)],
+              ball=(-0.8, 0.1))
+    r = m.robots[1]
+    push = Behaviour.GO_TO
+    inside = B.Request(push, target=(-0.82, 0.1), direct=True, shove=True)
+    moved = Ro.crease_guard(r, inside)
+    assert moved.target == pytest.approx((CREASE_FRONT + C.CREASE_MARGIN, 0.1))
+    assert (moved.direct, moved.shove) == (True, True)
+    outside = B.Request(push, target=(-0.6, 0.1))
+    assert Ro.crease_guard(r, outside) is outside
+    turn = B.Request(Behaviour.DO_ANGLE, face=0.0)
+    assert Ro.crease_guard(r, turn) is turn
+
+
+def _field_targets(crease, monkeypatch):
+    monkeypatch.setattr(C, 'CREASE', crease)
+    s = Strategy()
+    home = [(KX, 0.15, math.pi / 2), (-0.62, 0.0, math.pi), (-0.45, 0.25, math.pi)]
+    targets, roles = [], set()
+    for k in range(25):
+        out = s.update(snap(t=0.04 * k, home=home, ball=(-0.80, -0.02),
+                            opponents=[(-0.6, 0.3)]), {}, 0.04 * k)
+        targets += [out.goals[i] for i in (1, 2) if out.goals.get(i) is not None]
+        roles.add(out.status.robots[0].role)
+    return targets, roles
+
+
+def test_the_strategy_keeps_field_players_out_of_the_crease_but_not_the_keeper(monkeypatch):
+    """A ball in our crease in front of the keeper: without CREASE the defender goes behind it
+    and the second player covers it, both from inside the crease; with it no field player's
+    Go to Destination target is inside, and the keeper still plays the ball."""
+    off, _ = _field_targets(False, monkeypatch)
+    assert any(Ro.in_crease(t) for t in off)
+    on, roles = _field_targets(True, monkeypatch)
+    assert on and not any(Ro.in_crease(t) for t in on)
+    assert roles == {Ro.Role.KEEPER}

@@ -180,6 +180,14 @@ KEEPER_ROOM_X = KEEP_AREA_DEPTH + COVER.body_size / 2.0
 # (for any such ball, pinned or not: -15; docs/strategy.md, "Ninth round").
 KEEPER_SHIELD = False
 KEEPER_SHIELD_GAP = 0.01
+# Ours (roles.crease_guard): our field players keep their centres out of a crease in front of
+# our goal, CREASE_X from the goal line (the keeper's line and a robot's width: no field player
+# beside or behind the keeper) and CREASE_HALF_WIDTH either side (the goal and a robot's half):
+# in the goals against, two or three of ours crowded the mouth and pushed the ball in.
+CREASE = False
+CREASE_X = KEEPER_LINE + COVER.body_size
+CREASE_HALF_WIDTH = FIELD.goal_width / 2.0 + COVER.body_size / 2.0
+CREASE_MARGIN = 0.02          # m outside the crease's edge a leaving robot aims for
 BALL_RADIUS = BALL.diameter / 2.0   # the shared geometry (43 mm ball)
 ROBOT_RADIUS = COVER.body_size / 2.0  # the shared geometry (a 10 cm round robot)
 TURN_REACH = 0.12             # ours: a spinning robot hits a ball this near (centres)

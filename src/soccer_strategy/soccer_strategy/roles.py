@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import StrEnum
 
 from soccer_msgs_py.geometry import FIELD, normalize_angle
@@ -400,6 +400,31 @@ def shoving_mate(robot: RobotModel, world: WorldModel) -> tuple[RobotModel, Poin
                 along[0] * push[0] + along[1] * push[1] > 0:
             return m, along
     return None
+
+
+def in_crease(p: Point) -> bool:
+    """Inside our crease (CREASE_X deep, CREASE_HALF_WIDTH either side of the goal's centre)."""
+    return p[0] < FIELD.home_goal_x + C.CREASE_X and abs(p[1]) < C.CREASE_HALF_WIDTH
+
+
+def crease_exit(p: Point) -> Point:
+    """The nearest point to p just outside the crease: on its front or on its side."""
+    front = (FIELD.home_goal_x + C.CREASE_X + C.CREASE_MARGIN, p[1])
+    side = clamp_inside((p[0], math.copysign(C.CREASE_HALF_WIDTH + C.CREASE_MARGIN, p[1])),
+                        C.ROBOT_RADIUS)
+    return min((front, side), key=lambda q: dist(q, p))
+
+
+def crease_guard(robot: RobotModel, req: B.Request) -> B.Request:
+    """Ours (CREASE): a field player in our crease leaves it by the nearest way, and a target
+    inside it is moved to its edge; the ball there is the keeper's."""
+    if not C.CREASE:
+        return req
+    if in_crease(robot.centre):
+        return B.Request(Behaviour.GO_TO, target=crease_exit(robot.centre))
+    if req.kind == Behaviour.GO_TO and req.target is not None and in_crease(req.target):
+        return replace(req, target=crease_exit(req.target))
+    return req
 
 
 def in_keeper_area(p: Point, hold: float = C.KEEPER_HOLD_X) -> bool:

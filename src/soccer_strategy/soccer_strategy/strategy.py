@@ -153,6 +153,8 @@ class Strategy:
                 role = self.roles[i].assign(wanted, now, force=wanted == Role.FORMATION and
                                             self.roles[i].role != Role.WAIT)
                 req = self._role_fns[role](robot, model, self.roles[i].memory)
+                if role != Ro.Role.KEEPER:
+                    req = Ro.crease_guard(robot, req)
                 run = bm.select(req, robot, model, now, Ro.OFFERED[role])
             cmd = bm.command(robot, model, paths.get(i), now)
             commands[i] = flipped(cmd) if flip else cmd
