@@ -5,10 +5,12 @@ multi-process match and the in-process runner give every node the same settings.
 """
 from __future__ import annotations
 
+import fcntl
 import os
 import random
 import socket
 import sys
+import tempfile
 from dataclasses import dataclass, field
 from enum import StrEnum
 from pathlib import Path
@@ -360,15 +362,62 @@ def domain_in_use(domain: int) -> bool:
     return not all(_udp_free(base + 2 * p) for p in range(4))
 
 
-def free_domain(rng: random.Random | None = None, low: int = 1, high: int = 200) -> int:
-    """A domain id no participant on this machine uses (random start so parallel runs differ)."""
-    rng = rng or random.Random()
+# Domains this process holds: an open, flock()ed file per domain in a directory every run of
+# this user sees. Looking for DDS ports alone races: two runs started together both find a
+# domain free before either has a participant in it, and their matches then hear each other.
+_HELD: dict[int, Any] = {}
+
+
+def domain_lock_dir() -> Path:
+    return Path(tempfile.gettempdir()) / f'soccer-domains-{os.getuid()}'
+
+
+def claim_domain(domain: int) -> bool:
+    """Takes `domain` for this process until it exits (or release_domain): False when another
+    process holds it or a DDS participant of it lives on this machine."""
+    if domain in _HELD:
+        return True
+    if domain_in_use(domain):
+        return False
+    d = domain_lock_dir()
+    d.mkdir(parents=True, exist_ok=True)
+    f = open(d / f'{domain}.lock', 'w')    # noqa: SIM115 (held open: the lock is the file's)
+    try:
+        fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        f.close()
+        return False
+    _HELD[domain] = f
+    return True
+
+
+def release_domain(domain: int) -> None:
+    f = _HELD.pop(domain, None)
+    if f is not None:
+        f.close()
+
+
+def claim_domains(n: int, low: int, high: int, rng: random.Random | None = None) -> list[int]:
+    """Up to n domains of low..high claimed for this process (in random order when rng)."""
     ids = list(range(low, high + 1))
-    rng.shuffle(ids)
+    if rng is not None:
+        rng.shuffle(ids)
+    out: list[int] = []
     for d in ids:
-        if not domain_in_use(d):
-            return d
-    raise RuntimeError('no free ROS domain id')
+        if len(out) == n:
+            break
+        if claim_domain(d):
+            out.append(d)
+    return out
+
+
+def free_domain(rng: random.Random | None = None, low: int = 1, high: int = 200) -> int:
+    """A domain id claimed for this process, which no participant on this machine uses
+    (random start so parallel runs differ)."""
+    got = claim_domains(1, low, high, rng or random.Random())
+    if not got:
+        raise RuntimeError('no free ROS domain id')
+    return got[0]
 
 
 def default_domain() -> int:

@@ -53,6 +53,7 @@ from .config import (
     free_domain,
     free_tcp_port,
     node_parameters,
+    release_domain,
     stack_parameters,
     summary_teams,
 )
@@ -138,6 +139,7 @@ class LockstepMatch:
         use_project_profile()
         self.cfg = cfg
         self._own_context = context is None
+        self._claimed = context is None and cfg.domain is None   # released by close()
         if context is None:
             context = Context()
             self.domain = cfg.domain if cfg.domain is not None else free_domain()
@@ -615,6 +617,9 @@ class LockstepMatch:
                 ex.shutdown()
         if self._own_context:
             rclpy.try_shutdown(context=self.context)
+        if getattr(self, '_claimed', False):
+            release_domain(self.domain)
+            self._claimed = False
 
     def __enter__(self) -> LockstepMatch:
         return self

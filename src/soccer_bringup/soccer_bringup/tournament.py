@@ -22,7 +22,7 @@ from typing import Any
 
 from soccer_msgs_py.types import Team
 
-from .config import MatchConfig, domain_in_use, parse_resolution
+from .config import MatchConfig, claim_domains, parse_resolution
 from .goal_ratio import format_ratio
 from .standings import colour_table, format_colour_table
 from .teams import Opponent, OpponentKind
@@ -164,7 +164,7 @@ def main(argv: list[str] | None = None) -> None:
     n_workers = min(a.jobs, len(jobs))
     ctx = mp.get_context('spawn')  # a fresh interpreter per worker: no inherited DDS state
     domains = ctx.Queue()
-    free = [d for d in range(100, 230) if not domain_in_use(d)][:n_workers]
+    free = claim_domains(n_workers, 100, 229)    # held until this run ends
     if len(free) < n_workers:
         print(f'{PROG}: not enough free ROS domains', file=sys.stderr)
         sys.exit(2)
