@@ -83,3 +83,10 @@ def test_pool_sums_seed_sets_of_both_file_kinds_and_refuses_a_match_twice(tmp_pa
             pool.parse_targets([bad])
     with pytest.raises(SystemExit):
         pool.main([str(a), '--set-size', '0'])
+
+
+def test_a_pooled_run_of_thousands_of_goals_has_a_narrow_interval():
+    # 1500:500 (our share 3/4): the interval of the share is about 0.75 +- 1.96 * sqrt(p q / n).
+    lo, hi = g.share_interval(1500, 2000)
+    half = 1.96 * math.sqrt(0.75 * 0.25 / 2000)
+    assert (lo, hi) == pytest.approx((0.75 - half, 0.75 + half), abs=2e-3)

@@ -9,21 +9,26 @@ chance that one set of N matches falls under a target that the team meets on ave
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 LEVEL = 0.95
 _BISECT_STEPS = 60      # halvings of [0, 1]: far below any printed digit
 
 
 def _binom_cdf(k: int, n: int, p: float) -> float:
-    """P(X <= k) for X ~ Bin(n, p)."""
+    """P(X <= k) for X ~ Bin(n, p), in logs (a pooled run's thousand goals overflow floats)."""
     if k < 0:
         return 0.0
-    if k >= n:
+    if k >= n or p <= 0.0:
         return 1.0
-    return sum(math.comb(n, i) * p ** i * (1.0 - p) ** (n - i) for i in range(k + 1))
+    if p >= 1.0:
+        return 0.0
+    lp, lq, ln = math.log(p), math.log1p(-p), math.lgamma(n + 1)
+    return min(1.0, sum(math.exp(ln - math.lgamma(i + 1) - math.lgamma(n - i + 1)
+                                 + i * lp + (n - i) * lq) for i in range(k + 1)))
 
 
-def _bisect(f, target: float) -> float:
+def _bisect(f: Callable[[float], float], target: float) -> float:
     """The p in [0, 1] where the decreasing function f crosses target."""
     lo, hi = 0.0, 1.0
     for _ in range(_BISECT_STEPS):
