@@ -123,5 +123,7 @@ def test_runs_pool_with_commas_and_the_summary_counts_every_pair(tmp_path, capsy
     assert compare.main([f'{b1},{b2}', str(a1)]) == 0
     out = capsys.readouterr().out
     assert 'total change +0' in out and '1 better / 1 worse, p = 1.00' in out
-    with pytest.raises(ValueError, match='another file'):
+    with pytest.raises(ValueError, match='is in'):
         compare.load_runs(f'{b1},{b1}')
+    # Thousands of paired matches: the exact test in logs does not overflow.
+    assert compare.sign_test(1100, 1000) == pytest.approx(0.0317, abs=0.002)

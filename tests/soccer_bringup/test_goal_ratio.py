@@ -76,8 +76,8 @@ def test_pool_sums_seed_sets_of_both_file_kinds_and_refuses_a_match_twice(tmp_pa
     assert row[9] == '4.0' and row[10] == f'({lo:.1f}-{hi:.1f})'
     assert any(line.startswith('chasers:') and 'under 4:1' in line for line in out)
     assert any(line.startswith('all_chase:') and 'under 2:1' in line for line in out)
-    with pytest.raises(ValueError, match='is in'):
-        pool.pooled([a, a])
+    with pytest.raises(SystemExit):
+        pool.main([f'{a},{a}'])     # a match in two files
     for bad in ('chasers', 'chasers=x', 'chasers=0', '=2'):
         with pytest.raises(ValueError):
             pool.parse_targets([bad])

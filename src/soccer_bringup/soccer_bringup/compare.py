@@ -21,6 +21,8 @@ import math
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
+from .goal_ratio import binom_cdf
+
 Key = tuple[str, int]
 
 
@@ -96,15 +98,24 @@ def total(rows: list[Row]) -> Row:
     return out
 
 
-def load_runs(paths: str) -> dict[Key, tuple[int, int]]:
-    """The matches of one or more comma-separated result files, pooled."""
-    out: dict[Key, tuple[int, int]] = {}
-    for p in (Path(s) for s in paths.split(',') if s):
-        for key, score in load_matches(p).items():
-            if key in out:
-                raise ValueError(f'{p}: {key[0]} seed {key[1]} is in another file too')
-            out[key] = score
+def read_runs(paths: list[Path]) -> list[dict]:
+    """The matches of several result files (different seeds), pooled; a match (opponent,
+    seed) in two of them is refused."""
+    out, where = [], {}
+    for p in paths:
+        for m in read_results(p):
+            key = (str(m['opponent']), int(m['seed']))
+            if key in where:
+                raise ValueError(f'{key[0]} seed {key[1]} is in {where[key]} and {p}')
+            where[key] = p
+            out.append(m)
     return out
+
+
+def load_runs(paths: str) -> dict[Key, tuple[int, int]]:
+    """(opponent, seed) -> (for, against) of one or more comma-separated result files."""
+    return {(str(m['opponent']), int(m['seed'])): (int(m['score'][0]), int(m['score'][1]))
+            for m in read_runs([Path(s) for s in paths.split(',') if s])}
 
 
 Z95 = 1.959964      # the two-sided 95 % point of the normal distribution
@@ -126,9 +137,7 @@ def sign_test(better: int, worse: int) -> float:
     n = better + worse
     if n == 0:
         return 1.0
-    k = min(better, worse)
-    tail = sum(math.comb(n, i) for i in range(k + 1)) / 2.0 ** n
-    return min(1.0, 2.0 * tail)
+    return min(1.0, 2.0 * binom_cdf(min(better, worse), n, 0.5))
 
 
 def format_summary(rows: list[Row]) -> str:

@@ -15,7 +15,7 @@ LEVEL = 0.95
 _BISECT_STEPS = 60      # halvings of [0, 1]: far below any printed digit
 
 
-def _binom_cdf(k: int, n: int, p: float) -> float:
+def binom_cdf(k: int, n: int, p: float) -> float:
     """P(X <= k) for X ~ Bin(n, p), in logs (a pooled run's thousand goals overflow floats)."""
     if k < 0:
         return 0.0
@@ -47,8 +47,8 @@ def share_interval(ours: int, total: int, level: float = LEVEL) -> tuple[float, 
     tail = (1.0 - level) / 2.0
     # Both CDFs fall as p grows: the lower bound is where P(X >= ours) reaches the tail, the
     # upper where P(X <= ours) falls to it.
-    lo = 0.0 if ours == 0 else _bisect(lambda p: _binom_cdf(ours - 1, total, p), 1.0 - tail)
-    hi = 1.0 if ours == total else _bisect(lambda p: _binom_cdf(ours, total, p), tail)
+    lo = 0.0 if ours == 0 else _bisect(lambda p: binom_cdf(ours - 1, total, p), 1.0 - tail)
+    hi = 1.0 if ours == total else _bisect(lambda p: binom_cdf(ours, total, p), tail)
     return lo, hi
 
 

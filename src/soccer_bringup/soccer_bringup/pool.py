@@ -13,25 +13,12 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from .compare import read_results
+from .compare import read_runs
 from .goal_ratio import chance_below
 from .tournament import format_table, table
 
 DEFAULT_TARGET = 2.0      # issue 16: at least 2:1 against every panel opponent ...
 SET_SIZE = 20             # ... on sets of 20 matches per opponent
-
-
-def pooled(paths: list[Path]) -> list[dict]:
-    """The matches of all files; a match (opponent, seed) in two files is refused."""
-    out, where = [], {}
-    for p in paths:
-        for m in read_results(p):
-            key = (str(m['opponent']), int(m['seed']))
-            if key in where:
-                raise ValueError(f'{key[0]} seed {key[1]} is in {where[key]} and {p}')
-            where[key] = p
-            out.append(m)
-    return out
 
 
 def parse_targets(items: list[str]) -> dict[str, float]:
@@ -73,7 +60,7 @@ def main(argv: list[str] | None = None) -> int:
         targets = parse_targets(a.target)
         if a.set_size < 1:
             raise ValueError('--set-size must be at least 1')
-        results = pooled([Path(s) for s in a.files.split(',') if s])
+        results = read_runs([Path(s) for s in a.files.split(',') if s])
     except (OSError, ValueError, KeyError, TypeError) as e:
         p.error(str(e))
     opponents = list(dict.fromkeys(str(m['opponent']) for m in results))
