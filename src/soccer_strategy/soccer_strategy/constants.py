@@ -153,8 +153,8 @@ SHOOT_RANGE = 0.16            # ours: and nearer than this (centre to centre)
 PANIC_RANGE = 0.20            # ours: panic shoot when the ball is this near and in line
 PANIC_ALIGN = math.radians(25)    # ours
 # Ours: G1, G2, G3 of Figure 5.11 at y = -0.16, 0, +0.16 (posts at 0.20): 0.13 before the
-# tenth round; 0.16 gained on each of the four sets it played, +26 over 460 paired matches,
-# each set inside the noise (docs/strategy.md, "Tenth round").
+# tenth round; 0.16 gained on the four sets that chose it (+26 over 460 paired matches) and
+# lost 5 on the next: every set inside the noise (docs/strategy.md, "Tenth round").
 GOAL_AIM_OFFSET = 0.16
 DRAG_AHEAD = 0.30             # ours: Defend drags the ball toward a point this far past it
 KEEP_AREA_DEPTH = 0.22        # ours: the keep area reaches this far out of the goal line
