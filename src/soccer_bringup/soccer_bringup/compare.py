@@ -37,7 +37,7 @@ def read_results(path: Path) -> list[dict]:
     for m in matches:
         if m.get('error') or 'score' not in m:
             continue
-        key = (str(m['opponent']), int(m['seed']))
+        key = match_key(m)
         if key in seen:
             raise ValueError(f'{path}: {key[0]} seed {key[1]} twice')
         seen.add(key)
@@ -45,10 +45,18 @@ def read_results(path: Path) -> list[dict]:
     return out
 
 
+def match_key(m: dict) -> Key:
+    return (str(m['opponent']), int(m['seed']))
+
+
+def scores(results: list[dict]) -> dict[Key, tuple[int, int]]:
+    """(opponent, seed) -> (for, against)."""
+    return {match_key(m): (int(m['score'][0]), int(m['score'][1])) for m in results}
+
+
 def load_matches(path: Path) -> dict[Key, tuple[int, int]]:
     """(opponent, seed) -> (for, against) of every match that played."""
-    return {(str(m['opponent']), int(m['seed'])): (int(m['score'][0]), int(m['score'][1]))
-            for m in read_results(path)}
+    return scores(read_results(path))
 
 
 @dataclass
@@ -104,7 +112,7 @@ def read_runs(paths: list[Path]) -> list[dict]:
     out, where = [], {}
     for p in paths:
         for m in read_results(p):
-            key = (str(m['opponent']), int(m['seed']))
+            key = match_key(m)
             if key in where:
                 raise ValueError(f'{key[0]} seed {key[1]} is in {where[key]} and {p}')
             where[key] = p
@@ -112,10 +120,14 @@ def read_runs(paths: list[Path]) -> list[dict]:
     return out
 
 
+def run_paths(spec: str) -> list[Path]:
+    """The files of a comma-separated list."""
+    return [Path(s) for s in spec.split(',') if s]
+
+
 def load_runs(paths: str) -> dict[Key, tuple[int, int]]:
     """(opponent, seed) -> (for, against) of one or more comma-separated result files."""
-    return {(str(m['opponent']), int(m['seed'])): (int(m['score'][0]), int(m['score'][1]))
-            for m in read_runs([Path(s) for s in paths.split(',') if s])}
+    return scores(read_runs(run_paths(paths)))
 
 
 Z95 = 1.959964      # the two-sided 95 % point of the normal distribution

@@ -11,9 +11,8 @@ rates: the share of sets a per-set target fails on noise alone.
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
-from .compare import read_runs
+from .compare import read_runs, run_paths
 from .goal_ratio import chance_below
 from .tournament import format_table, table
 
@@ -60,7 +59,7 @@ def main(argv: list[str] | None = None) -> int:
         targets = parse_targets(a.target)
         if a.set_size < 1:
             raise ValueError('--set-size must be at least 1')
-        results = read_runs([Path(s) for s in a.files.split(',') if s])
+        results = read_runs(run_paths(a.files))
     except (OSError, ValueError, KeyError, TypeError) as e:
         p.error(str(e))
     opponents = list(dict.fromkeys(str(m['opponent']) for m in results))
